@@ -1,0 +1,44 @@
+cmake_minimum_required(VERSION 3.20)
+project(chute-sim VERSION 0.1.0 LANGUAGES C CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+# All from Debian 12's packages (see README): nothing vendored, nothing downloaded.
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(HDF5 REQUIRED COMPONENTS C)
+find_package(yaml-cpp REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(Catch2 2 REQUIRED)
+
+set(CHUTE_WARNINGS -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-conversion)
+
+configure_file(src/version.hpp.in ${CMAKE_CURRENT_BINARY_DIR}/generated/version.hpp @ONLY)
+
+# Each outside library is owned by one translation unit: yaml-cpp by scene_loader.cpp,
+# HDF5 by hdf5_io.cpp, CLI11 by main.cpp.
+add_library(chute_core STATIC
+  src/scene_loader.cpp
+  src/bed.cpp
+  src/initial_state.cpp
+  src/cell_list.cpp
+  src/engine.cpp
+  src/hdf5_io.cpp
+  src/derived.cpp
+)
+target_include_directories(chute_core PUBLIC src ${CMAKE_CURRENT_BINARY_DIR}/generated)
+target_compile_options(chute_core PRIVATE ${CHUTE_WARNINGS})
+target_link_libraries(chute_core PUBLIC Eigen3::Eigen PRIVATE yaml-cpp ${HDF5_C_LIBRARIES})
+target_include_directories(chute_core PRIVATE ${HDF5_C_INCLUDE_DIRS})
+target_compile_definitions(chute_core PRIVATE ${HDF5_C_DEFINITIONS})
+
+add_executable(chute-sim src/main.cpp)
+target_compile_options(chute-sim PRIVATE ${CHUTE_WARNINGS})
+target_link_libraries(chute-sim PRIVATE chute_core CLI11::CLI11)
+
+enable_testing()
+add_subdirectory(tests)

@@ -1,0 +1,88 @@
+#pragma once
+// The resolved scene: every value a run needs, defaults filled in, validated.
+// Plain data, no yaml-cpp here: scene_loader.cpp is the only place that parses YAML.
+// Units are SI throughout (m, kg, s, rad internally; the angle is stored as given, in degrees).
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace chute {
+
+enum class BedType { smooth, rough, flat, none };
+// Effective mass of a contact between a flowing disc and a fixed bed disc / the flat wall.
+// same_as_flow: the paper's eq. 7, M_eff = M_i M /(M_i + M) (bed discs "of the same material").
+// infinite_mass: a fixed body of infinite mass, M_eff = M_i.
+enum class BedEffectiveMass { same_as_flow, infinite_mass };
+enum class FrictionLaw { none, haff_werner };
+enum class IntegratorKind { gear_3_16, gear_3_20, velocity_verlet };
+enum class InitialKind { lattice, file };
+
+struct Scene {
+  struct Chute {
+    double angle_deg = 20.0;  // inclination alpha, open interval (-90, 90)
+    double length_R = 50.0;   // requested chute length L0 in units of R; the bed fit makes L >= L0
+    double gravity = 9.81;    // |g| in m/s^2, >= 0 (0 gives a free box)
+  } chute;
+
+  struct Bed {
+    BedType type = BedType::smooth;
+    double radius_ratio = 0.66;  // R_S / R
+    BedEffectiveMass effective_mass = BedEffectiveMass::same_as_flow;
+  } bed;
+
+  struct Particles {
+    long count = 400;             // N (lattice start); with a file start, the file's row count
+    double radius = 10.0;         // R in m
+    double mass = 1.0;            // M in kg
+    double inertia_factor = 0.5;  // I = f M R^2 (disc 1/2, sphere 2/5)
+  } particles;
+
+  struct Contact {
+    double k_N = 100.0;      // N / m^1.5
+    double gamma_N = 1000.0; // 1/s
+    double gamma_S = 300.0;  // 1/s
+    double mu = 0.5;
+    bool clamp_normal_force = false;  // true: F_N >= 0 (no attraction while separating)
+    FrictionLaw friction = FrictionLaw::haff_werner;
+  } contact;
+
+  struct Initial {
+    InitialKind kind = InitialKind::lattice;
+    double spacing_R = 2.2;           // lattice constant in R, > 2 so discs start apart
+    double disturbance_R = 0.05;      // each coordinate displaced uniformly in [-d, d] R
+    double first_row_height_R = 2.5;  // centre height of the lowest row above y = 0, in R
+    std::string file;                 // with kind == file: CSV or HDF5, path as resolved
+  } initial;
+
+  struct Integration {
+    IntegratorKind integrator = IntegratorKind::gear_3_16;
+    double dt = 0.001;  // s
+    long steps = 0;     // number of steps (from `steps` or `end_time / dt`)
+  } integration;
+
+  struct Output {
+    long energy_interval = 100;       // steps between energy samples (0: none)
+    long trajectory_interval = 1000;  // steps between trajectory frames (0: none)
+    long flush_interval = 10000;      // steps between HDF5 flushes
+  } output;
+
+  std::uint64_t seed = 1;  // seeds the rough bed and the lattice disturbance
+};
+
+// A scene as loaded: the resolved values plus what the output file must record.
+struct LoadedScene {
+  Scene scene;
+  std::string source_path;    // the scene file as named on the command line
+  std::string verbatim_yaml;  // the file's bytes, unchanged
+  std::string resolved_yaml;  // every key with its value after defaults and --set overrides
+  std::vector<std::string> overrides;  // the --set arguments, in order
+};
+
+std::string to_string(BedType);
+std::string to_string(BedEffectiveMass);
+std::string to_string(FrictionLaw);
+std::string to_string(IntegratorKind);
+std::string to_string(InitialKind);
+
+}  // namespace chute

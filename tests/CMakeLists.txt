@@ -1,0 +1,13 @@
+include(Catch)
+
+# One Catch2 binary; every test_*.cpp in this folder is part of it.
+file(GLOB CHUTE_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
+add_executable(chute_tests catch_main.cpp ${CHUTE_TEST_SOURCES})
+target_compile_options(chute_tests PRIVATE ${CHUTE_WARNINGS})
+target_link_libraries(chute_tests PRIVATE chute_core Catch2::Catch2)
+target_compile_definitions(chute_tests PRIVATE
+  CHUTE_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  CHUTE_BINARY="$<TARGET_FILE:chute-sim>"
+  CHUTE_PYTHON="/usr/bin/python3")
+add_dependencies(chute_tests chute-sim)
+catch_discover_tests(chute_tests WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
