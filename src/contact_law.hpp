@@ -1,0 +1,131 @@
+#pragma once
+// The contact force law of Pöschel (1993), eqs. 3-7, as small value types whose capabilities
+// are known at compile time. A frictionless law has no tangential part at all, so the kernel
+// built from it never reads or writes angular velocities (MercuryDPM's "empty" friction).
+// Sign conventions follow shared/MODEL.md; where the paper's text slips, the comment says so.
+
+#include <cmath>
+#include <string>
+
+namespace chute {
+
+// Eq. 7: effective mass of a two-body contact.
+inline double effective_mass(double m_i, double m_j) { return m_i * m_j / (m_i + m_j); }
+
+// Eq. 4, elastic part: Hertz's 3/2 law (a 3D exponent used in 2D "to mimic 3D behaviour").
+inline double hertz_elastic_force(double k_N, double overlap) {
+  return k_N * overlap * std::sqrt(overlap);
+}
+
+// Potential of the Hertz force: integral of k xi^{3/2} d xi.
+inline double hertz_elastic_energy(double k_N, double overlap) {
+  return 0.4 * k_N * overlap * overlap * std::sqrt(overlap);
+}
+
+// Eq. 4 with MODEL.md's reading: only the normal component of the relative velocity damps,
+// xi_dot = -(v_i - v_j).n is the overlap's growth rate. Positive = repulsive.
+inline double damped_hertz_normal_force(double k_N, double gamma_N, double m_eff, double overlap,
+                                        double overlap_rate) {
+  return hertz_elastic_force(k_N, overlap) + gamma_N * m_eff * overlap_rate;
+}
+
+// Eq. 5 with the sign made explicit: the force opposes the slip v_t and is capped by Coulomb's
+// mu |F_N| (|F_N| as the paper writes it, so the cap also holds while the damping attracts).
+inline double haff_werner_tangential_force(double gamma_S, double mu, double m_eff, double slip,
+                                           double normal_force) {
+  const double viscous = gamma_S * m_eff * std::abs(slip);
+  const double coulomb = mu * std::abs(normal_force);
+  const double magnitude = viscous < coulomb ? viscous : coulomb;
+  return slip > 0 ? -magnitude : (slip < 0 ? magnitude : 0.0);
+}
+
+// Normal part: Hertz spring with linear normal damping; Clamp removes the attraction that the
+// damping term produces while discs separate (F_N >= 0), as most DEM codes do.
+template <bool Clamp>
+struct HertzDampedNormal {
+  double k_N = 0;
+  double gamma_N = 0;
+  static constexpr bool clamps_attraction = Clamp;
+  static const char* name() { return Clamp ? "hertz-damped-clamped" : "hertz-damped"; }
+
+  double force(double m_eff, double overlap, double overlap_rate) const {
+    const double f = damped_hertz_normal_force(k_N, gamma_N, m_eff, overlap, overlap_rate);
+    if constexpr (Clamp) return f > 0 ? f : 0.0;
+    return f;
+  }
+};
+
+struct NoFriction {
+  static constexpr bool has_tangential = false;
+  static const char* name() { return "frictionless"; }
+};
+
+struct HaffWernerFriction {
+  double gamma_S = 0;
+  double mu = 0;
+  static constexpr bool has_tangential = true;
+  static const char* name() { return "haff-werner"; }
+  double force(double m_eff, double slip, double normal_force) const {
+    return haff_werner_tangential_force(gamma_S, mu, m_eff, slip, normal_force);
+  }
+};
+
+// Relative state of one contact, i against j (j may be a fixed bed disc or the wall).
+struct ContactKinematics {
+  double nx, ny;          // unit normal from j to i
+  double overlap;         // xi = r_i + r_j - |x_i - x_j| > 0
+  double dvx, dvy;        // v_i - v_j
+  double omega_i, omega_j;
+  double lever_i, lever_j;  // centre-to-contact distances
+  double m_eff;
+};
+
+struct ContactResponse {
+  double fx = 0, fy = 0;           // force on i (j gets the opposite)
+  double torque_i = 0, torque_j = 0;
+  double power_normal = 0;         // rate of energy loss to normal damping, >= 0 in exact arithmetic
+  double power_tangential = 0;     // rate of energy loss to friction, >= 0
+};
+
+// Lever arms: the contact point is taken at the centre of the overlap lens, r_i - xi/2 from i's
+// centre. The paper uses R; with R the tangential forces' torques would not balance the orbital
+// torque of the pair (lever sum 2R != |x_i - x_j|), so a free pair would not conserve angular
+// momentum. With r - xi/2 the two arms add up to the centre distance exactly.
+inline double contact_lever(double radius, double overlap) { return radius - 0.5 * overlap; }
+
+template <class Normal, class Friction>
+struct ContactLaw {
+  Normal normal;
+  Friction friction;
+  static constexpr bool uses_rotation = Friction::has_tangential;
+
+  static std::string name() { return std::string(Normal::name()) + "+" + Friction::name(); }
+
+  // Eqs. 3-6. t = (-n_y, n_x); the slip at the contact point is
+  //   v_t = (v_i - v_j).t - (l_i w_i + l_j w_j)
+  // (the paper's eq. 6 writes R (w_i - w_j): a sign slip, since surface velocities of two discs
+  // spinning the same way oppose each other at their contact).
+  ContactResponse respond(const ContactKinematics& c) const {
+    ContactResponse out;
+    const double overlap_rate = -(c.dvx * c.nx + c.dvy * c.ny);
+    const double fn = normal.force(c.m_eff, c.overlap, overlap_rate);
+    // Exact for clamped and unclamped: loss = (F_N - k xi^{3/2}) xi_dot.
+    out.power_normal = (fn - hertz_elastic_force(normal.k_N, c.overlap)) * overlap_rate;
+    out.fx = fn * c.nx;
+    out.fy = fn * c.ny;
+    if constexpr (Friction::has_tangential) {
+      const double tx = -c.ny, ty = c.nx;
+      const double slip = c.dvx * tx + c.dvy * ty - (c.lever_i * c.omega_i + c.lever_j * c.omega_j);
+      const double fs = friction.force(c.m_eff, slip, fn);
+      out.fx += fs * tx;
+      out.fy += fs * ty;
+      // Torque of F_S t applied at -l_i n from i (and -F_S t at +l_j n from j): n x t = +1.
+      out.torque_i = -c.lever_i * fs;
+      out.torque_j = -c.lever_j * fs;
+      out.power_tangential = -fs * slip;
+    }
+    return out;
+  }
+};
+
+}  // namespace chute

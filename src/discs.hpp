@@ -1,0 +1,47 @@
+#pragma once
+// Particle state as structure of arrays: the hot loops stream through each array.
+
+#include <cmath>
+#include <cstddef>
+#include <cstdint>
+#include <vector>
+
+namespace chute {
+
+struct Discs {
+  std::vector<double> x, y;       // x wrapped into [0, L) between steps
+  std::vector<std::int32_t> image;  // periodic image count: unwrapped x = x + image * L
+  std::vector<double> vx, vy, omega;  // omega counter-clockwise positive
+  std::vector<double> radius, mass, inertia;
+  std::vector<double> fx, fy, torque;  // filled by the force evaluation
+
+  std::size_t size() const { return x.size(); }
+  void resize(std::size_t n) {
+    for (auto* v : {&x, &y, &vx, &vy, &omega, &radius, &mass, &inertia, &fx, &fy, &torque})
+      v->assign(n, 0.0);
+    image.assign(n, 0);
+  }
+};
+
+// Fixed bed discs (never integrated).
+struct BedDiscs {
+  std::vector<double> x, y, radius;
+  std::size_t size() const { return x.size(); }
+};
+
+// Brings x back into [0, L) and counts the images crossed (exact for |x| < 2^52 L).
+inline void wrap_periodic(double& x, std::int32_t& image, double length) {
+  if (x >= 0 && x < length) return;
+  const double shift = std::floor(x / length);
+  x -= shift * length;
+  if (x >= length) x -= length, image += 1;  // round-off at the upper edge
+  if (x < 0) x = 0;
+  image += static_cast<std::int32_t>(shift);
+}
+
+// Minimum-image separation along the periodic axis.
+inline double minimum_image(double dx, double length) {
+  return dx - length * std::nearbyint(dx / length);
+}
+
+}  // namespace chute

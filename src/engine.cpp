@@ -1,0 +1,326 @@
+#include "engine.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <limits>
+#include <cmath>
+#include <ctime>
+#include <variant>
+
+#include "chute_forces.hpp"
+#include "errors.hpp"
+#include "initial_state.hpp"
+#include "integrators.hpp"
+#include "version.hpp"
+
+namespace chute {
+
+namespace {
+
+template <class Law, class Integrator>
+struct Kernel {
+  ChuteForces<Law> forces;
+  Integrator integrator;
+
+  std::string name() const {
+    std::string integrator_name = Integrator::name();
+    if constexpr (requires { integrator.first_coefficient(); })
+      integrator_name += integrator.first_coefficient() == 3.0 / 20.0 ? "(3/20)" : "(3/16)";
+    return integrator_name + " x " + Law::name();
+  }
+
+  void start(Discs& d, DissipationLedger& ledger, double dt) {
+    integrator.start(d, forces, dt);
+    ledger.last_power_normal = forces.tally().power_normal;
+    ledger.last_power_tangential = forces.tally().power_tangential;
+  }
+
+  // The hot loop. Dissipated energy integrates the loss rate of each force evaluation with
+  // the trapezoidal rule.
+  void advance(Discs& d, DissipationLedger& ledger, double dt, long steps) {
+    const double length = forces.setup().length;
+    for (long s = 0; s < steps; ++s) {
+      integrator.step(d, forces, dt, length);
+      const ForceTally& t = forces.tally();
+      ledger.normal += 0.5 * dt * (ledger.last_power_normal + t.power_normal);
+      ledger.tangential += 0.5 * dt * (ledger.last_power_tangential + t.power_tangential);
+      ledger.last_power_normal = t.power_normal;
+      ledger.last_power_tangential = t.power_tangential;
+      if (t.max_overlap_ratio > ledger.worst_overlap_ratio) ledger.worst_overlap_ratio = t.max_overlap_ratio;
+    }
+  }
+};
+
+template <class... Laws>
+struct KernelVariant {
+  using type = std::variant<Kernel<Laws, GearPredictorCorrector<Laws::uses_rotation>>...,
+                            Kernel<Laws, VelocityVerlet<Laws::uses_rotation>>...>;
+};
+
+using AnyKernel = KernelVariant<ContactLaw<HertzDampedNormal<false>, NoFriction>,
+                                ContactLaw<HertzDampedNormal<true>, NoFriction>,
+                                ContactLaw<HertzDampedNormal<false>, HaffWernerFriction>,
+                                ContactLaw<HertzDampedNormal<true>, HaffWernerFriction>>::type;
+
+template <class Law>
+AnyKernel kernel_for_law(const Law& law, const Scene& s, BedDiscs bed, const ForceSetup& setup) {
+  ChuteForces<Law> forces(law, std::move(bed), setup);
+  switch (s.integration.integrator) {
+    case IntegratorKind::gear_3_16:
+      return Kernel<Law, GearPredictorCorrector<Law::uses_rotation>>{std::move(forces), GearPredictorCorrector<Law::uses_rotation>(3.0 / 16.0)};
+    case IntegratorKind::gear_3_20:
+      return Kernel<Law, GearPredictorCorrector<Law::uses_rotation>>{std::move(forces), GearPredictorCorrector<Law::uses_rotation>(3.0 / 20.0)};
+    case IntegratorKind::velocity_verlet:
+      break;
+  }
+  return Kernel<Law, VelocityVerlet<Law::uses_rotation>>{std::move(forces), {}};
+}
+
+// The one place where scene switches become types.
+AnyKernel make_kernel(const Scene& s, BedDiscs bed, const ForceSetup& setup) {
+  using Normal = std::variant<HertzDampedNormal<false>, HertzDampedNormal<true>>;
+  using Friction = std::variant<NoFriction, HaffWernerFriction>;
+  const Normal normal = s.contact.clamp_normal_force
+                            ? Normal{HertzDampedNormal<true>{s.contact.k_N, s.contact.gamma_N}}
+                            : Normal{HertzDampedNormal<false>{s.contact.k_N, s.contact.gamma_N}};
+  const Friction friction = s.contact.friction == FrictionLaw::haff_werner
+                                ? Friction{HaffWernerFriction{s.contact.gamma_S, s.contact.mu}}
+                                : Friction{NoFriction{}};
+  return std::visit(
+      [&](const auto& n, const auto& f) {
+        using Law = ContactLaw<std::decay_t<decltype(n)>, std::decay_t<decltype(f)>>;
+        return kernel_for_law(Law{n, f}, s, std::move(bed), setup);
+      },
+      normal, friction);
+}
+
+std::string describe_effects(const Scene& s) {
+  const bool friction = s.contact.friction == FrictionLaw::haff_werner;
+  std::string e = "normal=hertz+linear-damping";
+  e += s.contact.clamp_normal_force ? ", clamp=on" : ", clamp=off";
+  e += friction ? ", friction=haff-werner, rotation=on" : ", friction=none, rotation=off";
+  e += s.chute.gravity > 0 ? ", gravity=on" : ", gravity=off";
+  e += ", bed=" + to_string(s.bed.type);
+  if (s.bed.type != BedType::none)
+    e += ", bed_effective_mass=" + to_string(s.bed.effective_mass);
+  return e;
+}
+
+}  // namespace
+
+struct Engine::KernelHolder {
+  AnyKernel kernel;
+};
+
+Engine::Engine(const Scene& s, Chute chute, Discs discs)
+    : chute_(std::move(chute)), discs_(std::move(discs)), dt_(s.integration.dt) {
+  const double alpha = s.chute.angle_deg * M_PI / 180.0;
+  // Eqs. 1-2 with the flow towards -x (MODEL.md): g = -|g| (sin alpha, cos alpha).
+  gravity_x_ = -s.chute.gravity * std::sin(alpha);
+  gravity_y_ = -s.chute.gravity * std::cos(alpha);
+  double max_radius = 0;
+  for (double r : discs_.radius) max_radius = std::max(max_radius, r);
+  for (double r : chute_.bed.radius) max_radius = std::max(max_radius, r);
+  ForceSetup setup;
+  setup.gravity_x = gravity_x_;
+  setup.gravity_y = gravity_y_;
+  setup.length = chute_.length;
+  setup.cell_size = 2.0 * max_radius;
+  setup.bed_mass = s.particles.mass;
+  setup.bed_infinite_mass = s.bed.effective_mass == BedEffectiveMass::infinite_mass;
+  setup.flat_wall = s.bed.type == BedType::flat;
+  if (chute_.length < 2.0 * setup.cell_size)
+    throw SceneError("chute.length_R", 0,
+                     "chute.length_R: the chute (L = " + std::to_string(chute_.length) +
+                         " m) must be at least 4 times the largest disc radius (" +
+                         std::to_string(max_radius) + " m) for the periodic neighbour search");
+  kernel_ = std::make_unique<KernelHolder>(KernelHolder{make_kernel(s, chute_.bed, setup)});
+  effect_set_ = describe_effects(s);
+  std::visit([&](auto& k) { k.start(discs_, ledger_, dt_); }, kernel_->kernel);
+}
+
+Engine::~Engine() = default;
+Engine::Engine(Engine&&) noexcept = default;
+
+void Engine::advance(long steps) {
+  std::visit([&](auto& k) { k.advance(discs_, ledger_, dt_, steps); }, kernel_->kernel);
+  step_ += steps;
+}
+
+std::string Engine::kernel_name() const {
+  return std::visit([](const auto& k) { return k.name(); }, kernel_->kernel);
+}
+
+std::string Engine::effect_set() const { return effect_set_; }
+
+double Engine::max_overlap_ratio() const {
+  return std::visit([](const auto& k) { return k.forces.tally().max_overlap_ratio; }, kernel_->kernel);
+}
+
+bool Engine::state_is_finite() const {
+  double sum = 0;
+  for (std::size_t i = 0; i < discs_.size(); ++i)
+    sum += discs_.x[i] + discs_.y[i] + discs_.vx[i] + discs_.vy[i] + discs_.omega[i];
+  return std::isfinite(sum);
+}
+
+std::string Engine::check_health() {
+  if (!state_is_finite()) return "the state became non-finite (numerical blow-up)";
+  const double overlap = ledger_.worst_overlap_ratio;
+  ledger_.worst_overlap_ratio = 0;
+  if (overlap > 1.0)
+    return "an overlap reached " + std::to_string(overlap) +
+           " times the smaller radius (discs pushed through each other)";
+  for (std::size_t i = 0; i < discs_.size(); ++i) {
+    const double step_length = std::hypot(discs_.vx[i], discs_.vy[i]) * dt_;
+    if (step_length > 0.5 * discs_.radius[i])
+      return "disc " + std::to_string(i) + " moves " + std::to_string(step_length / discs_.radius[i]) +
+             " radii per step (collisions are no longer resolved)";
+  }
+  return {};
+}
+
+EnergySample Engine::energy() {
+  EnergySample e;
+  e.step = step_;
+  e.time = time();
+  const Discs& d = discs_;
+  for (std::size_t i = 0; i < d.size(); ++i) {
+    e.kinetic_translational += 0.5 * d.mass[i] * (d.vx[i] * d.vx[i] + d.vy[i] * d.vy[i]);
+    e.kinetic_rotational += 0.5 * d.inertia[i] * d.omega[i] * d.omega[i];
+    const double unwrapped_x = d.x[i] + static_cast<double>(d.image[i]) * chute_.length;
+    e.potential_gravity -= d.mass[i] * (gravity_x_ * unwrapped_x + gravity_y_ * d.y[i]);
+  }
+  e.elastic = std::visit([&](auto& k) { return k.forces.elastic_energy(d); }, kernel_->kernel);
+  e.dissipated_normal = ledger_.normal;
+  e.dissipated_tangential = ledger_.tangential;
+  return e;
+}
+
+Engine make_engine(const Scene& scene) {
+  Chute chute = build_chute(scene);
+  Discs discs = initial_discs(scene, chute.length);
+  return Engine(scene, std::move(chute), std::move(discs));
+}
+
+namespace {
+
+std::string utc_now() {
+  const std::time_t now = std::time(nullptr);
+  char buf[32];
+  std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", std::gmtime(&now));
+  return buf;
+}
+
+StaticData static_data(const Engine& engine, const Scene& s) {
+  StaticData f;
+  const Discs& d = engine.discs();
+  f.flow_radius = d.radius;
+  f.flow_mass = d.mass;
+  f.flow_inertia = d.inertia;
+  f.bed_x = engine.chute().bed.x;
+  f.bed_y = engine.chute().bed.y;
+  f.bed_radius = engine.chute().bed.radius;
+  f.bed_type = to_string(s.bed.type);
+  return f;
+}
+
+FrameView frame_of(const Engine& engine) {
+  const Discs& d = engine.discs();
+  FrameView v;
+  v.step = engine.step();
+  v.time = engine.time();
+  v.n = d.size();
+  v.x = d.x.data();
+  v.y = d.y.data();
+  v.image = d.image.data();
+  v.vx = d.vx.data();
+  v.vy = d.vy.data();
+  v.omega = d.omega.data();
+  return v;
+}
+
+long next_multiple(long step, long interval) {
+  return interval > 0 ? (step / interval + 1) * interval : std::numeric_limits<long>::max();
+}
+
+}  // namespace
+
+RunSummary run_scene(const LoadedScene& loaded, const RunOptions& options) {
+  const Scene& s = loaded.scene;
+  Engine engine = make_engine(s);  // scene errors surface before the output file exists
+
+  RunMetadata meta;
+  meta.program_version = kProgramVersion;
+  meta.scene_path = loaded.source_path;
+  meta.scene_yaml_verbatim = loaded.verbatim_yaml;
+  meta.scene_yaml_resolved = loaded.resolved_yaml;
+  meta.overrides = loaded.overrides;
+  meta.integrator = to_string(s.integration.integrator);
+  meta.effect_set = engine.effect_set();
+  meta.kernel = engine.kernel_name();
+  meta.dt = s.integration.dt;
+  meta.chute_length = engine.chute().length;
+  meta.angle_deg = s.chute.angle_deg;
+  meta.gravity = s.chute.gravity;
+  meta.created_utc = utc_now();
+  auto writer = RunWriter::create(options.output_path, options.overwrite, meta, static_data(engine, s));
+
+  const long total = s.integration.steps;
+  const long energy_every = s.output.energy_interval;
+  const long frame_every = s.output.trajectory_interval;
+  const long flush_every = s.output.flush_interval;
+  constexpr long kProgressChunk = 200;  // steps between checks of the clock and stop flag
+
+  auto record = [&](long step) {
+    if (energy_every > 0 && step % energy_every == 0) writer->append_energy(engine.energy());
+    if (frame_every > 0 && step % frame_every == 0) writer->append_frame(frame_of(engine));
+  };
+
+  RunSummary summary;
+  summary.kernel = engine.kernel_name();
+  summary.output_path = options.output_path;
+  const auto t0 = std::chrono::steady_clock::now();
+  auto last_progress = t0;
+  record(0);
+  writer->flush();
+  std::string status = "completed";
+  while (engine.step() < total) {
+    const long now = engine.step();
+    long next = std::min({total, next_multiple(now, energy_every), next_multiple(now, frame_every),
+                          next_multiple(now, flush_every), now + kProgressChunk});
+    engine.advance(next - now);
+    if (const std::string trouble = engine.check_health(); !trouble.empty()) {
+      const std::string msg = "between steps " + std::to_string(now) + " and " + std::to_string(next) +
+                              ": " + trouble + "; try a smaller integration.dt (gamma_N dt = " +
+                              std::to_string(s.contact.gamma_N * s.integration.dt) +
+                              "), or contact.clamp_normal_force: true";
+      writer->write_run_status("numerical_failure", now, msg);
+      writer->close();
+      throw NumericalFailure(next, msg);
+    }
+    record(engine.step());
+    if (flush_every > 0 && engine.step() % flush_every == 0) writer->flush();
+    const auto wall = std::chrono::steady_clock::now();
+    if (options.progress && wall - last_progress > std::chrono::milliseconds(500)) {
+      options.progress(engine.step(), total);
+      last_progress = wall;
+    }
+    if (options.stop_requested && options.stop_requested->load()) {
+      status = "interrupted";
+      break;
+    }
+  }
+  summary.steps_done = engine.step();
+  summary.status = status;
+  summary.max_overlap_ratio = engine.max_overlap_ratio();
+  writer->write_run_status(status, engine.step(),
+                           status == "completed" ? "ran all " + std::to_string(total) + " steps"
+                                                 : "stopped by a signal after step " + std::to_string(engine.step()));
+  writer->flush();
+  writer->close();
+  summary.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return summary;
+}
+
+}  // namespace chute

@@ -1,0 +1,155 @@
+#pragma once
+// Time integrators. Each is one type; `Rotation` is false for frictionless laws, and then the
+// angular velocities are never read or written. A Force is any callable void(Discs&) that fills
+// fx, fy (and torque when Rotation) from the current x, y, vx, vy, omega.
+
+#include <array>
+#include <vector>
+
+#include "discs.hpp"
+
+namespace chute {
+
+// Gear predictor-corrector in Nordsieck form (Allen & Tildesley, "Computer Simulation of
+// Liquids", §3.2 and appendix E; the method the paper uses, §1): 6 values for translation
+// (second-order ODE), 4 values for the angular velocity (first-order ODE w' = tau/I).
+// The scaled values are r_k = dt^k/k! d^k r/dt^k. One force evaluation per step, at the
+// predicted state, so velocity-dependent forces see the predicted velocity.
+template <bool Rotation>
+class GearPredictorCorrector {
+ public:
+  // first_coefficient: 3/16 (Gear's value for position-dependent forces) or 3/20 (his
+  // recommendation when forces depend on velocity).
+  explicit GearPredictorCorrector(double first_coefficient)
+      : translation_{first_coefficient, 251.0 / 360.0, 1.0, 11.0 / 18.0, 1.0 / 6.0, 1.0 / 60.0} {}
+
+  static const char* name() { return "gear-pc"; }
+  double first_coefficient() const { return translation_[0]; }
+
+  template <class Force>
+  void start(Discs& d, Force& force, double dt) {
+    const std::size_t n = d.size();
+    for (auto* v : {&x1_, &x2_, &x3_, &x4_, &x5_, &y1_, &y2_, &y3_, &y4_, &y5_}) v->assign(n, 0.0);
+    if constexpr (Rotation)
+      for (auto* v : {&w1_, &w2_, &w3_}) v->assign(n, 0.0);
+    force(d);
+    const double h2 = 0.5 * dt * dt;
+    for (std::size_t i = 0; i < n; ++i) {
+      x1_[i] = dt * d.vx[i];
+      y1_[i] = dt * d.vy[i];
+      x2_[i] = h2 * d.fx[i] / d.mass[i];
+      y2_[i] = h2 * d.fy[i] / d.mass[i];
+      if constexpr (Rotation) w1_[i] = dt * d.torque[i] / d.inertia[i];
+    }
+  }
+
+  // Exact higher time derivatives of disc i at the start, (d3, d4, d5) of x and y and (d2, d3)
+  // of omega, when they are known. start() sets them to zero, which is exact for a start under
+  // constant forces (the paper's free fall from rest); otherwise the zeros leave a one-time
+  // O(dt^2) velocity error, so the method shows order 2 instead of its own (see tests).
+  void set_higher_derivatives(std::size_t i, double dt, const std::array<double, 3>& x_d,
+                              const std::array<double, 3>& y_d, const std::array<double, 2>& w_d) {
+    const double h3 = dt * dt * dt / 6, h4 = h3 * dt / 4, h5 = h4 * dt / 5;
+    x3_[i] = h3 * x_d[0], x4_[i] = h4 * x_d[1], x5_[i] = h5 * x_d[2];
+    y3_[i] = h3 * y_d[0], y4_[i] = h4 * y_d[1], y5_[i] = h5 * y_d[2];
+    if constexpr (Rotation) w2_[i] = 0.5 * dt * dt * w_d[0], w3_[i] = h3 * w_d[1];
+  }
+
+  template <class Force>
+  void step(Discs& d, Force& force, double dt, double length) {
+    const std::size_t n = d.size();
+    const double inv_dt = 1.0 / dt;
+    for (std::size_t i = 0; i < n; ++i) {
+      predict5(d.x[i], x1_[i], x2_[i], x3_[i], x4_[i], x5_[i]);
+      predict5(d.y[i], y1_[i], y2_[i], y3_[i], y4_[i], y5_[i]);
+      d.vx[i] = x1_[i] * inv_dt;
+      d.vy[i] = y1_[i] * inv_dt;
+      if constexpr (Rotation) predict3(d.omega[i], w1_[i], w2_[i], w3_[i]);
+    }
+    force(d);
+    const double h2 = 0.5 * dt * dt;
+    const auto& c = translation_;
+    for (std::size_t i = 0; i < n; ++i) {
+      const double inv_m = 1.0 / d.mass[i];
+      correct5(c, h2 * d.fx[i] * inv_m - x2_[i], d.x[i], x1_[i], x2_[i], x3_[i], x4_[i], x5_[i]);
+      correct5(c, h2 * d.fy[i] * inv_m - y2_[i], d.y[i], y1_[i], y2_[i], y3_[i], y4_[i], y5_[i]);
+      d.vx[i] = x1_[i] * inv_dt;
+      d.vy[i] = y1_[i] * inv_dt;
+      wrap_periodic(d.x[i], d.image[i], length);
+      if constexpr (Rotation) {
+        // Gear's 4-value corrector for a first-order equation: 3/8, 1, 3/4, 1/6.
+        const double delta = dt * d.torque[i] / d.inertia[i] - w1_[i];
+        d.omega[i] += (3.0 / 8.0) * delta;
+        w1_[i] += delta;
+        w2_[i] += 0.75 * delta;
+        w3_[i] += (1.0 / 6.0) * delta;
+      }
+    }
+  }
+
+ private:
+  // Taylor predictor: the Pascal-triangle update of the Nordsieck vector.
+  static void predict5(double& r0, double& r1, double& r2, double& r3, double& r4, double r5) {
+    r0 += r1 + r2 + r3 + r4 + r5;
+    r1 += 2 * r2 + 3 * r3 + 4 * r4 + 5 * r5;
+    r2 += 3 * r3 + 6 * r4 + 10 * r5;
+    r3 += 4 * r4 + 10 * r5;
+    r4 += 5 * r5;
+  }
+  static void predict3(double& r0, double& r1, double& r2, double r3) {
+    r0 += r1 + r2 + r3;
+    r1 += 2 * r2 + 3 * r3;
+    r2 += 3 * r3;
+  }
+  static void correct5(const std::array<double, 6>& c, double delta, double& r0, double& r1,
+                       double& r2, double& r3, double& r4, double& r5) {
+    r0 += c[0] * delta;
+    r1 += c[1] * delta;
+    r2 += c[2] * delta;
+    r3 += c[3] * delta;
+    r4 += c[4] * delta;
+    r5 += c[5] * delta;
+  }
+
+  std::array<double, 6> translation_;
+  std::vector<double> x1_, x2_, x3_, x4_, x5_, y1_, y2_, y3_, y4_, y5_, w1_, w2_, w3_;
+};
+
+// Velocity Verlet as DEM codes run it (LAMMPS fix nve/sphere): half kick, drift, forces at the
+// new positions with the half-step velocities, half kick. Second order for position-dependent
+// forces; with velocity-dependent damping the force sees v(t + dt/2) in place of v(t + dt),
+// which makes the velocity first order (measured in tests/test_integrators.cpp).
+template <bool Rotation>
+class VelocityVerlet {
+ public:
+  static const char* name() { return "velocity-verlet"; }
+
+  template <class Force>
+  void start(Discs& d, Force& force, double) {
+    force(d);
+  }
+
+  template <class Force>
+  void step(Discs& d, Force& force, double dt, double length) {
+    const std::size_t n = d.size();
+    const double half = 0.5 * dt;
+    for (std::size_t i = 0; i < n; ++i) {
+      const double kick = half / d.mass[i];
+      d.vx[i] += kick * d.fx[i];
+      d.vy[i] += kick * d.fy[i];
+      d.x[i] += dt * d.vx[i];
+      d.y[i] += dt * d.vy[i];
+      wrap_periodic(d.x[i], d.image[i], length);
+      if constexpr (Rotation) d.omega[i] += half * d.torque[i] / d.inertia[i];
+    }
+    force(d);
+    for (std::size_t i = 0; i < n; ++i) {
+      const double kick = half / d.mass[i];
+      d.vx[i] += kick * d.fx[i];
+      d.vy[i] += kick * d.fy[i];
+      if constexpr (Rotation) d.omega[i] += half * d.torque[i] / d.inertia[i];
+    }
+  }
+};
+
+}  // namespace chute

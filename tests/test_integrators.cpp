@@ -1,0 +1,112 @@
+// Observed order of convergence of each integrator on the linear damped oscillator
+//   y'' = -w^2 y - 2 z w y'   and the spin decay   omega' = -c omega,
+// against their closed-form solutions. Order p is log2(e(dt) / e(dt/2)).
+
+#include <catch2/catch.hpp>
+#include <cmath>
+
+#include "integrators.hpp"
+#include "test_support.hpp"
+
+using namespace chute;
+
+namespace {
+
+struct Oscillator {
+  double w = 5.0, z = 0.3, c = 3.0;
+  void operator()(Discs& d) const {
+    d.fx[0] = 0;
+    d.fy[0] = -d.mass[0] * (w * w * d.y[0] + 2 * z * w * d.vy[0]);
+    d.torque[0] = -d.inertia[0] * c * d.omega[0];
+  }
+};
+
+constexpr double kY0 = 1.0, kV0 = 0.3, kW0 = 1.0, kEnd = 2.0;
+
+struct Errors { double y, v, omega; };
+
+// Exact higher derivatives from the ODE itself: y^(k+2) = -w^2 y^(k) - 2 z w y^(k+1).
+void seed_exact_history(GearPredictorCorrector<true>& g, const Oscillator& f, double dt) {
+  double d[6] = {kY0, kV0};
+  for (int k = 2; k < 6; ++k) d[k] = -f.w * f.w * d[k - 2] - 2 * f.z * f.w * d[k - 1];
+  g.set_higher_derivatives(0, dt, {0, 0, 0}, {d[3], d[4], d[5]},
+                           {f.c * f.c * kW0, -f.c * f.c * f.c * kW0});
+}
+template <class I> void seed_exact_history(I&, const Oscillator&, double) {}
+
+template <class Integrator>
+Errors errors_at_end(Integrator integrator, const Oscillator& f, double dt, bool exact_start) {
+  Discs d = testing::discs_of(1, 1.0, 2.0);
+  d.y[0] = kY0, d.vy[0] = kV0, d.omega[0] = kW0;
+  Oscillator force = f;
+  integrator.start(d, force, dt);
+  if (exact_start) seed_exact_history(integrator, f, dt);
+  const long steps = std::lround(kEnd / dt);
+  for (long s = 0; s < steps; ++s) integrator.step(d, force, dt, 1e9);
+  const double wd = f.w * std::sqrt(1 - f.z * f.z), decay = std::exp(-f.z * f.w * kEnd);
+  const double a = kY0, b = (kV0 + f.z * f.w * kY0) / wd;
+  const double y = decay * (a * std::cos(wd * kEnd) + b * std::sin(wd * kEnd));
+  const double v = -f.z * f.w * y + decay * wd * (-a * std::sin(wd * kEnd) + b * std::cos(wd * kEnd));
+  return {std::abs(d.y[0] - y), std::abs(d.vy[0] - v), std::abs(d.omega[0] - kW0 * std::exp(-f.c * kEnd))};
+}
+
+// Orders from dt = 0.01 -> 0.005 -> 0.0025 (errors stay far above round-off there).
+template <class Integrator>
+Errors observed_order(const Integrator& integrator, const Oscillator& f, bool exact_start = true) {
+  const Errors coarse = errors_at_end(integrator, f, 0.005, exact_start);
+  const Errors fine = errors_at_end(integrator, f, 0.0025, exact_start);
+  INFO("errors at dt = 0.005: " << coarse.y << " " << coarse.v << " " << coarse.omega);
+  return {std::log2(coarse.y / fine.y), std::log2(coarse.v / fine.v), std::log2(coarse.omega / fine.omega)};
+}
+
+}  // namespace
+
+TEST_CASE("Gear 6/4-value predictor-corrector: order 5 in translation, 4 in rotation", "[integrator]") {
+  for (double c0 : {3.0 / 16.0, 3.0 / 20.0}) {
+    INFO("first coefficient " << c0);
+    const Errors p = observed_order(GearPredictorCorrector<true>(c0), Oscillator{});
+    CHECK(p.y == Approx(5.0).margin(0.15));
+    CHECK(p.v == Approx(5.0).margin(0.3));
+    CHECK(p.omega == Approx(4.0).margin(0.1));
+  }
+}
+
+TEST_CASE("Gear started with zero higher derivatives drops to order 2", "[integrator]") {
+  // The zeros are exact only for constant forces (the paper's free-fall start); on a start
+  // inside a contact they leave a one-time O(dt^2) velocity error that never decays.
+  const Errors p = observed_order(GearPredictorCorrector<true>(3.0 / 16.0), Oscillator{}, false);
+  CHECK(p.y == Approx(2.0).margin(0.1));
+  CHECK(p.v == Approx(2.0).margin(0.1));
+}
+
+TEST_CASE("velocity Verlet: order 2 for conservative forces, 1 with velocity-dependent damping", "[integrator]") {
+  Oscillator undamped;
+  undamped.z = 0;
+  const Errors conservative = observed_order(VelocityVerlet<true>(), undamped);
+  CHECK(conservative.y == Approx(2.0).margin(0.05));
+  CHECK(conservative.v == Approx(2.0).margin(0.05));
+  // The force sees the half-step velocity v + a dt/2 in place of v(t + dt): O(dt) per force.
+  const Errors damped = observed_order(VelocityVerlet<true>(), Oscillator{});
+  CHECK(damped.y == Approx(1.0).margin(0.1));
+  CHECK(damped.v == Approx(1.0).margin(0.1));
+  CHECK(damped.omega == Approx(1.0).margin(0.1));  // torque depends on omega itself
+}
+
+TEST_CASE("frictionless kernels never touch the angular velocity", "[integrator]") {
+  struct SpinPoison {
+    void operator()(Discs& d) const {
+      d.fx[0] = 1.0;
+      d.fy[0] = 0.0;
+      d.torque[0] = 1e300;  // would change omega if the integrator read torques
+    }
+  };
+  Discs d = testing::discs_of(1, 1.0, 1.0);
+  d.omega[0] = 0.25;
+  SpinPoison f;
+  GearPredictorCorrector<false> gear(3.0 / 16.0);
+  gear.start(d, f, 0.01);
+  VelocityVerlet<false> verlet;
+  for (int s = 0; s < 10; ++s) gear.step(d, f, 0.01, 1e9), verlet.step(d, f, 0.01, 1e9);
+  CHECK(d.omega[0] == 0.25);
+  CHECK(d.vx[0] > 0.1);
+}
