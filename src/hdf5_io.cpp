@@ -1,0 +1,891 @@
+// The run's HDF5 output file and reading discs from HDF5. The only translation unit that
+// includes hdf5.h (HDF5 C API, 1.10; libver bounds left at the default, no SWMR).
+//
+// ---------------------------------------------------------------------------------------------
+// Output file layout (H5MD 1.1 conventions; every string is a variable-length UTF-8 string;
+// "unit" attributes are strings; "frames" grows by one per append; N = flowing discs,
+// Nbed = fixed bed discs, L = fitted chute length in m)
+//
+// /h5md                                  attr version = int32[2] {1, 1}
+//   author                               attr name = "chute-sim user"
+//   creator                              attr name = "chute-sim", version = program version
+// /particles
+//   flow                                 the flowing discs
+//     box                                attr dimension = int32 2,
+//                                        attr boundary = string[2] {"periodic", "none"}
+//       edges        double[2] {L, 0}    attr unit "m", attr note (y edge unbounded, unused)
+//     position/step  int64 (frames)      simulation step of each frame
+//     position/time  double (frames)     attr unit "s"
+//     position/value double (frames,N,2) attr unit "m"; x wrapped into [0, L)
+//     image/{step,time}                  hard links to position/{step,time}
+//     image/value    int32 (frames,N,2)  periodic image count; unwrapped x = x + image*L;
+//                                        the y column is always 0
+//     velocity/{step,time}               hard links to position/{step,time}
+//     velocity/value double (frames,N,2) attr unit "m/s"
+//     angular_velocity/{step,time}       hard links to position/{step,time}
+//     angular_velocity/value double (frames,N)  attr unit "rad/s", counter-clockwise positive
+//     radius             double (N)      attr unit "m"
+//     mass               double (N)      attr unit "kg"
+//     moment_of_inertia  double (N)      attr unit "kg m^2"
+//   bed                                  the fixed bed discs; attr bed_type (string)
+//     box                                as /particles/flow/box
+//     position           double (Nbed,2) attr unit "m" (Nbed may be 0: shape (0, 2))
+//     radius             double (Nbed)   attr unit "m"
+// /observables/energy/<name>             <name> in kinetic_translational, kinetic_rotational,
+//                                        elastic, potential_gravity, dissipated_normal,
+//                                        dissipated_tangential, total; attr description
+//     step   int64 (frames)              in kinetic_translational; hard links in the others
+//     time   double (frames)             attr unit "s"; shared the same way
+//     value  double (frames)             attr unit "J"; total = sum of the six others
+// /parameters                            attrs program_version, integrator, effect_set, kernel,
+//                                        scene_path, height_origin, created_utc (strings);
+//                                        dt_s, chute_length_m, angle_deg, gravity_m_s2 (double)
+//   scene_yaml           string (scalar) the scene file, verbatim
+//   scene_resolved_yaml  string (scalar) every key after defaults and --set overrides
+//   overrides            string (n)      the --set arguments in order (may have n = 0)
+//   run_status                           attrs status (string: "running" while the run is
+//                                        going, then "completed" | "numerical_failure" |
+//                                        "interrupted" | "io_failure"), last_step (int64),
+//                                        message (string)
+//
+// Storage: time-series datasets are chunked and extendible in the frame dimension. Trajectory
+// values use shuffle + deflate level 1 with chunks of at most 512 KiB (up to 1024 frames per
+// chunk for small N; for large N one frame per chunk, split along the disc dimension);
+// step/time and the energy series are uncompressed with 1024-frame chunks. The file is
+// flushed right after the metadata and static data are written, and after every run status
+// update.
+//
+// Reading discs (read_discs_hdf5, e.g. an initial state from a file): a chute-sim output gives
+// the last frame of /particles/flow/{position,velocity,angular_velocity}/value (wrapped x) with
+// /particles/flow/{radius,mass}; any other HDF5 file must hold top-level datasets position (N,2),
+// radius (N), mass (N) and optionally velocity (N,2) and angular_velocity (N) (missing: zeros).
+// Any numeric type is accepted (converted to double).
+// ---------------------------------------------------------------------------------------------
+
+#include "hdf5_io.hpp"
+
+#include <hdf5.h>
+
+#include <algorithm>
+#include <array>
+#include <ctime>
+#include <filesystem>
+#include <sstream>
+#include <stdexcept>
+#include <system_error>
+#include <utility>
+
+#include "errors.hpp"
+
+namespace chute {
+namespace {
+
+constexpr hid_t kInvalidId = -1;
+constexpr hsize_t kTargetChunkBytes = 512 * 1024;
+constexpr hsize_t kMaxChunkFrames = 1024;
+
+// ----- error handling -------------------------------------------------------------------------
+
+herr_t collect_innermost(unsigned n, const H5E_error2_t* err, void* client) {
+  if (n == 0 && err != nullptr && err->desc != nullptr) {
+    *static_cast<std::string*>(client) = err->desc;
+  }
+  return 0;
+}
+
+// The most specific message on HDF5's error stack (empty when there is none); clears the stack.
+std::string hdf5_detail() {
+  std::string detail;
+  H5Ewalk2(H5E_DEFAULT, H5E_WALK_UPWARD, collect_innermost, &detail);
+  H5Eclear2(H5E_DEFAULT);
+  return detail;
+}
+
+// Names the file in every message; check() throws IoError when HDF5 reports a failure.
+class Ctx {
+ public:
+  explicit Ctx(std::string path) : path_(std::move(path)) {}
+  const std::string& path() const { return path_; }
+
+  [[noreturn]] void fail(const std::string& what) const {
+    std::string msg = "HDF5 file '" + path_ + "': " + what;
+    const std::string detail = hdf5_detail();
+    if (!detail.empty()) msg += " (HDF5: " + detail + ")";
+    throw IoError(msg);
+  }
+  // herr_t and htri_t: negative means failure.
+  herr_t check(herr_t status, const std::string& what) const {
+    if (status < 0) fail(what + " failed");
+    return status;
+  }
+  hid_t check(hid_t id, const std::string& what) const {
+    if (id < 0) fail(what + " failed");
+    return id;
+  }
+
+ private:
+  std::string path_;
+};
+
+// Owns one HDF5 identifier.
+class Handle {
+ public:
+  using Closer = herr_t (*)(hid_t);
+  Handle() = default;
+  Handle(hid_t id, Closer closer) : id_(id), closer_(closer) {}
+  Handle(const Handle&) = delete;
+  Handle& operator=(const Handle&) = delete;
+  Handle(Handle&& o) noexcept : id_(std::exchange(o.id_, kInvalidId)), closer_(o.closer_) {}
+  Handle& operator=(Handle&& o) noexcept {
+    if (this != &o) {
+      reset();
+      id_ = std::exchange(o.id_, kInvalidId);
+      closer_ = o.closer_;
+    }
+    return *this;
+  }
+  ~Handle() { reset(); }
+  hid_t get() const { return id_; }
+  bool valid() const { return id_ >= 0; }
+  // Closes the identifier; returns the closer's status (0 when there was nothing to close).
+  herr_t reset() {
+    herr_t status = 0;
+    if (id_ >= 0 && closer_ != nullptr) status = closer_(id_);
+    id_ = kInvalidId;
+    return status;
+  }
+
+ private:
+  hid_t id_ = kInvalidId;
+  Closer closer_ = nullptr;
+};
+
+Handle own_group(const Ctx& c, hid_t id, const std::string& what) {
+  return Handle(c.check(id, what), H5Gclose);
+}
+Handle own_dataset(const Ctx& c, hid_t id, const std::string& what) {
+  return Handle(c.check(id, what), H5Dclose);
+}
+Handle own_space(const Ctx& c, hid_t id, const std::string& what) {
+  return Handle(c.check(id, what), H5Sclose);
+}
+Handle own_type(const Ctx& c, hid_t id, const std::string& what) {
+  return Handle(c.check(id, what), H5Tclose);
+}
+Handle own_plist(const Ctx& c, hid_t id, const std::string& what) {
+  return Handle(c.check(id, what), H5Pclose);
+}
+Handle own_attr(const Ctx& c, hid_t id, const std::string& what) {
+  return Handle(c.check(id, what), H5Aclose);
+}
+
+std::string shape_string(const std::vector<hsize_t>& dims) {
+  std::ostringstream os;
+  os << '(';
+  for (std::size_t i = 0; i < dims.size(); ++i) {
+    if (i) os << ", ";
+    os << dims[i];
+  }
+  if (dims.size() == 1) os << ',';
+  os << ')';
+  return os.str();
+}
+
+// ----- small writers ----------------------------------------------------------------------------
+
+Handle vl_string_type(const Ctx& c) {
+  Handle t = own_type(c, H5Tcopy(H5T_C_S1), "copying the string type");
+  c.check(H5Tset_size(t.get(), H5T_VARIABLE), "making the string type variable-length");
+  c.check(H5Tset_cset(t.get(), H5T_CSET_UTF8), "setting the string type to UTF-8");
+  return t;
+}
+
+Handle make_group(const Ctx& c, hid_t loc, const std::string& name) {
+  return own_group(c, H5Gcreate2(loc, name.c_str(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
+                   "creating group " + name);
+}
+
+// Opens attribute `name` on `loc` if it exists (its type and shape are taken as given), else
+// creates it with `file_type` and `space`.
+Handle open_or_create_attr(const Ctx& c, hid_t loc, const std::string& name, hid_t file_type,
+                           hid_t space) {
+  const htri_t exists = H5Aexists(loc, name.c_str());
+  c.check(exists, "checking for attribute " + name);
+  if (exists > 0) return own_attr(c, H5Aopen(loc, name.c_str(), H5P_DEFAULT), "opening attribute " + name);
+  return own_attr(c, H5Acreate2(loc, name.c_str(), file_type, space, H5P_DEFAULT, H5P_DEFAULT),
+                  "creating attribute " + name);
+}
+
+void attr_string(const Ctx& c, hid_t loc, const std::string& name, const std::string& value) {
+  Handle type = vl_string_type(c);
+  Handle space = own_space(c, H5Screate(H5S_SCALAR), "creating a scalar dataspace");
+  Handle attr = open_or_create_attr(c, loc, name, type.get(), space.get());
+  const char* p = value.c_str();
+  c.check(H5Awrite(attr.get(), type.get(), &p), "writing attribute " + name);
+}
+
+void attr_strings(const Ctx& c, hid_t loc, const std::string& name,
+                  const std::vector<std::string>& values) {
+  Handle type = vl_string_type(c);
+  const hsize_t n = values.size();
+  Handle space = own_space(c, H5Screate_simple(1, &n, nullptr), "creating a dataspace");
+  Handle attr = open_or_create_attr(c, loc, name, type.get(), space.get());
+  std::vector<const char*> ptrs;
+  for (const auto& v : values) ptrs.push_back(v.c_str());
+  if (n > 0) c.check(H5Awrite(attr.get(), type.get(), ptrs.data()), "writing attribute " + name);
+}
+
+template <typename T>
+void attr_numeric(const Ctx& c, hid_t loc, const std::string& name, hid_t file_type,
+                  hid_t mem_type, const std::vector<T>& values, bool scalar) {
+  const hsize_t n = values.size();
+  Handle space = scalar ? own_space(c, H5Screate(H5S_SCALAR), "creating a scalar dataspace")
+                        : own_space(c, H5Screate_simple(1, &n, nullptr), "creating a dataspace");
+  Handle attr = open_or_create_attr(c, loc, name, file_type, space.get());
+  c.check(H5Awrite(attr.get(), mem_type, values.data()), "writing attribute " + name);
+}
+
+void attr_double(const Ctx& c, hid_t loc, const std::string& name, double v) {
+  attr_numeric(c, loc, name, H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, std::vector<double>{v}, true);
+}
+void attr_int32(const Ctx& c, hid_t loc, const std::string& name, std::int32_t v) {
+  attr_numeric(c, loc, name, H5T_STD_I32LE, H5T_NATIVE_INT32, std::vector<std::int32_t>{v}, true);
+}
+void attr_int64(const Ctx& c, hid_t loc, const std::string& name, std::int64_t v) {
+  attr_numeric(c, loc, name, H5T_STD_I64LE, H5T_NATIVE_INT64, std::vector<std::int64_t>{v}, true);
+}
+
+void dataset_string(const Ctx& c, hid_t loc, const std::string& name, const std::string& value) {
+  Handle type = vl_string_type(c);
+  Handle space = own_space(c, H5Screate(H5S_SCALAR), "creating a scalar dataspace");
+  Handle ds = own_dataset(c, H5Dcreate2(loc, name.c_str(), type.get(), space.get(), H5P_DEFAULT,
+                                        H5P_DEFAULT, H5P_DEFAULT),
+                          "creating dataset " + name);
+  const char* p = value.c_str();
+  c.check(H5Dwrite(ds.get(), type.get(), H5S_ALL, H5S_ALL, H5P_DEFAULT, &p), "writing dataset " + name);
+}
+
+void dataset_strings(const Ctx& c, hid_t loc, const std::string& name,
+                     const std::vector<std::string>& values) {
+  Handle type = vl_string_type(c);
+  const hsize_t n = values.size();
+  Handle space = own_space(c, H5Screate_simple(1, &n, nullptr), "creating a dataspace");
+  Handle ds = own_dataset(c, H5Dcreate2(loc, name.c_str(), type.get(), space.get(), H5P_DEFAULT,
+                                        H5P_DEFAULT, H5P_DEFAULT),
+                          "creating dataset " + name);
+  std::vector<const char*> ptrs;
+  for (const auto& v : values) ptrs.push_back(v.c_str());
+  if (n > 0) {
+    c.check(H5Dwrite(ds.get(), type.get(), H5S_ALL, H5S_ALL, H5P_DEFAULT, ptrs.data()),
+            "writing dataset " + name);
+  }
+}
+
+// A fixed-size, contiguous double dataset (possibly with a zero dimension); returns it so the
+// caller can add attributes.
+Handle dataset_doubles(const Ctx& c, hid_t loc, const std::string& name,
+                       const std::vector<hsize_t>& dims, const double* data) {
+  Handle space = own_space(c, H5Screate_simple(static_cast<int>(dims.size()), dims.data(), nullptr),
+                           "creating the dataspace of " + name);
+  Handle ds = own_dataset(c, H5Dcreate2(loc, name.c_str(), H5T_IEEE_F64LE, space.get(), H5P_DEFAULT,
+                                        H5P_DEFAULT, H5P_DEFAULT),
+                          "creating dataset " + name);
+  hsize_t total = 1;
+  for (hsize_t d : dims) total *= d;
+  if (total > 0) {
+    c.check(H5Dwrite(ds.get(), H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, data),
+            "writing dataset " + name);
+  }
+  return ds;
+}
+
+// ----- extendible time series -------------------------------------------------------------------
+
+// One dataset of shape (frames, inner...) growing by one frame per append.
+class Series {
+ public:
+  Series() = default;
+  // `inner` are the per-frame dimensions ({} for a scalar per frame).
+  Series(const Ctx& c, hid_t loc, const std::string& name, hid_t file_type, hid_t mem_type,
+         std::vector<hsize_t> inner, bool compress)
+      : name_(name), mem_type_(mem_type) {
+    dims_.push_back(0);
+    dims_.insert(dims_.end(), inner.begin(), inner.end());
+    const int rank = static_cast<int>(dims_.size());
+
+    std::vector<hsize_t> maxdims = dims_;
+    maxdims[0] = H5S_UNLIMITED;
+    // A zero-length inner dimension cannot hold a chunk of length >= 1: let it be unlimited.
+    for (std::size_t i = 1; i < maxdims.size(); ++i) {
+      if (maxdims[i] == 0) maxdims[i] = H5S_UNLIMITED;
+    }
+    Handle space = own_space(c, H5Screate_simple(rank, dims_.data(), maxdims.data()),
+                             "creating the dataspace of " + name);
+
+    const hsize_t elem = H5Tget_size(file_type);
+    if (elem == 0) c.fail("getting the element size for " + name + " failed");
+    const std::vector<hsize_t> chunk = chunk_shape(inner, elem, compress);
+
+    Handle dcpl = own_plist(c, H5Pcreate(H5P_DATASET_CREATE), "creating a dataset property list");
+    c.check(H5Pset_chunk(dcpl.get(), rank, chunk.data()), "setting the chunk shape of " + name);
+    if (compress) {
+      c.check(H5Pset_shuffle(dcpl.get()), "enabling shuffle for " + name);
+      c.check(H5Pset_deflate(dcpl.get(), 1), "enabling deflate for " + name);
+    }
+    // Room for a few chunks of this dataset, so a partly filled chunk stays cached between
+    // appends instead of being recompressed and rewritten each frame.
+    Handle dapl = own_plist(c, H5Pcreate(H5P_DATASET_ACCESS), "creating a dataset access property list");
+    c.check(H5Pset_chunk_cache(dapl.get(), 1009, 4 * 1024 * 1024, 1.0), "setting the chunk cache of " + name);
+
+    ds_ = own_dataset(c, H5Dcreate2(loc, name.c_str(), file_type, space.get(), H5P_DEFAULT,
+                                    dcpl.get(), dapl.get()),
+                      "creating dataset " + name);
+  }
+
+  // Extends by one frame and writes `data` (product of inner dims elements of mem_type).
+  void append(const Ctx& c, const void* data) {
+    std::vector<hsize_t> grown = dims_;
+    grown[0] += 1;
+    c.check(H5Dset_extent(ds_.get(), grown.data()), "extending dataset " + name_);
+    dims_ = grown;
+
+    const int rank = static_cast<int>(dims_.size());
+    std::vector<hsize_t> start(dims_.size(), 0);
+    start[0] = dims_[0] - 1;
+    std::vector<hsize_t> count = dims_;
+    count[0] = 1;
+    hsize_t total = 1;
+    for (hsize_t d : count) total *= d;
+    if (total == 0) return;
+
+    Handle fspace = own_space(c, H5Dget_space(ds_.get()), "getting the dataspace of " + name_);
+    c.check(H5Sselect_hyperslab(fspace.get(), H5S_SELECT_SET, start.data(), nullptr, count.data(), nullptr),
+            "selecting the new frame of " + name_);
+    Handle mspace = own_space(c, H5Screate_simple(rank, count.data(), nullptr),
+                              "creating the memory dataspace for " + name_);
+    c.check(H5Dwrite(ds_.get(), mem_type_, mspace.get(), fspace.get(), H5P_DEFAULT, data),
+            "writing frame " + std::to_string(dims_[0] - 1) + " of " + name_);
+  }
+
+  hid_t id() const { return ds_.get(); }
+  herr_t close() { return ds_.reset(); }
+
+ private:
+  static std::vector<hsize_t> chunk_shape(const std::vector<hsize_t>& inner, hsize_t elem, bool compress) {
+    std::vector<hsize_t> chunk;
+    chunk.push_back(kMaxChunkFrames);
+    for (hsize_t d : inner) chunk.push_back(std::max<hsize_t>(d, 1));
+    if (!compress) return chunk;  // step/time and energies: 1024 frames of one value each
+    hsize_t frame_bytes = elem;
+    for (std::size_t i = 1; i < chunk.size(); ++i) frame_bytes *= chunk[i];
+    if (frame_bytes <= kTargetChunkBytes) {
+      chunk[0] = std::clamp<hsize_t>(kTargetChunkBytes / frame_bytes, 1, kMaxChunkFrames);
+    } else {
+      // One frame per chunk, split along the disc dimension.
+      chunk[0] = 1;
+      hsize_t row_bytes = elem;
+      for (std::size_t i = 2; i < chunk.size(); ++i) row_bytes *= chunk[i];
+      chunk[1] = std::clamp<hsize_t>(kTargetChunkBytes / row_bytes, 1, chunk[1]);
+    }
+    return chunk;
+  }
+
+  std::string name_;
+  hid_t mem_type_ = kInvalidId;
+  std::vector<hsize_t> dims_;
+  Handle ds_;
+};
+
+struct EnergySpec {
+  const char* name;
+  const char* description;
+};
+
+constexpr std::array<EnergySpec, 7> kEnergies = {{
+    {"kinetic_translational", "translational kinetic energy, sum of m |v|^2 / 2 over the flowing discs"},
+    {"kinetic_rotational", "rotational kinetic energy, sum of I omega^2 / 2 over the flowing discs"},
+    {"elastic", "elastic energy stored in the current contact deformations"},
+    {"potential_gravity",
+     "gravitational potential energy, -sum m g.r over the flowing discs on unwrapped positions"},
+    {"dissipated_normal", "cumulative energy dissipated by normal damping since t=0"},
+    {"dissipated_tangential", "cumulative energy dissipated by tangential friction since t=0"},
+    {"total", "sum of the six other energy series; constant up to integration error"},
+}};
+
+std::string utc_now() {
+  const std::time_t now = std::time(nullptr);
+  std::tm tm{};
+  gmtime_r(&now, &tm);
+  char buf[32];
+  std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", &tm);
+  return buf;
+}
+
+void write_box(const Ctx& c, hid_t particles_group, double length) {
+  Handle box = make_group(c, particles_group, "box");
+  attr_int32(c, box.get(), "dimension", 2);
+  attr_strings(c, box.get(), "boundary", {"periodic", "none"});
+  const double edges[2] = {length, 0.0};
+  Handle ds = dataset_doubles(c, box.get(), "edges", {2}, edges);
+  attr_string(c, ds.get(), "unit", "m");
+  attr_string(c, ds.get(), "note",
+              "x edge: the periodic chute length L; y is unbounded (boundary none) and its edge is unused");
+}
+
+// ----- the writer -------------------------------------------------------------------------------
+
+class Hdf5RunWriter final : public RunWriter {
+ public:
+  Hdf5RunWriter(const std::string& path, bool overwrite, const RunMetadata& meta, const StaticData& fixed)
+      : ctx_(path) {
+    n_ = fixed.flow_radius.size();
+    if (fixed.flow_mass.size() != n_ || fixed.flow_inertia.size() != n_) {
+      throw std::invalid_argument("StaticData: flow_radius, flow_mass and flow_inertia differ in length");
+    }
+    const std::size_t nbed = fixed.bed_radius.size();
+    if (fixed.bed_x.size() != nbed || fixed.bed_y.size() != nbed) {
+      throw std::invalid_argument("StaticData: bed_x, bed_y and bed_radius differ in length");
+    }
+
+    Handle fapl = own_plist(ctx_, H5Pcreate(H5P_FILE_ACCESS), "creating the file access property list");
+    const unsigned flags = overwrite ? H5F_ACC_TRUNC : H5F_ACC_EXCL;
+    file_ = Handle(H5Fcreate(path.c_str(), flags, H5P_DEFAULT, fapl.get()), H5Fclose);
+    if (!file_.valid()) ctx_.fail("cannot create the output file");
+    try {
+      write_header(meta, fixed);
+      flush();
+    } catch (...) {
+      close_all_noexcept();
+      std::error_code ec;
+      std::filesystem::remove(path, ec);  // a half-written file would only mislead
+      throw;
+    }
+  }
+
+  ~Hdf5RunWriter() override {
+    try {
+      close();
+    } catch (...) {
+      close_all_noexcept();  // a destructor must not throw; the handles are released anyway
+    }
+  }
+
+  void append_energy(const EnergySample& s) override {
+    require_open("append_energy");
+    const std::int64_t step = s.step;
+    const std::array<double, 7> values = {s.kinetic_translational, s.kinetic_rotational, s.elastic,
+                                          s.potential_gravity,     s.dissipated_normal,  s.dissipated_tangential,
+                                          s.total()};
+    energy_step_.append(ctx_, &step);
+    energy_time_.append(ctx_, &s.time);
+    for (std::size_t i = 0; i < values.size(); ++i) energy_value_[i].append(ctx_, &values[i]);
+  }
+
+  void append_frame(const FrameView& f) override {
+    require_open("append_frame");
+    if (f.n != n_) {
+      throw std::invalid_argument("append_frame: frame has " + std::to_string(f.n) + " discs, the file " +
+                                  std::to_string(n_));
+    }
+    if (n_ > 0 && (!f.x || !f.y || !f.image || !f.vx || !f.vy || !f.omega)) {
+      throw std::invalid_argument("append_frame: null data pointer");
+    }
+    pair_.resize(2 * n_);
+    image_.resize(2 * n_);
+    const std::int64_t step = f.step;
+    frame_step_.append(ctx_, &step);
+    frame_time_.append(ctx_, &f.time);
+    for (std::size_t i = 0; i < n_; ++i) {
+      pair_[2 * i] = f.x[i];
+      pair_[2 * i + 1] = f.y[i];
+      image_[2 * i] = f.image[i];
+      image_[2 * i + 1] = 0;
+    }
+    position_.append(ctx_, pair_.data());
+    image_series_.append(ctx_, image_.data());
+    for (std::size_t i = 0; i < n_; ++i) {
+      pair_[2 * i] = f.vx[i];
+      pair_[2 * i + 1] = f.vy[i];
+    }
+    velocity_.append(ctx_, pair_.data());
+    angular_velocity_.append(ctx_, f.omega);
+  }
+
+  void write_run_status(const std::string& status, long last_step, const std::string& message) override {
+    require_open("write_run_status");
+    attr_string(ctx_, run_status_.get(), "status", status);
+    attr_int64(ctx_, run_status_.get(), "last_step", last_step);
+    attr_string(ctx_, run_status_.get(), "message", message);
+    flush();
+  }
+
+  void flush() override {
+    require_open("flush");
+    ctx_.check(H5Fflush(file_.get(), H5F_SCOPE_GLOBAL), "flushing");
+  }
+
+  void close() override {
+    if (!file_.valid()) return;
+    bool ok = close_objects();
+    ok = (file_.reset() >= 0) && ok;
+    if (!ok) ctx_.fail("closing the file failed");
+  }
+
+ private:
+  void require_open(const char* what) const {
+    if (!file_.valid()) throw IoError("HDF5 file '" + ctx_.path() + "': " + what + " after close");
+  }
+
+  // Closes every object but the file; false if any close failed.
+  bool close_objects() {
+    bool ok = true;
+    auto done = [&ok](herr_t r) { ok = ok && r >= 0; };
+    done(frame_step_.close());
+    done(frame_time_.close());
+    done(position_.close());
+    done(image_series_.close());
+    done(velocity_.close());
+    done(angular_velocity_.close());
+    done(energy_step_.close());
+    done(energy_time_.close());
+    for (auto& s : energy_value_) done(s.close());
+    done(run_status_.reset());
+    return ok;
+  }
+
+  void close_all_noexcept() noexcept {
+    close_objects();
+    file_.reset();
+    H5Eclear2(H5E_DEFAULT);
+  }
+
+  void link(const std::string& target, const std::string& link_name) {
+    ctx_.check(H5Lcreate_hard(file_.get(), target.c_str(), file_.get(), link_name.c_str(), H5P_DEFAULT, H5P_DEFAULT),
+               "linking " + link_name + " to " + target);
+  }
+
+  void write_header(const RunMetadata& meta, const StaticData& fixed) {
+    const Ctx& c = ctx_;
+    const hid_t f = file_.get();
+
+    {  // /h5md
+      Handle h5md = make_group(c, f, "h5md");
+      attr_numeric(c, h5md.get(), "version", H5T_STD_I32LE, H5T_NATIVE_INT32, std::vector<std::int32_t>{1, 1}, false);
+      Handle author = make_group(c, h5md.get(), "author");
+      attr_string(c, author.get(), "name", "chute-sim user");
+      Handle creator = make_group(c, h5md.get(), "creator");
+      attr_string(c, creator.get(), "name", "chute-sim");
+      attr_string(c, creator.get(), "version", meta.program_version);
+    }
+
+    Handle particles = make_group(c, f, "particles");
+    {  // /particles/flow
+      Handle flow = make_group(c, particles.get(), "flow");
+      write_box(c, flow.get(), meta.chute_length);
+
+      const std::vector<hsize_t> n1 = {n_};
+      const std::vector<hsize_t> n2 = {n_, 2};
+      {
+        Handle g = make_group(c, flow.get(), "position");
+        frame_step_ = Series(c, g.get(), "step", H5T_STD_I64LE, H5T_NATIVE_INT64, {}, false);
+        frame_time_ = Series(c, g.get(), "time", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, {}, false);
+        attr_string(c, frame_time_.id(), "unit", "s");
+        position_ = Series(c, g.get(), "value", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, n2, true);
+        attr_string(c, position_.id(), "unit", "m");
+        attr_string(c, position_.id(), "note", "x wrapped into [0, L); unwrapped x = x + image * L");
+      }
+      {
+        Handle g = make_group(c, flow.get(), "image");
+        image_series_ = Series(c, g.get(), "value", H5T_STD_I32LE, H5T_NATIVE_INT32, n2, true);
+        attr_string(c, image_series_.id(), "note", "periodic image count; unwrapped x = x + image * L; y column always 0");
+      }
+      {
+        Handle g = make_group(c, flow.get(), "velocity");
+        velocity_ = Series(c, g.get(), "value", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, n2, true);
+        attr_string(c, velocity_.id(), "unit", "m/s");
+      }
+      {
+        Handle g = make_group(c, flow.get(), "angular_velocity");
+        angular_velocity_ = Series(c, g.get(), "value", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, n1, true);
+        attr_string(c, angular_velocity_.id(), "unit", "rad/s");
+        attr_string(c, angular_velocity_.id(), "note", "counter-clockwise positive");
+      }
+      for (const char* element : {"image", "velocity", "angular_velocity"}) {
+        const std::string base = std::string("/particles/flow/") + element;
+        link("/particles/flow/position/step", base + "/step");
+        link("/particles/flow/position/time", base + "/time");
+      }
+      Handle r = dataset_doubles(c, flow.get(), "radius", n1, fixed.flow_radius.data());
+      attr_string(c, r.get(), "unit", "m");
+      Handle m = dataset_doubles(c, flow.get(), "mass", n1, fixed.flow_mass.data());
+      attr_string(c, m.get(), "unit", "kg");
+      Handle i = dataset_doubles(c, flow.get(), "moment_of_inertia", n1, fixed.flow_inertia.data());
+      attr_string(c, i.get(), "unit", "kg m^2");
+    }
+    {  // /particles/bed
+      Handle bed = make_group(c, particles.get(), "bed");
+      attr_string(c, bed.get(), "bed_type", fixed.bed_type);
+      write_box(c, bed.get(), meta.chute_length);
+      const hsize_t nbed = fixed.bed_radius.size();
+      std::vector<double> xy(2 * nbed);
+      for (std::size_t k = 0; k < nbed; ++k) {
+        xy[2 * k] = fixed.bed_x[k];
+        xy[2 * k + 1] = fixed.bed_y[k];
+      }
+      Handle p = dataset_doubles(c, bed.get(), "position", {nbed, 2}, xy.data());
+      attr_string(c, p.get(), "unit", "m");
+      Handle r = dataset_doubles(c, bed.get(), "radius", {nbed}, fixed.bed_radius.data());
+      attr_string(c, r.get(), "unit", "m");
+    }
+    {  // /observables/energy
+      Handle obs = make_group(c, f, "observables");
+      Handle energy = make_group(c, obs.get(), "energy");
+      for (std::size_t k = 0; k < kEnergies.size(); ++k) {
+        Handle g = make_group(c, energy.get(), kEnergies[k].name);
+        attr_string(c, g.get(), "description", kEnergies[k].description);
+        if (k == 0) {
+          energy_step_ = Series(c, g.get(), "step", H5T_STD_I64LE, H5T_NATIVE_INT64, {}, false);
+          energy_time_ = Series(c, g.get(), "time", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, {}, false);
+          attr_string(c, energy_time_.id(), "unit", "s");
+        } else {
+          const std::string first = std::string("/observables/energy/") + kEnergies[0].name;
+          const std::string base = std::string("/observables/energy/") + kEnergies[k].name;
+          link(first + "/step", base + "/step");
+          link(first + "/time", base + "/time");
+        }
+        energy_value_[k] = Series(c, g.get(), "value", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, {}, false);
+        attr_string(c, energy_value_[k].id(), "unit", "J");
+      }
+    }
+    {  // /parameters
+      Handle p = make_group(c, f, "parameters");
+      attr_string(c, p.get(), "program_version", meta.program_version);
+      attr_string(c, p.get(), "integrator", meta.integrator);
+      attr_string(c, p.get(), "effect_set", meta.effect_set);
+      attr_string(c, p.get(), "kernel", meta.kernel);
+      attr_string(c, p.get(), "scene_path", meta.scene_path);
+      attr_string(c, p.get(), "height_origin", meta.height_origin);
+      attr_string(c, p.get(), "created_utc", meta.created_utc.empty() ? utc_now() : meta.created_utc);
+      attr_double(c, p.get(), "dt_s", meta.dt);
+      attr_double(c, p.get(), "chute_length_m", meta.chute_length);
+      attr_double(c, p.get(), "angle_deg", meta.angle_deg);
+      attr_double(c, p.get(), "gravity_m_s2", meta.gravity);
+      dataset_string(c, p.get(), "scene_yaml", meta.scene_yaml_verbatim);
+      dataset_string(c, p.get(), "scene_resolved_yaml", meta.scene_yaml_resolved);
+      dataset_strings(c, p.get(), "overrides", meta.overrides);
+      run_status_ = make_group(c, p.get(), "run_status");
+      attr_string(c, run_status_.get(), "status", "running");
+      attr_int64(c, run_status_.get(), "last_step", 0);
+      attr_string(c, run_status_.get(), "message", "");
+    }
+  }
+
+  Ctx ctx_;
+  std::size_t n_ = 0;
+  Handle file_;
+  Series frame_step_, frame_time_, position_, image_series_, velocity_, angular_velocity_;
+  Series energy_step_, energy_time_;
+  std::array<Series, kEnergies.size()> energy_value_;
+  Handle run_status_;
+  std::vector<double> pair_;
+  std::vector<std::int32_t> image_;
+};
+
+// ----- reading ----------------------------------------------------------------------------------
+
+// True if every component of the absolute `path` exists as a link (and resolves to an object).
+bool object_exists(const Ctx& c, hid_t file, const std::string& path) {
+  std::string prefix;
+  std::size_t pos = 1;
+  while (pos <= path.size()) {
+    std::size_t next = path.find('/', pos);
+    if (next == std::string::npos) next = path.size();
+    prefix = path.substr(0, next);
+    const htri_t link = H5Lexists(file, prefix.c_str(), H5P_DEFAULT);
+    c.check(link, "checking for " + prefix);
+    if (link == 0) return false;
+    const htri_t obj = H5Oexists_by_name(file, prefix.c_str(), H5P_DEFAULT);
+    c.check(obj, "checking for " + prefix);
+    if (obj == 0) return false;
+    pos = next + 1;
+  }
+  return true;
+}
+
+struct OpenDataset {
+  Handle ds;
+  std::vector<hsize_t> dims;
+};
+
+OpenDataset open_numeric(const Ctx& c, hid_t file, const std::string& name) {
+  {
+    Handle obj(c.check(H5Oopen(file, name.c_str(), H5P_DEFAULT), "opening " + name), H5Oclose);
+    if (H5Iget_type(obj.get()) != H5I_DATASET) c.fail(name + " is not a dataset");
+  }
+  OpenDataset out;
+  out.ds = own_dataset(c, H5Dopen2(file, name.c_str(), H5P_DEFAULT), "opening dataset " + name);
+  Handle type = own_type(c, H5Dget_type(out.ds.get()), "getting the type of " + name);
+  const H5T_class_t cls = H5Tget_class(type.get());
+  if (cls != H5T_FLOAT && cls != H5T_INTEGER) c.fail("dataset " + name + " is not numeric");
+  Handle space = own_space(c, H5Dget_space(out.ds.get()), "getting the dataspace of " + name);
+  const int rank = H5Sget_simple_extent_ndims(space.get());
+  c.check(rank, "getting the rank of " + name);
+  out.dims.resize(static_cast<std::size_t>(rank));
+  if (rank > 0) c.check(H5Sget_simple_extent_dims(space.get(), out.dims.data(), nullptr), "getting the shape of " + name);
+  return out;
+}
+
+[[noreturn]] void bad_shape(const Ctx& c, const std::string& name, const std::vector<hsize_t>& found,
+                            const std::string& expected) {
+  c.fail("dataset " + name + " has shape " + shape_string(found) + ", expected " + expected);
+}
+
+// Reads the whole dataset (dims as checked by the caller) as doubles.
+std::vector<double> read_all(const Ctx& c, const OpenDataset& d, const std::string& name) {
+  hsize_t total = 1;
+  for (hsize_t x : d.dims) total *= x;
+  std::vector<double> out(total);
+  if (total > 0) {
+    c.check(H5Dread(d.ds.get(), H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, out.data()), "reading " + name);
+  }
+  return out;
+}
+
+// Reads the last frame (index dims[0]-1) of a (frames, ...) dataset as doubles.
+std::vector<double> read_last_frame(const Ctx& c, const OpenDataset& d, const std::string& name) {
+  std::vector<hsize_t> start(d.dims.size(), 0);
+  start[0] = d.dims[0] - 1;
+  std::vector<hsize_t> count = d.dims;
+  count[0] = 1;
+  hsize_t total = 1;
+  for (hsize_t x : count) total *= x;
+  std::vector<double> out(total);
+  if (total == 0) return out;
+  Handle fspace = own_space(c, H5Dget_space(d.ds.get()), "getting the dataspace of " + name);
+  c.check(H5Sselect_hyperslab(fspace.get(), H5S_SELECT_SET, start.data(), nullptr, count.data(), nullptr),
+          "selecting the last frame of " + name);
+  Handle mspace = own_space(c, H5Screate_simple(1, &total, nullptr), "creating a memory dataspace");
+  c.check(H5Dread(d.ds.get(), H5T_NATIVE_DOUBLE, mspace.get(), fspace.get(), H5P_DEFAULT, out.data()),
+          "reading the last frame of " + name);
+  return out;
+}
+
+void split_pairs(const std::vector<double>& xy, std::vector<double>& a, std::vector<double>& b) {
+  const std::size_t n = xy.size() / 2;
+  a.resize(n);
+  b.resize(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    a[i] = xy[2 * i];
+    b[i] = xy[2 * i + 1];
+  }
+}
+
+std::vector<double> read_vector(const Ctx& c, hid_t file, const std::string& name, hsize_t n) {
+  if (!object_exists(c, file, name)) c.fail("dataset " + name + " is missing (expected shape (" + std::to_string(n) + ",))");
+  OpenDataset d = open_numeric(c, file, name);
+  if (d.dims.size() != 1 || d.dims[0] != n) bad_shape(c, name, d.dims, "(" + std::to_string(n) + ",)");
+  return read_all(c, d, name);
+}
+
+DiscTable read_chute_output(const Ctx& c, hid_t file) {
+  DiscTable t;
+  const std::string pos_name = "/particles/flow/position/value";
+  OpenDataset pos = open_numeric(c, file, pos_name);
+  if (pos.dims.size() != 3 || pos.dims[2] != 2 || pos.dims[0] == 0) {
+    if (pos.dims.size() == 3 && pos.dims[0] == 0) c.fail(pos_name + " has no frames (shape " + shape_string(pos.dims) + ")");
+    bad_shape(c, pos_name, pos.dims, "(frames >= 1, N, 2)");
+  }
+  const hsize_t n = pos.dims[1];
+  const std::string ns = std::to_string(n);
+  split_pairs(read_last_frame(c, pos, pos_name), t.x, t.y);
+
+  const std::string vel_name = "/particles/flow/velocity/value";
+  if (object_exists(c, file, vel_name)) {
+    OpenDataset vel = open_numeric(c, file, vel_name);
+    if (vel.dims.size() != 3 || vel.dims[0] == 0 || vel.dims[1] != n || vel.dims[2] != 2) {
+      bad_shape(c, vel_name, vel.dims, "(frames >= 1, " + ns + ", 2)");
+    }
+    split_pairs(read_last_frame(c, vel, vel_name), t.vx, t.vy);
+  } else {
+    t.vx.assign(n, 0.0);
+    t.vy.assign(n, 0.0);
+  }
+
+  const std::string om_name = "/particles/flow/angular_velocity/value";
+  if (object_exists(c, file, om_name)) {
+    OpenDataset om = open_numeric(c, file, om_name);
+    if (om.dims.size() != 2 || om.dims[0] == 0 || om.dims[1] != n) {
+      bad_shape(c, om_name, om.dims, "(frames >= 1, " + ns + ")");
+    }
+    t.omega = read_last_frame(c, om, om_name);
+  } else {
+    t.omega.assign(n, 0.0);
+  }
+  t.radius = read_vector(c, file, "/particles/flow/radius", n);
+  t.mass = read_vector(c, file, "/particles/flow/mass", n);
+  return t;
+}
+
+DiscTable read_top_level(const Ctx& c, hid_t file) {
+  DiscTable t;
+  if (!object_exists(c, file, "/position")) {
+    c.fail("has neither /particles/flow/position/value (a chute-sim output) nor a top-level dataset "
+           "position (N, 2)");
+  }
+  OpenDataset pos = open_numeric(c, file, "/position");
+  if (pos.dims.size() != 2 || pos.dims[1] != 2) bad_shape(c, "position", pos.dims, "(N, 2)");
+  const hsize_t n = pos.dims[0];
+  const std::string ns = std::to_string(n);
+  split_pairs(read_all(c, pos, "position"), t.x, t.y);
+
+  if (object_exists(c, file, "/velocity")) {
+    OpenDataset vel = open_numeric(c, file, "/velocity");
+    if (vel.dims.size() != 2 || vel.dims[0] != n || vel.dims[1] != 2) bad_shape(c, "velocity", vel.dims, "(" + ns + ", 2)");
+    split_pairs(read_all(c, vel, "velocity"), t.vx, t.vy);
+  } else {
+    t.vx.assign(n, 0.0);
+    t.vy.assign(n, 0.0);
+  }
+  if (object_exists(c, file, "/angular_velocity")) {
+    OpenDataset om = open_numeric(c, file, "/angular_velocity");
+    if (om.dims.size() != 1 || om.dims[0] != n) bad_shape(c, "angular_velocity", om.dims, "(" + ns + ",)");
+    t.omega = read_all(c, om, "angular_velocity");
+  } else {
+    t.omega.assign(n, 0.0);
+  }
+  t.radius = read_vector(c, file, "/radius", n);
+  t.mass = read_vector(c, file, "/mass", n);
+  return t;
+}
+
+}  // namespace
+
+std::unique_ptr<RunWriter> RunWriter::create(const std::string& path, bool overwrite, const RunMetadata& meta,
+                                             const StaticData& fixed) {
+  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+  std::error_code ec;
+  if (!overwrite && std::filesystem::exists(path, ec)) {
+    throw IoError("output file " + path + " exists; pass --overwrite to replace it");
+  }
+  return std::make_unique<Hdf5RunWriter>(path, overwrite, meta, fixed);
+}
+
+DiscTable read_discs_hdf5(const std::string& path) {
+  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+  const Ctx c(path);
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(path, ec)) {
+    throw IoError("HDF5 file '" + path + "': " +
+                  (std::filesystem::exists(path, ec) ? "is not a regular file" : "does not exist"));
+  }
+  const htri_t is_hdf5 = H5Fis_hdf5(path.c_str());
+  if (is_hdf5 <= 0) {
+    H5Eclear2(H5E_DEFAULT);
+    throw IoError("HDF5 file '" + path + "': not an HDF5 file (or unreadable)");
+  }
+  Handle file(c.check(H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), "opening for reading"), H5Fclose);
+  if (object_exists(c, file.get(), "/particles/flow/position/value")) return read_chute_output(c, file.get());
+  return read_top_level(c, file.get());
+}
+
+}  // namespace chute

@@ -1,0 +1,86 @@
+#pragma once
+// The run's HDF5 file (H5MD layout) and reading discs from HDF5. No HDF5 type leaks out of
+// hdf5_io.cpp: it is the only translation unit that includes hdf5.h.
+
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace chute {
+
+struct RunMetadata {
+  std::string program_version;
+  std::string scene_path;
+  std::string scene_yaml_verbatim;
+  std::string scene_yaml_resolved;
+  std::vector<std::string> overrides;
+  std::string integrator;   // e.g. "gear-3/16"
+  std::string effect_set;   // e.g. "normal=hertz+damping, clamp=off, friction=haff-werner, rotation=on"
+  std::string kernel;       // the instantiated kernel's name
+  double dt = 0;
+  double chute_length = 0;  // fitted L, m
+  double angle_deg = 0;
+  double gravity = 0;
+  std::string height_origin = "bed centre line y = 0";
+  std::string created_utc;
+};
+
+// Fixed (time-independent) data written once at creation.
+struct StaticData {
+  std::vector<double> flow_radius, flow_mass, flow_inertia;
+  std::vector<double> bed_x, bed_y, bed_radius;
+  std::string bed_type;
+};
+
+struct EnergySample {
+  long step = 0;
+  double time = 0;
+  double kinetic_translational = 0;
+  double kinetic_rotational = 0;
+  double elastic = 0;
+  double potential_gravity = 0;  // -sum M g.x on unwrapped positions
+  double dissipated_normal = 0;  // cumulative
+  double dissipated_tangential = 0;
+  double total() const {
+    return kinetic_translational + kinetic_rotational + elastic + potential_gravity +
+           dissipated_normal + dissipated_tangential;
+  }
+};
+
+// One trajectory frame; pointers are valid for the duration of the append call. n entries each.
+struct FrameView {
+  long step = 0;
+  double time = 0;
+  std::size_t n = 0;
+  const double* x = nullptr;   // wrapped into [0, L)
+  const double* y = nullptr;
+  const std::int32_t* image = nullptr;  // periodic image count in x: unwrapped = x + image * L
+  const double* vx = nullptr;
+  const double* vy = nullptr;
+  const double* omega = nullptr;
+};
+
+class RunWriter {
+ public:
+  // Creates `path`. Throws IoError if it exists and !overwrite, or cannot be created.
+  static std::unique_ptr<RunWriter> create(const std::string& path, bool overwrite,
+                                           const RunMetadata& meta, const StaticData& fixed);
+  virtual ~RunWriter() = default;
+  virtual void append_energy(const EnergySample& sample) = 0;
+  virtual void append_frame(const FrameView& frame) = 0;
+  // Records how the run ended: status "completed" | "numerical_failure" | "interrupted" | "io_failure".
+  virtual void write_run_status(const std::string& status, long last_step, const std::string& message) = 0;
+  virtual void flush() = 0;  // throws IoError on failure
+  virtual void close() = 0;  // idempotent
+};
+
+// Discs read from an HDF5 file: either a chute-sim output (last trajectory frame of
+// /particles/flow) or top-level datasets position (N,2), velocity (N,2), angular_velocity (N),
+// radius (N), mass (N).
+struct DiscTable {
+  std::vector<double> x, y, vx, vy, omega, radius, mass;
+};
+DiscTable read_discs_hdf5(const std::string& path);
+
+}  // namespace chute
