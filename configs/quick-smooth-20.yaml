@@ -1,0 +1,17 @@
+# A small, fast scene for a first run (a few seconds): 100 discs on the smooth bed at 20 degrees,
+# the paper's contact constants, 5 s of simulated time.  chute-sim run configs/quick-smooth-20.yaml
+chute:
+  angle_deg: 20
+  length_R: 25
+bed:
+  type: smooth
+particles:
+  count: 100
+  radius: 10.0          # m; why 10 m: docs/physics.md, "Choice of R"
+integration:
+  integrator: gear-3/16
+  dt: 5.0e-5            # s; the paper's 1e-3 s blows Gear up on a packing (docs/physics.md)
+  end_time: 5.0         # s
+output:
+  energy_interval: 200        # steps (0.01 s)
+  trajectory_interval: 2000   # steps (0.1 s)

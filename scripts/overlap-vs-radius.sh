@@ -1,0 +1,12 @@
+#!/usr/bin/env bash
+# The numbers behind the default R (docs/physics.md, "Choice of R"): the paper's smooth-bed
+# scene for 12 s (landing and the start of the flow) at R = 1, 5, 10, 20 m, two runs at a time.
+# usage: scripts/overlap-vs-radius.sh [OUTDIR]     (about a minute on 2 cores)
+set -euo pipefail
+cd "$(dirname "$0")/.."
+out=${1:-out/overlap-vs-radius}
+mkdir -p "$out"
+printf '%s\n' 1 5 10 20 | xargs -P 2 -I{} build/chute-sim run configs/paper-smooth-20.yaml -q --overwrite \
+  --set particles.radius={} --set integration.end_time=12 --set output.trajectory_interval=2000 \
+  -o "$out/R{}.h5" > /dev/null || true   # R = 1 m stops on the overlap guard: that is the point
+/usr/bin/python3 scripts/overlap_stats.py "$out"/R1.h5 "$out"/R5.h5 "$out"/R10.h5 "$out"/R20.h5

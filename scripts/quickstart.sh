@@ -1,0 +1,11 @@
+#!/usr/bin/env bash
+# One command from a fresh Debian 12 machine to a first result: installs what is missing,
+# builds, and runs the default scene (100 discs, smooth bed, 20 degrees, 5 s: a few seconds).
+set -euo pipefail
+cd "$(dirname "$0")/.."
+bash scripts/install-deps.sh
+bash scripts/build.sh
+mkdir -p out
+build/chute-sim check configs/quick-smooth-20.yaml
+build/chute-sim run configs/quick-smooth-20.yaml -o out/quick-smooth-20.h5 --overwrite
+echo "inspect it with: h5dump -H out/quick-smooth-20.h5   or   /usr/bin/python3 -c 'import h5py; ...'"
