@@ -246,10 +246,10 @@ long next_multiple(long step, long interval) {
 
 }  // namespace
 
-RunSummary run_scene(const LoadedScene& loaded, const RunOptions& options) {
-  const Scene& s = loaded.scene;
-  Engine engine = make_engine(s);  // scene errors surface before the output file exists
+namespace {
 
+RunMetadata metadata_of(const LoadedScene& loaded, const Engine& engine) {
+  const Scene& s = loaded.scene;
   RunMetadata meta;
   meta.program_version = kProgramVersion;
   meta.scene_path = loaded.source_path;
@@ -264,61 +264,78 @@ RunSummary run_scene(const LoadedScene& loaded, const RunOptions& options) {
   meta.angle_deg = s.chute.angle_deg;
   meta.gravity = s.chute.gravity;
   meta.created_utc = utc_now();
-  auto writer = RunWriter::create(options.output_path, options.overwrite, meta, static_data(engine, s));
+  return meta;
+}
 
+// Steps the engine to the scene's end in chunks that stop at every output, flush and check
+// event; returns "completed" or "interrupted". Throws NumericalFailure after recording it.
+std::string advance_to_end(Engine& engine, RunWriter& writer, const Scene& s, const RunOptions& options) {
   const long total = s.integration.steps;
   const long energy_every = s.output.energy_interval;
   const long frame_every = s.output.trajectory_interval;
   const long flush_every = s.output.flush_interval;
-  constexpr long kProgressChunk = 200;  // steps between checks of the clock and stop flag
-
-  auto record = [&](long step) {
-    if (energy_every > 0 && step % energy_every == 0) writer->append_energy(engine.energy());
-    if (frame_every > 0 && step % frame_every == 0) writer->append_frame(frame_of(engine));
+  constexpr long kCheckChunk = 200;  // steps between guards, clock and stop-flag checks
+  auto record = [&] {
+    const long step = engine.step();
+    if (energy_every > 0 && step % energy_every == 0) writer.append_energy(engine.energy());
+    if (frame_every > 0 && step % frame_every == 0) writer.append_frame(frame_of(engine));
   };
-
-  RunSummary summary;
-  summary.kernel = engine.kernel_name();
-  summary.output_path = options.output_path;
-  const auto t0 = std::chrono::steady_clock::now();
-  auto last_progress = t0;
-  record(0);
-  writer->flush();
-  std::string status = "completed";
+  record();
+  writer.flush();
+  auto last_progress = std::chrono::steady_clock::now();
   while (engine.step() < total) {
     const long now = engine.step();
-    long next = std::min({total, next_multiple(now, energy_every), next_multiple(now, frame_every),
-                          next_multiple(now, flush_every), now + kProgressChunk});
+    const long next = std::min({total, next_multiple(now, energy_every), next_multiple(now, frame_every),
+                                next_multiple(now, flush_every), now + kCheckChunk});
     engine.advance(next - now);
     if (const std::string trouble = engine.check_health(); !trouble.empty()) {
       const std::string msg = "between steps " + std::to_string(now) + " and " + std::to_string(next) +
                               ": " + trouble + "; try a smaller integration.dt (gamma_N dt = " +
                               std::to_string(s.contact.gamma_N * s.integration.dt) +
                               "), or contact.clamp_normal_force: true";
-      writer->write_run_status("numerical_failure", now, msg);
-      writer->close();
+      writer.write_run_status("numerical_failure", now, msg);
+      writer.close();
       throw NumericalFailure(next, msg);
     }
-    record(engine.step());
-    if (flush_every > 0 && engine.step() % flush_every == 0) writer->flush();
+    record();
+    if (engine.step() % flush_every == 0) writer.flush();
     const auto wall = std::chrono::steady_clock::now();
     if (options.progress && wall - last_progress > std::chrono::milliseconds(500)) {
       options.progress(engine.step(), total);
       last_progress = wall;
     }
-    if (options.stop_requested && options.stop_requested->load()) {
-      status = "interrupted";
-      break;
+    if (options.stop_requested && options.stop_requested->load()) return "interrupted";
+  }
+  return "completed";
+}
+
+}  // namespace
+
+RunSummary run_scene(const LoadedScene& loaded, const RunOptions& options) {
+  Engine engine = make_engine(loaded.scene);  // scene errors surface before the output file exists
+  const auto t0 = std::chrono::steady_clock::now();
+  auto writer = RunWriter::create(options.output_path, options.overwrite, metadata_of(loaded, engine),
+                                  static_data(engine, loaded.scene));
+  RunSummary summary;
+  summary.kernel = engine.kernel_name();
+  summary.output_path = options.output_path;
+  try {
+    summary.status = advance_to_end(engine, *writer, loaded.scene, options);
+    writer->write_run_status(summary.status, engine.step(),
+                             summary.status == "completed"
+                                 ? "ran all " + std::to_string(loaded.scene.integration.steps) + " steps"
+                                 : "stopped by a signal after step " + std::to_string(engine.step()));
+    writer->close();
+  } catch (const IoError& e) {
+    try {  // best effort: a full disk may still take the few bytes of the status
+      writer->write_run_status("io_failure", engine.step(), e.what());
+      writer->close();
+    } catch (const IoError&) {
     }
+    throw;
   }
   summary.steps_done = engine.step();
-  summary.status = status;
   summary.max_overlap_ratio = engine.max_overlap_ratio();
-  writer->write_run_status(status, engine.step(),
-                           status == "completed" ? "ran all " + std::to_string(total) + " steps"
-                                                 : "stopped by a signal after step " + std::to_string(engine.step()));
-  writer->flush();
-  writer->close();
   summary.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return summary;
 }
