@@ -1,6 +1,8 @@
 include(Catch)
 
-# One Catch2 binary; every test_*.cpp in this folder is part of it.
+# One Catch2 binary; every test_*.cpp in this folder is part of it. ctest gets one test per
+# TEST_CASE: keep , ; [ ] and a leading - out of test names (CMake lists and Catch test specs
+# would split or misread them, and ctest would silently run one merged test).
 file(GLOB CHUTE_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
 add_executable(chute_tests catch_main.cpp ${CHUTE_TEST_SOURCES})
 target_compile_options(chute_tests PRIVATE ${CHUTE_WARNINGS})

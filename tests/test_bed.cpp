@@ -19,7 +19,7 @@ Scene bed_scene(BedType type, double length_R, double ratio, std::uint64_t seed)
 }
 }  // namespace
 
-TEST_CASE("smooth bed: touching discs, L fitted into [L0, L0 + R_S)", "[bed]") {
+TEST_CASE("smooth bed: touching discs - L fitted into L0 to L0 + R_S", "[bed]") {
   for (double length_R : {4.0, 20.0, 37.3, 50.0, 51.1, 400.0})
     for (double ratio : {0.3, 0.66, 0.79}) {
       const Scene s = bed_scene(BedType::smooth, length_R, ratio, 1);
@@ -39,7 +39,7 @@ TEST_CASE("smooth bed: touching discs, L fitted into [L0, L0 + R_S)", "[bed]") {
     }
 }
 
-TEST_CASE("rough bed: every spacing, the closing one included, in [2 R_S, 2 sqrt(R R_S + R_S^2)]", "[bed]") {
+TEST_CASE("rough bed: every spacing - the closing one included - in 2 R_S to 2 sqrt(R R_S + R_S^2)", "[bed]") {
   for (std::uint64_t seed = 1; seed <= 300; ++seed)
     for (double length_R : {20.0, 50.0, 123.4}) {
       const Scene s = bed_scene(BedType::rough, length_R, 0.66, seed);

@@ -64,7 +64,7 @@ bool have_h5py() { return shell(std::string(CHUTE_PYTHON) + " -c 'import h5py'")
 
 }  // namespace
 
-TEST_CASE("cli: a small run writes a complete, self-consistent HDF5 file", "[cli]") {
+TEST_CASE("cli: a small run writes a complete - self-consistent HDF5 file", "[cli]") {
   const fs::path dir = fresh_dir("run");
   const fs::path scene = write(dir / "small.yaml", kSmallScene);
   const fs::path out = dir / "small.h5";
@@ -97,7 +97,7 @@ TEST_CASE("cli: --set overrides a key and is recorded in the file", "[cli]") {
   CHECK(dump.output.find("integration.steps=500") != std::string::npos);
 }
 
-TEST_CASE("cli: bad scenes exit 2 naming the key, the line and the valid range", "[cli]") {
+TEST_CASE("cli: bad scenes exit 2 naming the key - the line and the valid range", "[cli]") {
   const fs::path dir = fresh_dir("bad");
   struct Case { const char* what; std::string text; std::vector<std::string> expected; };
   std::string scene = kSmallScene;
@@ -128,7 +128,7 @@ TEST_CASE("cli: bad scenes exit 2 naming the key, the line and the valid range",
   CHECK(bad_set.output.find("did you mean 'chute.angle_deg'") != std::string::npos);
 }
 
-TEST_CASE("cli: an existing output is kept unless --overwrite; unreadable inputs exit 4", "[cli]") {
+TEST_CASE("cli: an existing output is kept unless --overwrite: unreadable inputs exit 4", "[cli]") {
   const fs::path dir = fresh_dir("io");
   const fs::path scene = write(dir / "small.yaml", kSmallScene);
   const fs::path out = write(dir / "precious.h5", "not yours to replace");
@@ -144,7 +144,7 @@ TEST_CASE("cli: an existing output is kept unless --overwrite; unreadable inputs
   CHECK(shell(kBinary + " run " + scene.string() + " -q -o " + (dir / "no/such/dir/x.h5").string()).code == 4);
 }
 
-TEST_CASE("cli: the paper's literal time step blows Gear up: exit 3, the file says why", "[cli]") {
+TEST_CASE("cli: the paper's literal time step blows Gear up: exit 3 - the file says why", "[cli]") {
   const fs::path dir = fresh_dir("blowup");
   const fs::path out = dir / "blown.h5";
   const Result r = shell(kBinary + " run " + CHUTE_SOURCE_DIR + "/configs/quick-smooth-20.yaml --set integration.dt=0.001 -q -o " + out.string());
@@ -156,7 +156,7 @@ TEST_CASE("cli: the paper's literal time step blows Gear up: exit 3, the file sa
   CHECK(dump.output.find("numerical_failure") != std::string::npos);
 }
 
-TEST_CASE("cli: check prints the derived quantities; --help works for every subcommand", "[cli]") {
+TEST_CASE("cli: check prints the derived quantities: --help works for every subcommand", "[cli]") {
   const Result r = shell(kBinary + " check " + CHUTE_SOURCE_DIR + "/configs/paper-smooth-20.yaml");
   INFO(r.output);
   CHECK(r.code == 0);

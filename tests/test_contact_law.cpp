@@ -23,7 +23,7 @@ ContactKinematics vertical_contact(double dvx, double dvy, double wi, double wj)
 }
 }  // namespace
 
-TEST_CASE("normal force: Hertz spring plus damping, approaching and separating", "[contact]") {
+TEST_CASE("normal force: Hertz spring plus damping - approaching and separating", "[contact]") {
   const double spring = 100.0 * std::pow(0.1, 1.5);  // 3.16228 N
   SECTION("approaching: damping adds to the repulsion") {
     const auto r = kPaperLaw.respond(vertical_contact(0, -0.5, 0, 0));
@@ -51,7 +51,7 @@ TEST_CASE("normal force: Hertz spring plus damping, approaching and separating",
   }
 }
 
-TEST_CASE("tangential force: viscous branch, Coulomb branch, torque signs", "[contact]") {
+TEST_CASE("tangential force: viscous branch - Coulomb branch - torque signs", "[contact]") {
   // n = (0,1) so t = (-1, 0). Lever arms 1 - 0.05 = 0.95 m.
   const double lever = 0.95;
   SECTION("small slip: viscous, opposite to the slip") {

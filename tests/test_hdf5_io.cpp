@@ -367,7 +367,7 @@ TEST_CASE("hdf5: a run that dies right after create leaves a readable file", "[h
   CHECK(t.omega == sample_frame(3, 1).omega);
 }
 
-TEST_CASE("hdf5: close is idempotent; use after close throws", "[hdf5]") {
+TEST_CASE("hdf5: close is idempotent: use after close throws", "[hdf5]") {
   TempDir dir;
   const std::string path = dir.file("run.h5");
   auto w = RunWriter::create(path, false, sample_meta(), sample_static(3, 2));
@@ -426,7 +426,7 @@ print("ok")
   }
 }
 
-TEST_CASE("hdf5: h5py sees str attributes, UTF-8 string datasets, units, links and chunking", "[hdf5]") {
+TEST_CASE("hdf5: h5py sees str attributes - UTF-8 string datasets - units - links and chunking", "[hdf5]") {
   if (!have_h5py()) return;
   TempDir dir;
   const std::string path = dir.file("run.h5");

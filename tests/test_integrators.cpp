@@ -61,7 +61,7 @@ Errors observed_order(const Integrator& integrator, const Oscillator& f, bool ex
 
 }  // namespace
 
-TEST_CASE("Gear 6/4-value predictor-corrector: order 5 in translation, 4 in rotation", "[integrator]") {
+TEST_CASE("Gear 6/4-value predictor-corrector: order 5 in translation - 4 in rotation", "[integrator]") {
   for (double c0 : {3.0 / 16.0, 3.0 / 20.0}) {
     INFO("first coefficient " << c0);
     const Errors p = observed_order(GearPredictorCorrector<true>(c0), Oscillator{});
@@ -79,7 +79,7 @@ TEST_CASE("Gear started with zero higher derivatives drops to order 2", "[integr
   CHECK(p.v == Approx(2.0).margin(0.1));
 }
 
-TEST_CASE("velocity Verlet: order 2 for conservative forces, 1 with velocity-dependent damping", "[integrator]") {
+TEST_CASE("velocity Verlet: order 2 for conservative forces - 1 with velocity-dependent damping", "[integrator]") {
   Oscillator undamped;
   undamped.z = 0;
   const Errors conservative = observed_order(VelocityVerlet<true>(), undamped);

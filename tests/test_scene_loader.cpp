@@ -492,7 +492,7 @@ TEST_CASE("exactly one of steps and end_time", "[scene_loader]") {
   }
 }
 
-TEST_CASE("--set overrides", "[scene_loader]") {
+TEST_CASE("set overrides", "[scene_loader]") {
   SECTION("replaces a value, adds a key, and is recorded") {
     const std::vector<std::string> sets{"chute.angle_deg=25", "particles.count=100", "bed.type=flat"};
     const chute::LoadedScene loaded = load(kMinimal, sets);
