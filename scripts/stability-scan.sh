@@ -2,7 +2,7 @@
 # The numbers behind docs/physics.md, "Time step and stability": the paper's smooth-bed scene
 # (400 discs, paper constants, R = 10 m) for 10 s of landing and flow, per integrator, dt and
 # normal-force clamp, two runs at a time. A run that trips a guard stops with exit code 3
-# (its file says which guard). About 5 minutes on 2 cores.
+# (its file says which guard). About 6 minutes on 2 cores.
 # usage: scripts/stability-scan.sh [OUTDIR]
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -14,6 +14,8 @@ cases=(
   "velocity-verlet 0.001 false" "velocity-verlet 0.001 true" "velocity-verlet 0.0005 false"
   "velocity-verlet 0.0002 false"
   "gear-3/16 5e-05 true" "velocity-verlet 0.0002 true" "velocity-verlet 5e-05 true"
+  "verlet-exact-damping 0.001 false" "verlet-exact-damping 0.001 true" "verlet-exact-damping 0.002 false"
+  "verlet-exact-damping 0.004 false"
 )
 run_case() {
   set -- $1

@@ -46,6 +46,11 @@ struct Kernel {
       ledger.tangential += 0.5 * dt * (ledger.last_power_tangential + t.power_tangential);
       ledger.last_power_normal = t.power_normal;
       ledger.last_power_tangential = t.power_tangential;
+      if constexpr (requires { Integrator::relaxes_contacts; }) {
+        const RelaxationLosses lost = forces.take_losses();
+        ledger.normal += lost.normal;
+        ledger.tangential += lost.tangential;
+      }
       if (t.max_overlap_ratio > ledger.worst_overlap_ratio) ledger.worst_overlap_ratio = t.max_overlap_ratio;
     }
   }
@@ -54,7 +59,8 @@ struct Kernel {
 template <class... Laws>
 struct KernelVariant {
   using type = std::variant<Kernel<Laws, GearPredictorCorrector<Laws::uses_rotation>>...,
-                            Kernel<Laws, VelocityVerlet<Laws::uses_rotation>>...>;
+                            Kernel<Laws, VelocityVerlet<Laws::uses_rotation>>...,
+                            Kernel<Laws, VerletExactDamping<Laws::uses_rotation>>...>;
 };
 
 using AnyKernel = KernelVariant<ContactLaw<HertzDampedNormal<false>, NoFriction>,
@@ -70,6 +76,8 @@ AnyKernel kernel_for_law(const Law& law, const Scene& s, BedDiscs bed, const For
       return Kernel<Law, GearPredictorCorrector<Law::uses_rotation>>{std::move(forces), GearPredictorCorrector<Law::uses_rotation>(3.0 / 16.0)};
     case IntegratorKind::gear_3_20:
       return Kernel<Law, GearPredictorCorrector<Law::uses_rotation>>{std::move(forces), GearPredictorCorrector<Law::uses_rotation>(3.0 / 20.0)};
+    case IntegratorKind::verlet_exact_damping:
+      return Kernel<Law, VerletExactDamping<Law::uses_rotation>>{std::move(forces), {}};
     case IntegratorKind::velocity_verlet:
       break;
   }

@@ -153,3 +153,48 @@ class VelocityVerlet {
 };
 
 }  // namespace chute
+
+namespace chute {
+
+// Strang splitting of the paper's law: velocity Verlet for the conservative forces (Hertz
+// spring, gravity), and the linear dissipative parts (normal damping, viscous friction with its
+// Coulomb cap) as exact pairwise relaxations over half steps before and after it:
+//   relax(dt/2, forward) . Verlet(dt) . relax(dt/2, backward).
+// The damping rates gamma_N dt ~ 1 that make explicit methods blow up (docs/physics.md) only
+// set how far each pair relaxes; the step is limited by the Hertz spring's frequency instead.
+// The Force must provide conservative(Discs&) and relax(Discs&, h, forward).
+template <bool Rotation>
+class VerletExactDamping {
+ public:
+  static const char* name() { return "verlet-exact-damping"; }
+  static constexpr bool relaxes_contacts = true;
+
+  template <class Force>
+  void start(Discs& d, Force& force, double) {
+    force.conservative(d);
+  }
+
+  template <class Force>
+  void step(Discs& d, Force& force, double dt, double length) {
+    const std::size_t n = d.size();
+    const double half = 0.5 * dt;
+    force.relax(d, half, true);
+    for (std::size_t i = 0; i < n; ++i) {
+      const double kick = half / d.mass[i];
+      d.vx[i] += kick * d.fx[i];
+      d.vy[i] += kick * d.fy[i];
+      d.x[i] += dt * d.vx[i];
+      d.y[i] += dt * d.vy[i];
+      wrap_periodic(d.x[i], d.image[i], length);
+    }
+    force.conservative(d);
+    for (std::size_t i = 0; i < n; ++i) {
+      const double kick = half / d.mass[i];
+      d.vx[i] += kick * d.fx[i];
+      d.vy[i] += kick * d.fy[i];
+    }
+    force.relax(d, half, false);
+  }
+};
+
+}  // namespace chute

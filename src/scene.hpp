@@ -15,7 +15,7 @@ enum class BedType { smooth, rough, flat, none };
 // infinite_mass: a fixed body of infinite mass, M_eff = M_i.
 enum class BedEffectiveMass { same_as_flow, infinite_mass };
 enum class FrictionLaw { none, haff_werner };
-enum class IntegratorKind { gear_3_16, gear_3_20, velocity_verlet };
+enum class IntegratorKind { gear_3_16, gear_3_20, velocity_verlet, verlet_exact_damping };
 enum class InitialKind { lattice, file };
 
 struct Scene {

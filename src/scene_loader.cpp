@@ -67,10 +67,11 @@ constexpr std::array<NamedValue<FrictionLaw>, 2> kFrictionLawNames{{
     {FrictionLaw::none, "none"},
     {FrictionLaw::haff_werner, "haff_werner"},
 }};
-constexpr std::array<NamedValue<IntegratorKind>, 3> kIntegratorNames{{
+constexpr std::array<NamedValue<IntegratorKind>, 4> kIntegratorNames{{
     {IntegratorKind::gear_3_16, "gear-3/16"},
     {IntegratorKind::gear_3_20, "gear-3/20"},
     {IntegratorKind::velocity_verlet, "velocity-verlet"},
+    {IntegratorKind::verlet_exact_damping, "verlet-exact-damping"},
 }};
 constexpr std::array<NamedValue<InitialKind>, 2> kInitialKindNames{{
     {InitialKind::lattice, "lattice"},

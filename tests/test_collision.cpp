@@ -108,7 +108,7 @@ TEST_CASE("binary collision: contact time and restitution match the reference ta
   // for all three at this resolution (measured worst: see docs/physics.md).
   for (const ReferenceRow& row : reference_table()) {
     for (IntegratorKind kind : {IntegratorKind::gear_3_16, IntegratorKind::gear_3_20,
-                                IntegratorKind::velocity_verlet}) {
+                                IntegratorKind::velocity_verlet, IntegratorKind::verlet_exact_damping}) {
       const double dt = row.contact_time / 4000;
       const Measured m = simulate_collision(collision_scene(kind, row.gamma, row.clamp, dt), row.speed, 10.0);
       INFO("clamp " << row.clamp << ", v " << row.speed << ", gamma " << row.gamma << ", "
@@ -127,8 +127,9 @@ TEST_CASE("with the paper's damping a colliding pair never separates (restitutio
   for (bool clamp : {false, true}) {
     const auto ref = testing::reference_collision(100.0, 1000.0, 0.5, 1.0, clamp, 20.0, 200000);
     CHECK_FALSE(ref.separated);
-    const Measured m = simulate_collision(
-        collision_scene(IntegratorKind::velocity_verlet, 1000.0, clamp, 1e-4), 1.0, 5.0);
-    CHECK_FALSE(m.separated);
+    for (IntegratorKind kind : {IntegratorKind::velocity_verlet, IntegratorKind::verlet_exact_damping}) {
+      const Measured m = simulate_collision(collision_scene(kind, 1000.0, clamp, 1e-4), 1.0, 5.0);
+      CHECK_FALSE(m.separated);
+    }
   }
 }

@@ -135,7 +135,8 @@ TEST_CASE("pair forces obey Newton's third law and balance the pair's angular mo
 }
 
 TEST_CASE("a free colliding pair conserves linear and angular momentum to round-off", "[contact][conservation]") {
-  for (IntegratorKind kind : {IntegratorKind::gear_3_16, IntegratorKind::velocity_verlet}) {
+  for (IntegratorKind kind : {IntegratorKind::gear_3_16, IntegratorKind::velocity_verlet,
+                              IntegratorKind::verlet_exact_damping}) {
     Scene s = testing::free_box_scene();
     s.integration.integrator = kind;
     s.contact.gamma_N = 5.0;  // weak damping, so the pair separates again

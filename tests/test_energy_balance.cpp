@@ -60,6 +60,16 @@ TEST_CASE("energy balance closes on a short chute run and converges with dt", "[
     CHECK(b.dissipated > 1e4);
     CHECK(b.worst_residual < 1e-3 * b.dissipated);
   }
+  SECTION("verlet-exact-damping at the paper's dt = 1e-3 s (gamma_N dt = 1): stable, balance to 1e-4") {
+    // Explicit methods blow this packing up at gamma_N dt >= 0.1 (docs/physics.md). The split
+    // method removes exactly the kinetic energy its relaxations take, so the residual meters
+    // only the Verlet part (measured 1e-6 here).
+    const Balance b = run_balance(IntegratorKind::verlet_exact_damping, 1e-3);
+    CHECK(b.dissipated > 1e4);
+    CHECK(b.worst_residual < 1e-4 * b.dissipated);
+    const Balance doubled = run_balance(IntegratorKind::verlet_exact_damping, 2e-3);
+    CHECK(doubled.worst_residual < 1e-4 * doubled.dissipated);
+  }
   SECTION("rough bed, Verlet") {
     const Balance b = run_balance(IntegratorKind::velocity_verlet, 1e-4, BedType::rough);
     CHECK(b.dissipated > 1e4);

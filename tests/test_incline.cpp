@@ -42,7 +42,8 @@ Motion roll_down(double angle_deg, double mu, IntegratorKind kind) {
 
 TEST_CASE("a disc on a frictional incline rolls with a = 2/3 g sin(alpha) when mu >= tan(alpha)/3", "[incline]") {
   const double alpha = 20.0, g = 9.81, s = std::sin(alpha * M_PI / 180);
-  for (IntegratorKind kind : {IntegratorKind::gear_3_16, IntegratorKind::velocity_verlet}) {
+  for (IntegratorKind kind : {IntegratorKind::gear_3_16, IntegratorKind::velocity_verlet,
+                              IntegratorKind::verlet_exact_damping}) {
     INFO(to_string(kind));
     const Motion m = roll_down(alpha, 0.5, kind);  // tan(20 deg)/3 = 0.121 < 0.5
     // Rolling about the contact point at lever l = R - xi/2 (the model's contact point):

@@ -92,6 +92,62 @@ TEST_CASE("velocity Verlet: order 2 for conservative forces - 1 with velocity-de
   CHECK(damped.omega == Approx(1.0).margin(0.1));  // torque depends on omega itself
 }
 
+namespace {
+// The oscillator split as VerletExactDamping expects: spring conservative, damping relaxed
+// exactly (v' = -2 z w v over h, omega' = -c omega over h).
+struct SplitOscillator {
+  Oscillator f;
+  void conservative(Discs& d) const {
+    d.fx[0] = 0;
+    d.fy[0] = -d.mass[0] * f.w * f.w * d.y[0];
+  }
+  void relax(Discs& d, double h, bool) const {
+    d.vy[0] *= std::exp(-2 * f.z * f.w * h);
+    d.omega[0] *= std::exp(-f.c * h);
+  }
+};
+
+Errors split_errors_at_end(const Oscillator& f, double dt) {
+  Discs d = testing::discs_of(1, 1.0, 2.0);
+  d.y[0] = kY0, d.vy[0] = kV0, d.omega[0] = kW0;
+  SplitOscillator force{f};
+  VerletExactDamping<true> integrator;
+  integrator.start(d, force, dt);
+  const long steps = std::lround(kEnd / dt);
+  for (long s = 0; s < steps; ++s) integrator.step(d, force, dt, 1e9);
+  double y, v;
+  if (f.z < 1) {
+    const double wd = f.w * std::sqrt(1 - f.z * f.z), decay = std::exp(-f.z * f.w * kEnd);
+    const double a = kY0, b = (kV0 + f.z * f.w * kY0) / wd;
+    y = decay * (a * std::cos(wd * kEnd) + b * std::sin(wd * kEnd));
+    v = -f.z * f.w * y + decay * wd * (-a * std::sin(wd * kEnd) + b * std::cos(wd * kEnd));
+  } else {  // overdamped: y = A e^{r1 t} + B e^{r2 t}
+    const double root = f.w * std::sqrt(f.z * f.z - 1), r1 = -f.z * f.w + root, r2 = -f.z * f.w - root;
+    const double b = (kV0 - r1 * kY0) / (r2 - r1), a = kY0 - b;
+    y = a * std::exp(r1 * kEnd) + b * std::exp(r2 * kEnd);
+    v = a * r1 * std::exp(r1 * kEnd) + b * r2 * std::exp(r2 * kEnd);
+  }
+  return {std::abs(d.y[0] - y), std::abs(d.vy[0] - v), std::abs(d.omega[0] - kW0 * std::exp(-f.c * kEnd))};
+}
+}  // namespace
+
+TEST_CASE("verlet-exact-damping: order 2 (Strang splitting), exact for pure damping", "[integrator]") {
+  const Errors coarse = split_errors_at_end(Oscillator{}, 0.005), fine = split_errors_at_end(Oscillator{}, 0.0025);
+  CHECK(std::log2(coarse.y / fine.y) == Approx(2.0).margin(0.05));
+  CHECK(std::log2(coarse.v / fine.v) == Approx(2.0).margin(0.05));
+  CHECK(coarse.omega < 1e-14);  // spin decay alone is solved exactly
+  // Stiff, overdamped (rates 0.083 and 300 1/s). Stable for any step, but the splitting drifts
+  // the slow creep mode by O(w^2 dt) per unit time: accurate only while 2 z w dt is O(1).
+  Oscillator stiff;
+  stiff.z = 30;
+  for (double dt : {1.0 / 300, 1.0 / 30, 0.05}) {
+    const Errors e = split_errors_at_end(stiff, dt);
+    INFO("2 z w dt = " << 300 * dt << ": |y - y_exact| = " << e.y << " (y_exact = 0.81)");
+    CHECK(std::isfinite(e.y));
+    CHECK(e.y < (dt < 0.01 ? 0.02 : 0.6));  // measured 0.012 (1.4%) at 1; 0.42 at 10; 0.57 at 15
+  }
+}
+
 TEST_CASE("frictionless kernels never touch the angular velocity", "[integrator]") {
   struct SpinPoison {
     void operator()(Discs& d) const {
