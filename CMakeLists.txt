@@ -29,6 +29,7 @@ add_library(chute_core STATIC
   src/engine.cpp
   src/hdf5_io.cpp
   src/derived.cpp
+  src/accuracy_limits.cpp
 )
 target_include_directories(chute_core PUBLIC src ${CMAKE_CURRENT_BINARY_DIR}/generated)
 target_compile_options(chute_core PRIVATE ${CHUTE_WARNINGS})
@@ -42,3 +43,9 @@ target_link_libraries(chute-sim PRIVATE chute_core CLI11::CLI11)
 
 enable_testing()
 add_subdirectory(tests)
+
+# Fuzzing the scene loader (fuzz/, scripts/fuzz.sh): off by default, needs clang.
+option(CHUTE_FUZZ "Build the libFuzzer harness in fuzz/ (clang only)" OFF)
+if(CHUTE_FUZZ)
+  add_subdirectory(fuzz)
+endif()

@@ -3,6 +3,7 @@
 #include <cmath>
 #include <cstdio>
 
+#include "accuracy_limits.hpp"
 #include "bed.hpp"
 #include "initial_state.hpp"
 
@@ -50,7 +51,7 @@ DerivedQuantities derive_quantities(const Scene& s) {
   return q;
 }
 
-std::string format_derived(const DerivedQuantities& q, const Scene& s) {
+std::string format_derived(const DerivedQuantities& q, const Scene& s, double tolerance) {
   const double R = s.particles.radius;
   char buf[4096];
   std::snprintf(
@@ -63,6 +64,7 @@ std::string format_derived(const DerivedQuantities& q, const Scene& s) {
       "first impact speed         %.3g m/s (lowest lattice row onto the bed)\n"
       "Hertz collision time       %.4g s at first impact, %.4g s at 1 m/s, %.4g s at 10 m/s\n"
       "steps per collision        %.0f at 10 m/s (t_c / dt)\n"
+      "restitution error          %.2g%% expected at that resolution (%s; docs/accuracy.md)\n"
       "gamma_N dt                 %.4g\n"
       "damping ratio at rest      %.3g (contacts are %s)\n"
       "simulated time             %.6g s in %ld steps of %g s\n"
@@ -71,7 +73,9 @@ std::string format_derived(const DerivedQuantities& q, const Scene& s) {
       q.flow_discs, R, s.particles.mass, q.bed_discs, to_string(s.bed.type).c_str(),
       s.bed.radius_ratio * R, q.chute_length, q.chute_length / R, s.chute.length_R, q.column_rows,
       q.weight_overlap_ratio, q.first_impact_speed, q.hertz_time_first_impact, q.hertz_time_1,
-      q.hertz_time_10, q.hertz_time_10 / s.integration.dt, q.gamma_N_dt, q.resting_damping_ratio,
+      q.hertz_time_10, q.hertz_time_10 / s.integration.dt,
+      100 * expected_restitution_error(s.integration.integrator, q.hertz_time_10 / s.integration.dt),
+      to_string(s.integration.integrator).c_str(), q.gamma_N_dt, q.resting_damping_ratio,
       q.resting_damping_ratio > 1 ? "overdamped" : "underdamped", q.simulated_time,
       s.integration.steps, s.integration.dt, q.memory_bytes / 1e6, q.output_bytes / 1e6,
       q.trajectory_frames, q.energy_frames);
@@ -80,6 +84,8 @@ std::string format_derived(const DerivedQuantities& q, const Scene& s) {
     out += "warning: overlaps under the flow's weight exceed 0.3 R; raise particles.radius or contact.k_N\n";
   if (q.hertz_time_10 / s.integration.dt < 20)
     out += "warning: fewer than 20 steps per collision at 10 m/s; lower integration.dt\n";
+  for (const std::string& w : integration_warnings(s, q.hertz_time_first_impact, q.hertz_time_10, tolerance))
+    out += w + "\n";
   return out;
 }
 

@@ -31,6 +31,7 @@ DerivedQuantities derive_quantities(const Scene& scene);
 // t_c = 3.218 (M_eff / k_N)^{2/5} v^{-1/5}.
 double hertz_collision_time(double m_eff, double k_N, double speed);
 
-std::string format_derived(const DerivedQuantities& q, const Scene& scene);
+// `tolerance`: the relative restitution error above which `check` warns (docs/accuracy.md).
+std::string format_derived(const DerivedQuantities& q, const Scene& scene, double tolerance = 0.01);
 
 }  // namespace chute

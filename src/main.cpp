@@ -81,10 +81,11 @@ int run_command(const std::string& scene_path, const std::vector<std::string>& o
   return summary.status == "completed" ? chute::kExitOk : chute::kExitInterrupted;
 }
 
-int check_command(const std::string& scene_path, const std::vector<std::string>& overrides) {
+int check_command(const std::string& scene_path, const std::vector<std::string>& overrides, double tolerance) {
   const chute::LoadedScene loaded = chute::load_scene_file(scene_path, overrides);
   const chute::DerivedQuantities q = chute::derive_quantities(loaded.scene);
-  std::printf("%s: valid scene\n%s", scene_path.c_str(), chute::format_derived(q, loaded.scene).c_str());
+  std::printf("%s: valid scene\n%s", scene_path.c_str(),
+              chute::format_derived(q, loaded.scene, tolerance).c_str());
   return chute::kExitOk;
 }
 
@@ -101,6 +102,7 @@ int main(int argc, char** argv) {
   std::string scene_path, output;
   std::vector<std::string> overrides;
   bool overwrite = false, quiet = false, list_keys = false;
+  double tolerance = 0.01;
 
   CLI::App* run = app.add_subcommand("run", "Integrate a scene and write its HDF5 file");
   run->add_option("scene", scene_path, "Scene file (YAML)")->required();
@@ -119,6 +121,9 @@ int main(int argc, char** argv) {
       ->type_name("KEY=VALUE")
       ->allow_extra_args(false);
   check->add_flag("--keys", list_keys, "List every scene key with its unit, default and range");
+  check->add_option("--tolerance", tolerance,
+                    "Warn when the expected relative restitution error exceeds this (default 0.01)")
+      ->check(CLI::PositiveNumber);
 
   try {
     app.parse(argc, argv);
@@ -137,7 +142,7 @@ int main(int argc, char** argv) {
       std::fprintf(stderr, "chute-sim check: a scene file is required (or --keys)\n");
       return chute::kExitUsage;
     }
-    return check_command(scene_path, overrides);
+    return check_command(scene_path, overrides, tolerance);
   } catch (const chute::SceneError& e) {
     std::fprintf(stderr, "chute-sim: bad scene: %s\n", e.what());
     return chute::kExitBadScene;

@@ -166,3 +166,24 @@ TEST_CASE("cli: check prints the derived quantities: --help works for every subc
   for (const char* sub : {"", " run", " check"}) CHECK(shell(kBinary + sub + " --help").code == 0);
   CHECK(shell(kBinary + " frobnicate").code == 1);
 }
+
+TEST_CASE("cli: check warns beyond the measured stability limit and above the accuracy tolerance", "[cli]") {
+  const std::string scene = std::string(CHUTE_SOURCE_DIR) + "/configs/paper-smooth-20.yaml";
+  // Gear at the paper's dt: gamma_N dt = 1, far beyond the measured 0.0595.
+  const Result gear = shell(kBinary + " check " + scene + " --set integration.dt=0.001");
+  CHECK(gear.code == 0);
+  CHECK(gear.output.find("beyond the measured stability limit 0.0595") != std::string::npos);
+  // The config as shipped (Gear at 5e-5 s) and the split method at the paper's dt: no warning.
+  CHECK(shell(kBinary + " check " + scene).output.find("warning") == std::string::npos);
+  const Result split = shell(kBinary + " check " + scene +
+                             " --set integration.integrator=verlet-exact-damping --set integration.dt=0.001");
+  CHECK(split.output.find("warning") == std::string::npos);
+  // A tolerance below the method's measured restitution error (0.07% at 251 steps) warns.
+  const Result strict = shell(kBinary + " check " + scene +
+                              " --set integration.integrator=verlet-exact-damping --set integration.dt=0.001 --tolerance 1e-4");
+  CHECK(strict.output.find("expected restitution error") != std::string::npos);
+  // The split method beyond its own limit (dt / t_c = 0.317): dt = 0.1 s.
+  const Result far = shell(kBinary + " check " + scene +
+                           " --set integration.integrator=verlet-exact-damping --set integration.dt=0.1");
+  CHECK(far.output.find("beyond the measured stability limit") != std::string::npos);
+}
