@@ -15,6 +15,7 @@
 
 #include "scene_loader.hpp"
 
+#include <yaml-cpp/eventhandler.h>
 #include <yaml-cpp/yaml.h>
 
 #include <algorithm>
@@ -35,7 +36,9 @@
 #include <stdexcept>
 #include <string>
 #include <string_view>
+#include <tuple>
 #include <type_traits>
+#include <utility>
 #include <variant>
 #include <vector>
 
@@ -807,10 +810,17 @@ std::optional<std::string> nearest_key(std::string_view unknown) {
   for (const auto& descriptor : schema()) candidates.push_back(descriptor.path);
 
   const auto unknown_leaf = leaf_of(unknown);
+  const std::size_t tolerance = std::max<std::size_t>(1, unknown_leaf.size() / 3);
+  const auto length_gap = [](std::string_view a, std::string_view b) {
+    return a.size() > b.size() ? a.size() - b.size() : b.size() - a.size();
+  };
   std::optional<std::string> best;
   std::size_t best_score = std::numeric_limits<std::size_t>::max();
   std::size_t best_full = best_score;
   for (const auto candidate : candidates) {
+    // The distance is at least the difference in length: a candidate that cannot come within
+    // the tolerance is skipped, so a megabyte-long key costs no O(length x candidate) table.
+    if (std::min(length_gap(unknown, candidate), length_gap(unknown_leaf, leaf_of(candidate))) > tolerance) continue;
     const std::size_t full = edit_distance(unknown, candidate);
     const std::size_t score = std::min(full, edit_distance(unknown_leaf, leaf_of(candidate)));
     if (score < best_score || (score == best_score && full < best_full)) {
@@ -819,7 +829,6 @@ std::optional<std::string> nearest_key(std::string_view unknown) {
       best_full = full;
     }
   }
-  const std::size_t tolerance = std::max<std::size_t>(1, unknown_leaf.size() / 3);
   if (best_score > tolerance) return std::nullopt;
   return best;
 }
@@ -850,9 +859,20 @@ int line_of(const YAML::Mark& mark) { return mark.line >= 0 ? mark.line + 1 : 0;
 
 bool is_quoted(const YAML::Node& node) { return node.IsScalar() && node.Tag() == "!"; }
 
+// Control characters as \xNN: a NUL would end the message where main prints it.
+std::string shown(const std::string& text) {
+  std::string out;
+  for (const char c : text) {
+    const auto byte = static_cast<unsigned char>(c);
+    if (byte < 0x20 || byte == 0x7f) out += "\\x" + hex_byte(byte).substr(2);
+    else out += c;
+  }
+  return out;
+}
+
 std::string written_text(const YAML::Node& node) {
   if (!node.IsDefined() || node.IsNull()) return "(no value)";
-  if (node.IsScalar()) return is_quoted(node) ? "\"" + node.Scalar() + "\"" : node.Scalar();
+  if (node.IsScalar()) return is_quoted(node) ? "\"" + shown(node.Scalar()) + "\"" : shown(node.Scalar());
   YAML::Emitter flow;
   flow << YAML::Flow << node;
   std::string text = flow.c_str();
@@ -936,6 +956,8 @@ Value read_choice(const Entry& entry, const KeyDescriptor& key) {
 Value read_text(const Entry& entry, const KeyDescriptor& key) {
   const std::string text = any_scalar(entry, key);
   if (text.empty()) fail_value(entry, key, "empty");
+  // A path is handed to C APIs, which would stop at the NUL and open a different file.
+  if (text.find('\0') != std::string::npos) fail_value(entry, key, "contains a NUL character");
   return text;
 }
 
@@ -975,10 +997,66 @@ void check_utf8(std::string_view text, const std::string& source) {
   }
 }
 
+// Records where the last YAML document started and where its first node is.
+class DocumentStarts final : public YAML::EventHandler {
+ public:
+  YAML::Mark start;                      // the document (its "---" when there is one)
+  std::optional<YAML::Mark> first_node;  // its top-level node, unless that is empty
+  void OnDocumentStart(const YAML::Mark& mark) override {
+    start = mark;
+    first_node.reset();
+  }
+  void OnDocumentEnd() override {}
+  void OnNull(const YAML::Mark&, YAML::anchor_t) override {}  // an empty document: its start is clearer
+  void OnAlias(const YAML::Mark& mark, YAML::anchor_t) override { node_at(mark); }
+  void OnScalar(const YAML::Mark& mark, const std::string&, YAML::anchor_t, const std::string&) override {
+    node_at(mark);
+  }
+  void OnSequenceStart(const YAML::Mark& mark, const std::string&, YAML::anchor_t,
+                       YAML::EmitterStyle::value) override {
+    node_at(mark);
+  }
+  void OnSequenceEnd() override {}
+  void OnMapStart(const YAML::Mark& mark, const std::string&, YAML::anchor_t, YAML::EmitterStyle::value) override {
+    node_at(mark);
+  }
+  void OnMapEnd() override {}
+
+ private:
+  void node_at(const YAML::Mark& mark) {
+    if (!first_node) first_node = mark;
+  }
+};
+
+// The first document's tree and where a second document starts (nullopt when there is none).
+// Not YAML::LoadAll: in yaml-cpp 0.7 a token that cannot start a node at the top level (a
+// stray ',' as in the text ",") is never consumed, so LoadAll appends empty documents forever
+// and eats all memory (yaml-cpp issue #1040, fixed upstream after 0.8 by PR #1319). Here the
+// parser is driven directly and a document that starts where the previous one started (no
+// token consumed) is reported as malformed YAML at that character.
+std::pair<YAML::Node, std::optional<YAML::Mark>> load_documents(const std::string& text) {
+  std::istringstream stream(text);
+  YAML::Parser parser(stream);
+  DocumentStarts starts;
+  std::vector<YAML::Mark> marks;
+  std::optional<YAML::Mark> second;  // the second document's first node
+  while (marks.size() < 3 && parser.HandleNextDocument(starts)) {
+    if (!marks.empty() && starts.start.pos == marks.back().pos) {
+      const auto offset = static_cast<std::size_t>(std::max(starts.start.pos, 0));
+      const std::string what = offset < text.size() ? "'" + text.substr(offset, 1) + "'" : "end of input";
+      throw YAML::ParserException(starts.start, "unexpected " + what + " where a node should start");
+    }
+    marks.push_back(starts.start);
+    if (marks.size() == 2) second = starts.first_node.value_or(starts.start);
+  }
+  return {YAML::Load(text), second};
+}
+
 YAML::Node parse_document(const std::string& text, const std::string& source) {
-  std::vector<YAML::Node> documents;
+  YAML::Node first;
+  std::optional<YAML::Mark> second;
   try {
-    documents = YAML::LoadAll(text);
+    std::tie(first, second) = load_documents(text);
   } catch (const YAML::Exception& error) {
     const int line = line_of(error.mark);
     throw SceneError(
@@ -986,17 +1064,17 @@ YAML::Node parse_document(const std::string& text, const std::string& source) {
         at_line(source, line) + ": malformed YAML: " + error.msg +
             (error.mark.column >= 0 ? " (column " + std::to_string(error.mark.column + 1) + ")" : ""));
   }
-  if (documents.empty() || documents.front().IsNull()) {
+  if (!first.IsDefined() || first.IsNull()) {
     throw SceneError("", 0,
                      source + ": the scene is empty; expected a mapping of sections (" +
                          join(top_level_names(), ", ") + ")");
   }
-  if (documents.size() > 1) {
-    const int line = line_of(documents[1].Mark());
+  if (second) {
+    const int line = line_of(*second);
     throw SceneError("", line,
                      at_line(source, line) + ": a second YAML document; a scene file holds exactly one");
   }
-  const YAML::Node root = documents.front();
+  const YAML::Node root = first;
   if (!root.IsMap()) {
     const int line = line_of(root.Mark());
     throw SceneError("", line,
@@ -1109,11 +1187,16 @@ void apply_override(const std::string& argument, Resolution& resolution) {
   }
   const std::string text = argument.substr(equals + 1);
   YAML::Node value;
+  std::optional<YAML::Mark> second_document;
   try {
-    value = YAML::Load(text);
+    std::tie(value, second_document) = load_documents(text);
   } catch (const YAML::Exception& error) {
     throw SceneError(
         path, 0, prefix + ": not a YAML value (" + error.msg + "); valid: " + valid_text(key_named(path)));
+  }
+  if (second_document) {
+    throw SceneError(path, 0,
+                     prefix + ": not a YAML value (a second document); valid: " + valid_text(key_named(path)));
   }
   drop_file_partner(path, resolution);
   resolution.entries[path] = Entry{path, value, text, Origin::override_arg, 0, "--set"};
