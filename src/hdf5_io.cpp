@@ -49,8 +49,8 @@
 //                                        message (string)
 //
 // Storage: time-series datasets are chunked and extendible in the frame dimension. Trajectory
-// values use shuffle + deflate level 1 with chunks of at most 512 KiB (up to 1024 frames per
-// chunk for small N; for large N one frame per chunk, split along the disc dimension);
+// values use shuffle + deflate level 1 with chunks of exactly one frame (for large N split along
+// the disc dimension, at most 512 KiB), so no compressed chunk is ever rewritten;
 // step/time and the energy series are uncompressed with 1024-frame chunks. The file is
 // flushed right after the metadata and static data are written, and after every run status
 // update.
@@ -98,6 +98,8 @@ std::string hdf5_detail() {
   std::string detail;
   H5Ewalk2(H5E_DEFAULT, H5E_WALK_UPWARD, collect_innermost, &detail);
   H5Eclear2(H5E_DEFAULT);
+  // A failed write's description embeds ctime() output, newline included: keep messages on one line.
+  std::replace(detail.begin(), detail.end(), '\n', ' ');
   return detail;
 }
 
@@ -376,13 +378,14 @@ class Series {
     chunk.push_back(kMaxChunkFrames);
     for (hsize_t d : inner) chunk.push_back(std::max<hsize_t>(d, 1));
     if (!compress) return chunk;  // step/time and energies: 1024 frames of one value each
+    // Compressed chunks hold exactly one frame, so each is written once, whole, and never
+    // rewritten. A chunk filled frame by frame would be recompressed into new file space at every
+    // flush, and after a SIGKILL the last flushed index could point at space reused since
+    // (measured: 3 unreadable files in 40 kills with multi-frame chunks, none with these).
+    chunk[0] = 1;
     hsize_t frame_bytes = elem;
     for (std::size_t i = 1; i < chunk.size(); ++i) frame_bytes *= chunk[i];
-    if (frame_bytes <= kTargetChunkBytes) {
-      chunk[0] = std::clamp<hsize_t>(kTargetChunkBytes / frame_bytes, 1, kMaxChunkFrames);
-    } else {
-      // One frame per chunk, split along the disc dimension.
-      chunk[0] = 1;
+    if (frame_bytes > kTargetChunkBytes) {  // large N: split the frame along the disc dimension
       hsize_t row_bytes = elem;
       for (std::size_t i = 2; i < chunk.size(); ++i) row_bytes *= chunk[i];
       chunk[1] = std::clamp<hsize_t>(kTargetChunkBytes / row_bytes, 1, chunk[1]);
@@ -858,10 +861,25 @@ DiscTable read_top_level(const Ctx& c, hid_t file) {
   return t;
 }
 
+// Called before anything else touches HDF5. HDF5 1.10.8 crashes at process exit (SIGSEGV in
+// H5_term_library -> H5F__close_cb) after an H5Fclose that failed, which is what a full disk or
+// an exceeded file size limit produces: the failed close leaves the file's ID registered with a
+// half-destroyed object, and the library's atexit clean-up closes it again. This file closes
+// every object it opens itself, so that clean-up is not needed: it is turned off before the
+// library initialises (tests/test_faults.cpp, the file size limit case).
+void prepare_hdf5() {
+  static const bool prepared = [] {
+    H5dont_atexit();
+    return true;
+  }();
+  (void)prepared;
+}
+
 }  // namespace
 
 std::unique_ptr<RunWriter> RunWriter::create(const std::string& path, bool overwrite, const RunMetadata& meta,
                                              const StaticData& fixed) {
+  prepare_hdf5();
   H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
   std::error_code ec;
   if (!overwrite && std::filesystem::exists(path, ec)) {
@@ -871,6 +889,7 @@ std::unique_ptr<RunWriter> RunWriter::create(const std::string& path, bool overw
 }
 
 DiscTable read_discs_hdf5(const std::string& path) {
+  prepare_hdf5();
   H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
   const Ctx c(path);
   std::error_code ec;
