@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <vector>
 
 #include "bed.hpp"
@@ -40,6 +41,13 @@ struct ForceTally {
   double power_normal = 0;
   double power_tangential = 0;
   double max_overlap_ratio = 0;  // largest xi / min(r_i, r_j)
+  std::size_t overlap_i = 0, overlap_j = 0;
+  // Guard quantities, sampled in the loop that already visits every disc.
+  double max_speed_per_radius_sq = 0;  // largest (|v| / r)^2, 1/s^2
+  std::size_t fastest = 0;
+  double lowest_height = std::numeric_limits<double>::infinity();
+  std::size_t lowest = 0;
+  bool finite = true;
 };
 
 template <class Law>
@@ -54,12 +62,14 @@ class ChuteForces {
 
   void operator()(Discs& d) {
     const std::size_t n = d.size();
+    tally_ = {};
     for (std::size_t i = 0; i < n; ++i) {
       d.fx[i] = d.mass[i] * setup_.gravity_x;
       d.fy[i] = d.mass[i] * setup_.gravity_y;
       if constexpr (Law::uses_rotation) d.torque[i] = 0;
+      sample_guards(d, i);
     }
-    tally_ = {};
+    tally_.finite = std::isfinite(finite_sum_);
     for_each_contact(d, [&](std::size_t i, std::size_t j, const ContactKinematics& c) {
       const ContactResponse r = law_.respond(c);
       d.fx[i] += r.fx;
@@ -79,11 +89,13 @@ class ChuteForces {
   // for relax(); used by the split integrator, which treats the dissipative parts exactly.
   void conservative(Discs& d) {
     const std::size_t n = d.size();
+    tally_ = {};
     for (std::size_t i = 0; i < n; ++i) {
       d.fx[i] = d.mass[i] * setup_.gravity_x;
       d.fy[i] = d.mass[i] * setup_.gravity_y;
+      sample_guards(d, i);
     }
-    tally_ = {};
+    tally_.finite = std::isfinite(finite_sum_);
     contacts_.clear();
     for_each_contact(d, [&](std::size_t i, std::size_t j, const ContactKinematics& c) {
       const double f = hertz_elastic_force(law_.normal.k_N, c.overlap);
@@ -150,7 +162,7 @@ class ChuteForces {
       if (dist2 >= reach * reach || dist2 == 0) return;
       const double dist = std::sqrt(dist2);
       const double overlap = reach - dist;
-      note_overlap(overlap, std::min(d.radius[i], rj));
+      note_overlap(overlap, std::min(d.radius[i], rj), i, j);
       ContactKinematics c{dx / dist, dy / dist, overlap, d.vx[i] - vxj, d.vy[i] - vyj,
                           Law::uses_rotation ? d.omega[i] : 0.0, wj,
                           contact_lever(d.radius[i], overlap), contact_lever(rj, overlap), m_eff};
@@ -160,7 +172,7 @@ class ChuteForces {
       for (std::size_t i = 0; i < n; ++i) {
         const double overlap = d.radius[i] - d.y[i];
         if (overlap <= 0) continue;
-        note_overlap(overlap, d.radius[i]);
+        note_overlap(overlap, d.radius[i], i, kWall);
         ContactKinematics c{0.0, 1.0, overlap, d.vx[i], d.vy[i],
                             Law::uses_rotation ? d.omega[i] : 0.0, 0.0,
                             contact_lever(d.radius[i], overlap), 0.0, bed_effective_mass(d.mass[i])};
@@ -215,9 +227,16 @@ class ChuteForces {
     if (free_j) d.vx[j] -= jx * inv_mj, d.vy[j] -= jy * inv_mj;
   }
 
-  void note_overlap(double overlap, double r) {
+  void note_overlap(double overlap, double r, std::size_t i, std::size_t j) {
     const double ratio = overlap / r;
-    if (ratio > tally_.max_overlap_ratio) tally_.max_overlap_ratio = ratio;
+    if (ratio > tally_.max_overlap_ratio) tally_.max_overlap_ratio = ratio, tally_.overlap_i = i, tally_.overlap_j = j;
+  }
+  void sample_guards(const Discs& d, std::size_t i) {
+    if (i == 0) finite_sum_ = 0;
+    finite_sum_ += d.x[i] + d.y[i] + d.vx[i] + d.vy[i];
+    const double speed2 = (d.vx[i] * d.vx[i] + d.vy[i] * d.vy[i]) / (d.radius[i] * d.radius[i]);
+    if (speed2 > tally_.max_speed_per_radius_sq) tally_.max_speed_per_radius_sq = speed2, tally_.fastest = i;
+    if (d.y[i] < tally_.lowest_height) tally_.lowest_height = d.y[i], tally_.lowest = i;
   }
 
   Law law_;
@@ -227,6 +246,7 @@ class ChuteForces {
   ForceTally tally_;
   std::vector<ContactRecord> contacts_;
   RelaxationLosses losses_;
+  double finite_sum_ = 0;
 };
 
 }  // namespace chute

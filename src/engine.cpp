@@ -36,9 +36,11 @@ struct Kernel {
   }
 
   // The hot loop. Dissipated energy integrates the loss rate of each force evaluation with
-  // the trapezoidal rule.
-  void advance(Discs& d, DissipationLedger& ledger, double dt, long steps) {
+  // the trapezoidal rule. Returns the steps done: fewer than asked when a guard trips.
+  long advance(Discs& d, DissipationLedger& ledger, double dt, long steps, long first_step,
+               const GuardLimits& limits, GuardTrip& trip) {
     const double length = forces.setup().length;
+    const double speed_limit_sq = limits.max_step_fraction * limits.max_step_fraction / (dt * dt);
     for (long s = 0; s < steps; ++s) {
       integrator.step(d, forces, dt, length);
       const ForceTally& t = forces.tally();
@@ -51,8 +53,25 @@ struct Kernel {
         ledger.normal += lost.normal;
         ledger.tangential += lost.tangential;
       }
-      if (t.max_overlap_ratio > ledger.worst_overlap_ratio) ledger.worst_overlap_ratio = t.max_overlap_ratio;
+      // Guards on the state the force evaluation saw (for Gear, the predicted one).
+      const std::size_t n = d.size();
+      auto disc = [n](std::size_t i) { return i < n ? std::vector<std::int64_t>{static_cast<std::int64_t>(i)}
+                                                    : std::vector<std::int64_t>{}; };
+      if (!t.finite) {
+        trip = {first_step + s + 1, "non-finite state", {}, NAN, 0};
+      } else if (t.max_overlap_ratio > limits.max_overlap) {
+        auto ids = disc(t.overlap_i);
+        for (auto j : disc(t.overlap_j)) ids.push_back(j);
+        trip = {first_step + s + 1, "overlap", ids, t.max_overlap_ratio, limits.max_overlap};
+      } else if (t.max_speed_per_radius_sq > speed_limit_sq) {
+        trip = {first_step + s + 1, "step length", disc(t.fastest), std::sqrt(t.max_speed_per_radius_sq) * dt,
+                limits.max_step_fraction};
+      } else if (limits.bed_below && t.lowest_height < 0) {
+        trip = {first_step + s + 1, "below the bed", disc(t.lowest), t.lowest_height, 0};
+      }
+      if (trip.tripped()) return s + 1;
     }
+    return steps;
   }
 };
 
@@ -142,6 +161,9 @@ Engine::Engine(const Scene& s, Chute chute, Discs discs)
                      "chute.length_R: the chute (L = " + std::to_string(chute_.length) +
                          " m) must be at least 4 times the largest disc radius (" +
                          std::to_string(max_radius) + " m) for the periodic neighbour search");
+  limits_.max_overlap = s.guards.max_overlap;
+  limits_.max_step_fraction = s.guards.max_step_fraction;
+  limits_.bed_below = s.bed.type != BedType::none;
   kernel_ = std::make_unique<KernelHolder>(KernelHolder{make_kernel(s, chute_.bed, setup)});
   effect_set_ = describe_effects(s);
   std::visit([&](auto& k) { k.start(discs_, ledger_, dt_); }, kernel_->kernel);
@@ -151,8 +173,8 @@ Engine::~Engine() = default;
 Engine::Engine(Engine&&) noexcept = default;
 
 void Engine::advance(long steps) {
-  std::visit([&](auto& k) { k.advance(discs_, ledger_, dt_, steps); }, kernel_->kernel);
-  step_ += steps;
+  step_ += std::visit([&](auto& k) { return k.advance(discs_, ledger_, dt_, steps, step_, limits_, trip_); },
+                      kernel_->kernel);
 }
 
 std::string Engine::kernel_name() const {
@@ -170,22 +192,6 @@ bool Engine::state_is_finite() const {
   for (std::size_t i = 0; i < discs_.size(); ++i)
     sum += discs_.x[i] + discs_.y[i] + discs_.vx[i] + discs_.vy[i] + discs_.omega[i];
   return std::isfinite(sum);
-}
-
-std::string Engine::check_health() {
-  if (!state_is_finite()) return "the state became non-finite (numerical blow-up)";
-  const double overlap = ledger_.worst_overlap_ratio;
-  ledger_.worst_overlap_ratio = 0;
-  if (overlap > 1.0)
-    return "an overlap reached " + std::to_string(overlap) +
-           " times the smaller radius (discs pushed through each other)";
-  for (std::size_t i = 0; i < discs_.size(); ++i) {
-    const double step_length = std::hypot(discs_.vx[i], discs_.vy[i]) * dt_;
-    if (step_length > 0.5 * discs_.radius[i])
-      return "disc " + std::to_string(i) + " moves " + std::to_string(step_length / discs_.radius[i]) +
-             " radii per step (collisions are no longer resolved)";
-  }
-  return {};
 }
 
 EnergySample Engine::energy() {
@@ -275,14 +281,52 @@ RunMetadata metadata_of(const LoadedScene& loaded, const Engine& engine) {
   return meta;
 }
 
+std::string describe_trip(const GuardTrip& t, const Scene& s) {
+  std::string who;
+  for (auto p : t.particles) who += (who.empty() ? " disc " : " and disc ") + std::to_string(p);
+  char buf[256];
+  if (t.guard == "overlap")
+    std::snprintf(buf, sizeof buf, "overlap of%s reached %.3g of the smaller radius (guards.max_overlap = %g)",
+                  who.c_str(), t.value, t.limit);
+  else if (t.guard == "step length")
+    std::snprintf(buf, sizeof buf, "%s moved %.3g radii in one step (guards.max_step_fraction = %g)",
+                  who.c_str() + 1, t.value, t.limit);
+  else if (t.guard == "below the bed")
+    std::snprintf(buf, sizeof buf, "%s went below the bed's centre line (y = %.3g m): it tunnelled through", who.c_str() + 1,
+                  t.value);
+  else
+    std::snprintf(buf, sizeof buf, "the state became non-finite (numerical blow-up)");
+  return "guard '" + t.guard + "' at step " + std::to_string(t.step) + ": " + buf +
+         "; try a smaller integration.dt (gamma_N dt = " + std::to_string(s.contact.gamma_N * s.integration.dt) +
+         "; limits per integrator: docs/accuracy.md), contact.clamp_normal_force: true, or integrator "
+         "verlet-exact-damping";
+}
+
+FrameView frame_of_discs(const Discs& d, long step, double time) {
+  FrameView v;
+  v.step = step;
+  v.time = time;
+  v.n = d.size();
+  v.x = d.x.data();
+  v.y = d.y.data();
+  v.image = d.image.data();
+  v.vx = d.vx.data();
+  v.vy = d.vy.data();
+  v.omega = d.omega.data();
+  return v;
+}
+
 // Steps the engine to the scene's end in chunks that stop at every output, flush and check
-// event; returns "completed" or "interrupted". Throws NumericalFailure after recording it.
-std::string advance_to_end(Engine& engine, RunWriter& writer, const Scene& s, const RunOptions& options) {
+// event. Guards are checked by the kernel after every step; the state that passed the last
+// chunk is kept so a failure can be written with it. Returns "completed" or "interrupted";
+// throws NumericalFailure after recording a stopping guard in the file.
+std::string advance_to_end(Engine& engine, RunWriter& writer, const Scene& s, const RunOptions& options,
+                           std::vector<std::string>& warnings) {
   const long total = s.integration.steps;
   const long energy_every = s.output.energy_interval;
   const long frame_every = s.output.trajectory_interval;
   const long flush_every = s.output.flush_interval;
-  constexpr long kCheckChunk = 200;  // steps between guards, clock and stop-flag checks
+  constexpr long kCheckChunk = 200;  // steps between snapshots, clock and stop-flag checks
   auto record = [&] {
     const long step = engine.step();
     if (energy_every > 0 && step % energy_every == 0) writer.append_energy(engine.energy());
@@ -290,20 +334,37 @@ std::string advance_to_end(Engine& engine, RunWriter& writer, const Scene& s, co
   };
   record();
   writer.flush();
+  Discs last_good = engine.discs();
+  long last_good_step = engine.step();
   auto last_progress = std::chrono::steady_clock::now();
   while (engine.step() < total) {
     const long now = engine.step();
     const long next = std::min({total, next_multiple(now, energy_every), next_multiple(now, frame_every),
                                 next_multiple(now, flush_every), now + kCheckChunk});
     engine.advance(next - now);
-    if (const std::string trouble = engine.check_health(); !trouble.empty()) {
-      const std::string msg = "between steps " + std::to_string(now) + " and " + std::to_string(next) +
-                              ": " + trouble + "; try a smaller integration.dt (gamma_N dt = " +
-                              std::to_string(s.contact.gamma_N * s.integration.dt) +
-                              "), or contact.clamp_normal_force: true";
-      writer.write_run_status("numerical_failure", now, msg);
-      writer.close();
-      throw NumericalFailure(next, msg);
+    if (const GuardTrip trip = engine.trip(); trip.tripped()) {
+      const std::string msg = describe_trip(trip, s);
+      if (s.guards.on_trip == GuardAction::stop || trip.guard == "non-finite state") {
+        FailureRecord failure{trip.step, trip.guard, trip.particles, trip.value, trip.limit, msg,
+                              frame_of_discs(last_good, last_good_step, static_cast<double>(last_good_step) * s.integration.dt)};
+        writer.write_failure(failure);
+        writer.write_run_status("numerical_failure", last_good_step, msg);
+        writer.close();
+        throw NumericalFailure(trip.step, msg);
+      }
+      // guards.on_trip: warn. Said once per guard, then that guard is off for the run.
+      warnings.push_back(msg);
+      if (options.warn) options.warn(msg);
+      GuardLimits& limits = engine.guard_limits();
+      if (trip.guard == "overlap") limits.max_overlap = INFINITY;
+      if (trip.guard == "step length") limits.max_step_fraction = INFINITY;
+      if (trip.guard == "below the bed") limits.bed_below = false;
+      engine.clear_trip();
+      continue;  // the chunk stopped early: resume it
+    }
+    if (engine.step() - last_good_step >= kCheckChunk) {  // a snapshot at most every 200 steps
+      last_good = engine.discs();
+      last_good_step = engine.step();
     }
     record();
     if (engine.step() % flush_every == 0) writer.flush();
@@ -328,11 +389,13 @@ RunSummary run_scene(const LoadedScene& loaded, const RunOptions& options) {
   summary.kernel = engine.kernel_name();
   summary.output_path = options.output_path;
   try {
-    summary.status = advance_to_end(engine, *writer, loaded.scene, options);
-    writer->write_run_status(summary.status, engine.step(),
-                             summary.status == "completed"
-                                 ? "ran all " + std::to_string(loaded.scene.integration.steps) + " steps"
-                                 : "stopped by a signal after step " + std::to_string(engine.step()));
+    std::vector<std::string> warnings;
+    summary.status = advance_to_end(engine, *writer, loaded.scene, options, warnings);
+    std::string message = summary.status == "completed"
+                              ? "ran all " + std::to_string(loaded.scene.integration.steps) + " steps"
+                              : "stopped by a signal after step " + std::to_string(engine.step());
+    for (const std::string& w : warnings) message += "; warning: " + w;
+    writer->write_run_status(summary.status, engine.step(), message);
     writer->close();
   } catch (const IoError& e) {
     try {  // best effort: a full disk may still take the few bytes of the status

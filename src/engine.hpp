@@ -6,6 +6,7 @@
 #include <functional>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "bed.hpp"
 #include "discs.hpp"
@@ -19,7 +20,22 @@ namespace chute {
 struct DissipationLedger {
   double normal = 0, tangential = 0;
   double last_power_normal = 0, last_power_tangential = 0;
-  double worst_overlap_ratio = 0;  // largest xi / r over the steps since the last health check
+};
+
+// Limits the kernel checks after every step (scene key guards.*); an infinite limit is off.
+struct GuardLimits {
+  double max_overlap = 1.0;        // overlap / smaller radius
+  double max_step_fraction = 0.5;  // |v| dt / r
+  bool bed_below = false;          // a bed (or wall) on y = 0: no centre may go below it
+};
+
+// The first guard that tripped, at which step, on which discs.
+struct GuardTrip {
+  long step = -1;  // -1: nothing tripped
+  std::string guard;
+  std::vector<std::int64_t> particles;
+  double value = 0, limit = 0;
+  bool tripped() const { return step >= 0; }
 };
 
 class Engine {
@@ -28,7 +44,11 @@ class Engine {
   ~Engine();
   Engine(Engine&&) noexcept;
 
+  // Runs up to `steps` steps; stops early, right after the step at which a guard trips.
   void advance(long steps);
+  const GuardTrip& trip() const { return trip_; }
+  void clear_trip() { trip_ = {}; }
+  GuardLimits& guard_limits() { return limits_; }
 
   long step() const { return step_; }
   double time() const { return static_cast<double>(step_) * dt_; }
@@ -39,10 +59,6 @@ class Engine {
   const DissipationLedger& ledger() const { return ledger_; }
   double max_overlap_ratio() const;  // at the last force evaluation
   bool state_is_finite() const;
-  // Empty when the state is physical; otherwise which guard tripped and what to change.
-  // Guards: non-finite state; an overlap deeper than the smaller radius (discs pushed through
-  // each other); a disc moving more than half its radius per step (collisions unresolved).
-  std::string check_health();
 
   std::string kernel_name() const;  // e.g. "gear-pc(3/16) x hertz-damped+haff-werner"
   std::string effect_set() const;   // human-readable list of the terms that exist
@@ -53,6 +69,8 @@ class Engine {
   Chute chute_;
   Discs discs_;
   DissipationLedger ledger_;
+  GuardLimits limits_;
+  GuardTrip trip_;
   double dt_;
   double gravity_x_, gravity_y_;
   long step_ = 0;
@@ -67,6 +85,8 @@ struct RunOptions {
   bool overwrite = false;
   // Called about twice a second of wall time with (step, total steps).
   std::function<void(long, long)> progress;
+  // Called when a guard trips with guards.on_trip: warn.
+  std::function<void(const std::string&)> warn;
   const std::atomic<bool>* stop_requested = nullptr;  // set by SIGINT/SIGTERM
 };
 

@@ -522,6 +522,33 @@ class Hdf5RunWriter final : public RunWriter {
     flush();
   }
 
+  void write_failure(const FailureRecord& r) override {
+    require_open("write_failure");
+    const FrameView& f = r.last_good;
+    Handle g = make_group(ctx_, file_.get(), "failure");
+    attr_string(ctx_, g.get(), "guard", r.guard);
+    attr_int64(ctx_, g.get(), "trip_step", r.trip_step);
+    attr_double(ctx_, g.get(), "value", r.value);
+    attr_double(ctx_, g.get(), "limit", r.limit);
+    attr_string(ctx_, g.get(), "message", r.message);
+    attr_int64(ctx_, g.get(), "last_good_step", f.step);
+    attr_double(ctx_, g.get(), "last_good_time", f.time);
+    std::vector<double> ids(r.particles.begin(), r.particles.end());
+    dataset_doubles(ctx_, g.get(), "particles", {ids.size()}, ids.data());
+    std::vector<double> pairs(2 * f.n), images(2 * f.n);
+    for (std::size_t i = 0; i < f.n; ++i) pairs[2 * i] = f.x[i], pairs[2 * i + 1] = f.y[i];
+    Handle pos = dataset_doubles(ctx_, g.get(), "position", {f.n, 2}, pairs.data());
+    attr_string(ctx_, pos.get(), "unit", "m");
+    for (std::size_t i = 0; i < f.n; ++i) images[2 * i] = f.image[i], images[2 * i + 1] = 0;
+    dataset_doubles(ctx_, g.get(), "image", {f.n, 2}, images.data());
+    for (std::size_t i = 0; i < f.n; ++i) pairs[2 * i] = f.vx[i], pairs[2 * i + 1] = f.vy[i];
+    Handle vel = dataset_doubles(ctx_, g.get(), "velocity", {f.n, 2}, pairs.data());
+    attr_string(ctx_, vel.get(), "unit", "m/s");
+    Handle om = dataset_doubles(ctx_, g.get(), "angular_velocity", {f.n}, f.omega);
+    attr_string(ctx_, om.get(), "unit", "rad/s");
+    flush();
+  }
+
   void flush() override {
     require_open("flush");
     ctx_.check(H5Fflush(file_.get(), H5F_SCOPE_GLOBAL), "flushing");

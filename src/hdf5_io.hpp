@@ -61,6 +61,16 @@ struct FrameView {
   const double* omega = nullptr;
 };
 
+// What a guard found, and the last state that passed every guard before it.
+struct FailureRecord {
+  long trip_step = 0;
+  std::string guard;                   // which guard tripped
+  std::vector<std::int64_t> particles; // flow disc indices involved
+  double value = 0, limit = 0;         // the quantity that tripped and its limit
+  std::string message;
+  FrameView last_good;                 // step/time of the state that passed the last check
+};
+
 class RunWriter {
  public:
   // Creates `path`. Throws IoError if it exists and !overwrite, or cannot be created.
@@ -71,6 +81,8 @@ class RunWriter {
   virtual void append_frame(const FrameView& frame) = 0;
   // Records how the run ended: status "completed" | "numerical_failure" | "interrupted" | "io_failure".
   virtual void write_run_status(const std::string& status, long last_step, const std::string& message) = 0;
+  // Writes /failure (attributes and the last good state); flushes.
+  virtual void write_failure(const FailureRecord& failure) = 0;
   virtual void flush() = 0;  // throws IoError on failure
   virtual void close() = 0;  // idempotent
 };

@@ -71,6 +71,7 @@ int run_command(const std::string& scene_path, const std::vector<std::string>& o
   std::signal(SIGTERM, request_stop);
   ProgressLine progress(loaded.scene.integration.dt, !quiet && isatty(STDERR_FILENO));
   options.progress = [&](long step, long total) { progress.update(step, total); };
+  options.warn = [](const std::string& message) { std::fprintf(stderr, "\nchute-sim: warning: %s\n", message.c_str()); };
   const chute::RunSummary summary = chute::run_scene(loaded, options);
   progress.update(summary.steps_done, loaded.scene.integration.steps);
   const double rate = summary.wall_seconds > 0 ? static_cast<double>(summary.steps_done) / summary.wall_seconds : 0;

@@ -17,6 +17,7 @@ enum class BedEffectiveMass { same_as_flow, infinite_mass };
 enum class FrictionLaw { none, haff_werner };
 enum class IntegratorKind { gear_3_16, gear_3_20, velocity_verlet, verlet_exact_damping };
 enum class InitialKind { lattice, file };
+enum class GuardAction { stop, warn };
 
 struct Scene {
   struct Chute {
@@ -67,6 +68,13 @@ struct Scene {
     long flush_interval = 10000;      // steps between HDF5 flushes
   } output;
 
+  // Checked after every step by the kernel (engine.cpp): the state is still physical.
+  struct Guards {
+    double max_overlap = 1.0;        // overlap / smaller radius of the pair
+    double max_step_fraction = 0.5;  // distance moved per step / own radius
+    GuardAction on_trip = GuardAction::stop;
+  } guards;
+
   std::uint64_t seed = 1;  // seeds the rough bed and the lattice disturbance
 };
 
@@ -84,5 +92,6 @@ std::string to_string(BedEffectiveMass);
 std::string to_string(FrictionLaw);
 std::string to_string(IntegratorKind);
 std::string to_string(InitialKind);
+std::string to_string(GuardAction);
 
 }  // namespace chute

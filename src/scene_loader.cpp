@@ -80,6 +80,10 @@ constexpr std::array<NamedValue<InitialKind>, 2> kInitialKindNames{{
     {InitialKind::lattice, "lattice"},
     {InitialKind::file, "file"},
 }};
+constexpr std::array<NamedValue<GuardAction>, 2> kGuardActionNames{{
+    {GuardAction::stop, "stop"},
+    {GuardAction::warn, "warn"},
+}};
 
 // Overloads on the enum type (the argument only selects the table).
 constexpr std::span<const NamedValue<BedType>> names_of(BedType) { return kBedTypeNames; }
@@ -89,6 +93,7 @@ constexpr std::span<const NamedValue<BedEffectiveMass>> names_of(BedEffectiveMas
 constexpr std::span<const NamedValue<FrictionLaw>> names_of(FrictionLaw) { return kFrictionLawNames; }
 constexpr std::span<const NamedValue<IntegratorKind>> names_of(IntegratorKind) { return kIntegratorNames; }
 constexpr std::span<const NamedValue<InitialKind>> names_of(InitialKind) { return kInitialKindNames; }
+constexpr std::span<const NamedValue<GuardAction>> names_of(GuardAction) { return kGuardActionNames; }
 
 template <class E>
 std::string name_of(E value) {
@@ -118,6 +123,7 @@ std::vector<std::string_view> choice_names() {
 std::string to_string(BedType value) { return name_of(value); }
 std::string to_string(BedEffectiveMass value) { return name_of(value); }
 std::string to_string(FrictionLaw value) { return name_of(value); }
+std::string to_string(GuardAction value) { return name_of(value); }
 std::string to_string(IntegratorKind value) { return name_of(value); }
 std::string to_string(InitialKind value) { return name_of(value); }
 
@@ -662,6 +668,25 @@ const std::vector<KeyDescriptor>& schema() {
        .unit = "steps",
        .integer = integers_from(1),
        .access = field<&S::output, &S::Output::flush_interval>()},
+
+      {.path = "guards.max_overlap",
+       .default_yaml = "1",
+       .unit = "of the smaller radius",
+       .real = above(0),
+       .rule = "the run stops (or warns) when a contact's overlap exceeds this fraction of the smaller radius",
+       .access = field<&S::guards, &S::Guards::max_overlap>()},
+      {.path = "guards.max_step_fraction",
+       .default_yaml = "0.5",
+       .unit = "radii per step",
+       .real = above(0),
+       .rule = "the run stops (or warns) when a disc moves farther than this fraction of its radius in one step",
+       .access = field<&S::guards, &S::Guards::max_step_fraction>()},
+      {.path = "guards.on_trip",
+       .kind = ValueKind::choice,
+       .default_yaml = "stop",
+       .choices = choice_names<GuardAction>(),
+       .rule = "stop: exit code 3 with the last good state in the file; warn: record and go on",
+       .access = field<&S::guards, &S::Guards::on_trip>()},
 
       {.path = "seed", .kind = ValueKind::unsigned64, .default_yaml = "1", .access = field<&S::seed>()},
   };

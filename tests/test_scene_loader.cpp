@@ -65,6 +65,10 @@ const std::string kFull =
     "  energy_interval: 0\n"
     "  trajectory_interval: 50\n"
     "  flush_interval: 7\n"
+    "guards:\n"
+    "  max_overlap: 0.75\n"
+    "  max_step_fraction: 0.25\n"
+    "  on_trip: warn\n"
     "seed: 18446744073709551615\n";
 
 chute::LoadedScene load(const std::string& yaml, const std::vector<std::string>& overrides = {}) {
@@ -125,6 +129,9 @@ void check_same_scene(const chute::Scene& a, const chute::Scene& b) {
   CHECK(a.output.energy_interval == b.output.energy_interval);
   CHECK(a.output.trajectory_interval == b.output.trajectory_interval);
   CHECK(a.output.flush_interval == b.output.flush_interval);
+  CHECK(a.guards.max_overlap == b.guards.max_overlap);
+  CHECK(a.guards.max_step_fraction == b.guards.max_step_fraction);
+  CHECK(a.guards.on_trip == b.guards.on_trip);
   CHECK(a.seed == b.seed);
 }
 
@@ -184,6 +191,9 @@ TEST_CASE("a full scene loads every value as written", "[scene_loader]") {
   CHECK(s.output.energy_interval == 0);
   CHECK(s.output.trajectory_interval == 50);
   CHECK(s.output.flush_interval == 7);
+  CHECK(s.guards.max_overlap == 0.75);
+  CHECK(s.guards.max_step_fraction == 0.25);
+  CHECK(s.guards.on_trip == chute::GuardAction::warn);
   CHECK(s.seed == 18446744073709551615ull);
 
   CHECK(loaded.verbatim_yaml == kFull);
@@ -219,6 +229,8 @@ TEST_CASE("omitted keys get their documented defaults", "[scene_loader]") {
   CHECK(s.output.energy_interval == 100);
   CHECK(s.output.trajectory_interval == 1000);
   CHECK(s.output.flush_interval == 10000);
+  CHECK(s.guards.max_overlap == 1.0);
+  CHECK(s.guards.on_trip == chute::GuardAction::stop);
   CHECK(s.seed == 1u);
 }
 
@@ -760,7 +772,7 @@ TEST_CASE("to_string names every enumerator", "[scene_loader]") {
 
 TEST_CASE("describe_schema lists every key once", "[scene_loader]") {
   const std::string schema = chute::describe_schema();
-  CHECK(std::count(schema.begin(), schema.end(), '\n') == 29);  // 29 keys
+  CHECK(std::count(schema.begin(), schema.end(), '\n') == 32);  // 32 keys
   CHECK_THAT(schema, Contains("chute.angle_deg"));
   CHECK_THAT(schema, Contains("-90 < angle_deg < 90"));
   CHECK_THAT(schema, Contains("integration.end_time"));
