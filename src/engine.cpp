@@ -239,11 +239,10 @@ StaticData static_data(const Engine& engine, const Scene& s) {
   return f;
 }
 
-FrameView frame_of(const Engine& engine) {
-  const Discs& d = engine.discs();
+FrameView frame_of_discs(const Discs& d, long step, double time) {
   FrameView v;
-  v.step = engine.step();
-  v.time = engine.time();
+  v.step = step;
+  v.time = time;
   v.n = d.size();
   v.x = d.x.data();
   v.y = d.y.data();
@@ -253,6 +252,8 @@ FrameView frame_of(const Engine& engine) {
   v.omega = d.omega.data();
   return v;
 }
+
+FrameView frame_of(const Engine& engine) { return frame_of_discs(engine.discs(), engine.step(), engine.time()); }
 
 long next_multiple(long step, long interval) {
   return interval > 0 ? (step / interval + 1) * interval : std::numeric_limits<long>::max();
@@ -300,20 +301,6 @@ std::string describe_trip(const GuardTrip& t, const Scene& s) {
          "; try a smaller integration.dt (gamma_N dt = " + std::to_string(s.contact.gamma_N * s.integration.dt) +
          "; limits per integrator: docs/accuracy.md), contact.clamp_normal_force: true, or integrator "
          "verlet-exact-damping";
-}
-
-FrameView frame_of_discs(const Discs& d, long step, double time) {
-  FrameView v;
-  v.step = step;
-  v.time = time;
-  v.n = d.size();
-  v.x = d.x.data();
-  v.y = d.y.data();
-  v.image = d.image.data();
-  v.vx = d.vx.data();
-  v.vy = d.vy.data();
-  v.omega = d.omega.data();
-  return v;
 }
 
 // Steps the engine to the scene's end in chunks that stop at every output, flush and check

@@ -25,6 +25,8 @@
 #include <thread>
 #include <vector>
 
+#include "shell_support.hpp"
+
 extern char** environ;
 
 namespace fs = std::filesystem;
@@ -32,21 +34,10 @@ using namespace std::chrono_literals;
 
 namespace {
 
-struct Result {
-  int code;            // exit status; -1 when killed by a signal
-  int signal;          // the signal that ended it, 0 when it exited
-  std::string output;  // stdout and stderr
-};
+using Result = chute::testing::ShellResult;
+using chute::testing::shell;
+fs::path fresh_dir(const std::string& name) { return chute::testing::fresh_test_dir("faults", name); }
 
-Result shell(const std::string& command) {
-  std::string out;
-  FILE* pipe = popen((command + " 2>&1").c_str(), "r");
-  REQUIRE(pipe);
-  char buf[4096];
-  while (std::size_t got = std::fread(buf, 1, sizeof buf, pipe)) out.append(buf, got);
-  const int status = pclose(pipe);
-  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, WIFSIGNALED(status) ? WTERMSIG(status) : 0, out};
-}
 
 // Single-quoted for the shell (the paths here hold no quote).
 std::string quoted(const fs::path& p) {
@@ -55,12 +46,6 @@ std::string quoted(const fs::path& p) {
   return q;
 }
 
-fs::path fresh_dir(const std::string& name) {
-  const fs::path dir = fs::temp_directory_path() / ("chute-faults-" + name + "-" + std::to_string(::getpid()));
-  fs::remove_all(dir);
-  fs::create_directories(dir);
-  return dir;
-}
 
 std::string slurp(const fs::path& path) {
   std::ifstream in(path);

@@ -10,6 +10,7 @@
 #include <fstream>
 
 #include "engine.hpp"
+#include "shell_support.hpp"
 #include "test_support.hpp"
 
 using namespace chute;
@@ -17,22 +18,10 @@ namespace fs = std::filesystem;
 
 namespace {
 
-std::pair<int, std::string> shell(const std::string& command) {
-  std::string out;
-  FILE* pipe = popen((command + " 2>&1").c_str(), "r");
-  REQUIRE(pipe);
-  char buf[4096];
-  while (std::size_t got = std::fread(buf, 1, sizeof buf, pipe)) out.append(buf, got);
-  const int status = pclose(pipe);
-  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, out};
-}
+using chute::testing::shell;
+fs::path fresh_dir(const std::string& name) { return chute::testing::fresh_test_dir("guards", name); }
 
-fs::path fresh_dir(const std::string& name) {
-  const fs::path dir = fs::temp_directory_path() / ("chute-guards-" + name + "-" + std::to_string(::getpid()));
-  fs::remove_all(dir);
-  fs::create_directories(dir);
-  return dir;
-}
+
 
 Scene small_chute(IntegratorKind kind, double dt) {
   Scene s;
@@ -41,6 +30,11 @@ Scene small_chute(IntegratorKind kind, double dt) {
   s.integration.integrator = kind;
   s.integration.dt = dt;
   return s;
+}
+
+std::pair<int, std::string> shell_pair(const std::string& command) {
+  const auto r = shell(command);
+  return {r.code, r.output};
 }
 
 }  // namespace
@@ -86,7 +80,7 @@ TEST_CASE("guards: a disc below the bed's centre line trips the tunnelling guard
 TEST_CASE("guards: the CLI stops with exit 3 and writes the last good state and what tripped", "[guards]") {
   const fs::path dir = fresh_dir("stop");
   const fs::path out = dir / "blown.h5";
-  const auto [code, text] = shell(std::string(CHUTE_BINARY) + " run " + CHUTE_SOURCE_DIR +
+  const auto [code, text] = shell_pair(std::string(CHUTE_BINARY) + " run " + CHUTE_SOURCE_DIR +
                                   "/configs/quick-smooth-20.yaml --set integration.dt=0.001 -q -o " + out.string());
   INFO(text);
   CHECK(code == 3);
@@ -96,11 +90,11 @@ TEST_CASE("guards: the CLI stops with exit 3 and writes the last good state and 
                          "'); g = f['failure']; x = g['position'][()]; "
                          "sys.exit(0 if np.all(np.isfinite(x)) and x.shape == (100, 2) and g.attrs['last_good_step'] < g.attrs['trip_step'] "
                          "and len(g['particles']) >= 1 and f['parameters/run_status'].attrs['status'] == 'numerical_failure' else 1)\"";
-  if (shell(std::string(CHUTE_PYTHON) + " -c 'import h5py'").first != 0) {
+  if (shell(std::string(CHUTE_PYTHON) + " -c 'import h5py'").code != 0) {
     WARN("h5py missing: /failure not checked");
     return;
   }
-  const auto [ok, why] = shell(py);
+  const auto [ok, why] = shell_pair(py);
   INFO(why);
   CHECK(ok == 0);
 }
@@ -110,14 +104,14 @@ TEST_CASE("guards: on_trip warn records the warning and runs to the end", "[guar
   const fs::path out = dir / "warned.h5";
   // The split method at 8e-3 s is stable (limit 0.074 s); a strict step guard (0.005 R per step,
   // i.e. 6 m/s) trips when the lattice lands at 12 m/s.
-  const auto [code, text] = shell(std::string(CHUTE_BINARY) + " run " + CHUTE_SOURCE_DIR +
+  const auto [code, text] = shell_pair(std::string(CHUTE_BINARY) + " run " + CHUTE_SOURCE_DIR +
                                   "/configs/quick-smooth-20.yaml --set integration.integrator=verlet-exact-damping "
                                   "--set integration.dt=0.008 --set guards.max_step_fraction=0.005 "
                                   "--set guards.on_trip=warn -q -o " + out.string());
   INFO(text);
   CHECK(code == 0);
   CHECK(text.find("warning: guard 'step length'") != std::string::npos);
-  const auto [dump_code, dump] = shell("h5dump -a /parameters/run_status/message -a /parameters/run_status/status " + out.string());
+  const auto [dump_code, dump] = shell_pair("h5dump -a /parameters/run_status/message -a /parameters/run_status/status " + out.string());
   CHECK(dump.find("completed") != std::string::npos);
   CHECK(dump.find("warning: guard 'step length'") != std::string::npos);
 }
@@ -128,7 +122,7 @@ TEST_CASE("determinism: the same scene and seed give byte-identical trajectories
     std::string dumps[2];
     for (int run = 0; run < 2; ++run) {
       const fs::path out = dir / ("run" + std::to_string(run) + ".h5");
-      const auto [code, text] = shell(std::string(CHUTE_BINARY) + " run " + CHUTE_SOURCE_DIR +
+      const auto [code, text] = shell_pair(std::string(CHUTE_BINARY) + " run " + CHUTE_SOURCE_DIR +
                                       "/configs/quick-smooth-20.yaml --set integration.end_time=1 --set seed=7 "
                                       "--set integration.integrator=" + integrator + " -q --overwrite -o " + out.string());
       REQUIRE(code == 0);
@@ -136,7 +130,7 @@ TEST_CASE("determinism: the same scene and seed give byte-identical trajectories
       std::string dump = shell("h5dump -m %.17g -d /particles/flow/position/value -d /particles/flow/velocity/value "
                                "-d /particles/flow/angular_velocity/value -d /observables/energy/total/value " +
                                out.string())
-                             .second;
+                             .output;
       dumps[run] = dump.substr(dump.find('\n'));  // the first line names the file
     }
     INFO(integrator);
