@@ -349,7 +349,7 @@ std::string advance_to_end(Engine& engine, RunWriter& writer, const Scene& s, co
       engine.clear_trip();
       continue;  // the chunk stopped early: resume it
     }
-    if (engine.step() - last_good_step >= kCheckChunk) {  // a snapshot at most every 200 steps
+    if (engine.step() - last_good_step >= kCheckChunk) {  // so the snapshot is < 2 chunks old
       last_good = engine.discs();
       last_good_step = engine.step();
     }
