@@ -292,6 +292,11 @@ std::string describe_trip(const GuardTrip& t, const Scene& s) {
   else if (t.guard == "step length")
     std::snprintf(buf, sizeof buf, "%s moved %.3g radii in one step (guards.max_step_fraction = %g)",
                   who.c_str() + 1, t.value, t.limit);
+  else if (t.guard == "energy balance")
+    std::snprintf(buf, sizeof buf,
+                  "the energy balance is off by %.3g of the energy in play (guards.max_energy_residual = %g): "
+                  "the integration creates energy",
+                  t.value, t.limit);
   else if (t.guard == "below the bed")
     std::snprintf(buf, sizeof buf, "%s went below the bed's centre line (y = %.3g m): it tunnelled through", who.c_str() + 1,
                   t.value);
@@ -314,15 +319,49 @@ std::string advance_to_end(Engine& engine, RunWriter& writer, const Scene& s, co
   const long frame_every = s.output.trajectory_interval;
   const long flush_every = s.output.flush_interval;
   constexpr long kCheckChunk = 200;  // steps between snapshots, clock and stop-flag checks
+  Discs last_good = engine.discs();
+  long last_good_step = engine.step();
+  double energy_limit = s.guards.max_energy_residual;
+  double initial_total = NAN;
+  // A tripped guard either stops the run (writing /failure) or, with guards.on_trip: warn, is
+  // said once and turned off for the rest of the run.
+  auto handle = [&](const GuardTrip& trip) {
+    const std::string msg = describe_trip(trip, s);
+    if (s.guards.on_trip == GuardAction::stop || trip.guard == "non-finite state") {
+      FailureRecord failure{trip.step, trip.guard, trip.particles, trip.value, trip.limit, msg,
+                            frame_of_discs(last_good, last_good_step, static_cast<double>(last_good_step) * s.integration.dt)};
+      writer.write_failure(failure);
+      writer.write_run_status("numerical_failure", last_good_step, msg);
+      writer.close();
+      throw NumericalFailure(trip.step, msg);
+    }
+    warnings.push_back(msg);
+    if (options.warn) options.warn(msg);
+    GuardLimits& limits = engine.guard_limits();
+    if (trip.guard == "overlap") limits.max_overlap = INFINITY;
+    if (trip.guard == "step length") limits.max_step_fraction = INFINITY;
+    if (trip.guard == "below the bed") limits.bed_below = false;
+    if (trip.guard == "energy balance") energy_limit = INFINITY;
+    engine.clear_trip();
+  };
   auto record = [&] {
     const long step = engine.step();
-    if (energy_every > 0 && step % energy_every == 0) writer.append_energy(engine.energy());
+    if (energy_every > 0 && step % energy_every == 0) {
+      const EnergySample e = engine.energy();
+      writer.append_energy(e);
+      // MODEL.md's balance: an unstable step creates energy. Against the energy in play, so a
+      // run without dissipation (an elastic box) is judged by its kinetic energy instead.
+      if (std::isnan(initial_total)) initial_total = e.total();
+      const double in_play = e.dissipated_normal + e.dissipated_tangential + e.kinetic_translational +
+                             e.kinetic_rotational + e.elastic;
+      const double residual = std::abs(e.total() - initial_total);
+      if (residual > energy_limit * in_play && in_play > 0)
+        handle({step, "energy balance", {}, residual / in_play, energy_limit});
+    }
     if (frame_every > 0 && step % frame_every == 0) writer.append_frame(frame_of(engine));
   };
   record();
   writer.flush();
-  Discs last_good = engine.discs();
-  long last_good_step = engine.step();
   auto last_progress = std::chrono::steady_clock::now();
   while (engine.step() < total) {
     const long now = engine.step();
@@ -330,30 +369,14 @@ std::string advance_to_end(Engine& engine, RunWriter& writer, const Scene& s, co
                                 next_multiple(now, flush_every), now + kCheckChunk});
     engine.advance(next - now);
     if (const GuardTrip trip = engine.trip(); trip.tripped()) {
-      const std::string msg = describe_trip(trip, s);
-      if (s.guards.on_trip == GuardAction::stop || trip.guard == "non-finite state") {
-        FailureRecord failure{trip.step, trip.guard, trip.particles, trip.value, trip.limit, msg,
-                              frame_of_discs(last_good, last_good_step, static_cast<double>(last_good_step) * s.integration.dt)};
-        writer.write_failure(failure);
-        writer.write_run_status("numerical_failure", last_good_step, msg);
-        writer.close();
-        throw NumericalFailure(trip.step, msg);
-      }
-      // guards.on_trip: warn. Said once per guard, then that guard is off for the run.
-      warnings.push_back(msg);
-      if (options.warn) options.warn(msg);
-      GuardLimits& limits = engine.guard_limits();
-      if (trip.guard == "overlap") limits.max_overlap = INFINITY;
-      if (trip.guard == "step length") limits.max_step_fraction = INFINITY;
-      if (trip.guard == "below the bed") limits.bed_below = false;
-      engine.clear_trip();
-      continue;  // the chunk stopped early: resume it
+      handle(trip);
+      continue;  // warned: the chunk stopped early, resume it
     }
+    record();
     if (engine.step() - last_good_step >= kCheckChunk) {  // so the snapshot is < 2 chunks old
       last_good = engine.discs();
       last_good_step = engine.step();
     }
-    record();
     if (engine.step() % flush_every == 0) writer.flush();
     const auto wall = std::chrono::steady_clock::now();
     if (options.progress && wall - last_progress > std::chrono::milliseconds(500)) {

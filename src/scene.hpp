@@ -72,6 +72,7 @@ struct Scene {
   struct Guards {
     double max_overlap = 1.0;        // overlap / smaller radius of the pair
     double max_step_fraction = 0.5;  // distance moved per step / own radius
+    double max_energy_residual = 0.1;  // |E(t) - E(0)| / (dissipated + kinetic + elastic), at energy samples
     GuardAction on_trip = GuardAction::stop;
   } guards;
 

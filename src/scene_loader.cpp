@@ -681,6 +681,13 @@ const std::vector<KeyDescriptor>& schema() {
        .real = above(0),
        .rule = "the run stops (or warns) when a disc moves farther than this fraction of its radius in one step",
        .access = field<&S::guards, &S::Guards::max_step_fraction>()},
+      {.path = "guards.max_energy_residual",
+       .default_yaml = "0.1",
+       .unit = "of the energy in play",
+       .real = above(0),
+       .rule = "checked at every energy sample: |E(t) - E(0)| against the dissipated plus kinetic plus elastic "
+               "energy; an unstable step creates energy (needs output.energy_interval > 0)",
+       .access = field<&S::guards, &S::Guards::max_energy_residual>()},
       {.path = "guards.on_trip",
        .kind = ValueKind::choice,
        .default_yaml = "stop",

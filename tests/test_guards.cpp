@@ -138,3 +138,20 @@ TEST_CASE("determinism: the same scene and seed give byte-identical trajectories
     CHECK(dumps[0] == dumps[1]);
   }
 }
+
+TEST_CASE("guards: the energy-balance guard stops Verlet's gas at the paper's dt", "[guards]") {
+  // Verlet at dt = 1e-3 s turns the packing into a gas without any overlap or step-length guard
+  // tripping (docs/physics.md): only the energy balance shows that energy is being created.
+  const fs::path dir = fresh_dir("energy");
+  const std::string base = std::string(CHUTE_BINARY) + " run " + CHUTE_SOURCE_DIR +
+                           "/configs/paper-smooth-20.yaml --set integration.end_time=4 -q --overwrite "
+                           "--set output.trajectory_interval=0 --set integration.integrator=velocity-verlet ";
+  const auto gas = shell(base + "--set integration.dt=0.001 -o " + (dir / "gas.h5").string());
+  INFO(gas.output);
+  CHECK(gas.code == 3);
+  CHECK(gas.output.find("guard 'energy balance'") != std::string::npos);
+  // The same method at a step inside its measured limit closes the balance and runs through.
+  const auto fine = shell(base + "--set integration.dt=0.0002 -o " + (dir / "fine.h5").string());
+  INFO(fine.output);
+  CHECK(fine.code == 0);
+}

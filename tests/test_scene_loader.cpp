@@ -132,6 +132,7 @@ void check_same_scene(const chute::Scene& a, const chute::Scene& b) {
   CHECK(a.guards.max_overlap == b.guards.max_overlap);
   CHECK(a.guards.max_step_fraction == b.guards.max_step_fraction);
   CHECK(a.guards.on_trip == b.guards.on_trip);
+  CHECK(a.guards.max_energy_residual == b.guards.max_energy_residual);
   CHECK(a.seed == b.seed);
 }
 
@@ -772,7 +773,7 @@ TEST_CASE("to_string names every enumerator", "[scene_loader]") {
 
 TEST_CASE("describe_schema lists every key once", "[scene_loader]") {
   const std::string schema = chute::describe_schema();
-  CHECK(std::count(schema.begin(), schema.end(), '\n') == 32);  // 32 keys
+  CHECK(std::count(schema.begin(), schema.end(), '\n') == 33);  // 33 keys
   CHECK_THAT(schema, Contains("chute.angle_deg"));
   CHECK_THAT(schema, Contains("-90 < angle_deg < 90"));
   CHECK_THAT(schema, Contains("integration.end_time"));
