@@ -115,6 +115,32 @@ class GearPredictorCorrector {
   std::vector<double> x1_, x2_, x3_, x4_, x5_, y1_, y2_, y3_, y4_, y5_, w1_, w2_, w3_;
 };
 
+// Velocity Verlet's two halves: half kick and drift (with the periodic wrap), then half kick.
+template <bool Spin>
+void verlet_kick_drift(Discs& d, double dt, double length) {
+  const double half = 0.5 * dt;
+  for (std::size_t i = 0; i < d.size(); ++i) {
+    const double kick = half / d.mass[i];
+    d.vx[i] += kick * d.fx[i];
+    d.vy[i] += kick * d.fy[i];
+    d.x[i] += dt * d.vx[i];
+    d.y[i] += dt * d.vy[i];
+    wrap_periodic(d.x[i], d.image[i], length);
+    if constexpr (Spin) d.omega[i] += half * d.torque[i] / d.inertia[i];
+  }
+}
+
+template <bool Spin>
+void verlet_kick(Discs& d, double dt) {
+  const double half = 0.5 * dt;
+  for (std::size_t i = 0; i < d.size(); ++i) {
+    const double kick = half / d.mass[i];
+    d.vx[i] += kick * d.fx[i];
+    d.vy[i] += kick * d.fy[i];
+    if constexpr (Spin) d.omega[i] += half * d.torque[i] / d.inertia[i];
+  }
+}
+
 // Velocity Verlet as DEM codes run it (LAMMPS fix nve/sphere): half kick, drift, forces at the
 // new positions with the half-step velocities, half kick. Second order for position-dependent
 // forces; with velocity-dependent damping the force sees v(t + dt/2) in place of v(t + dt),
@@ -131,24 +157,9 @@ class VelocityVerlet {
 
   template <class Force>
   void step(Discs& d, Force& force, double dt, double length) {
-    const std::size_t n = d.size();
-    const double half = 0.5 * dt;
-    for (std::size_t i = 0; i < n; ++i) {
-      const double kick = half / d.mass[i];
-      d.vx[i] += kick * d.fx[i];
-      d.vy[i] += kick * d.fy[i];
-      d.x[i] += dt * d.vx[i];
-      d.y[i] += dt * d.vy[i];
-      wrap_periodic(d.x[i], d.image[i], length);
-      if constexpr (Rotation) d.omega[i] += half * d.torque[i] / d.inertia[i];
-    }
+    verlet_kick_drift<Rotation>(d, dt, length);
     force(d);
-    for (std::size_t i = 0; i < n; ++i) {
-      const double kick = half / d.mass[i];
-      d.vx[i] += kick * d.fx[i];
-      d.vy[i] += kick * d.fy[i];
-      if constexpr (Rotation) d.omega[i] += half * d.torque[i] / d.inertia[i];
-    }
+    verlet_kick<Rotation>(d, dt);
   }
 };
 
@@ -176,24 +187,11 @@ class VerletExactDamping {
 
   template <class Force>
   void step(Discs& d, Force& force, double dt, double length) {
-    const std::size_t n = d.size();
-    const double half = 0.5 * dt;
-    force.relax(d, half, true);
-    for (std::size_t i = 0; i < n; ++i) {
-      const double kick = half / d.mass[i];
-      d.vx[i] += kick * d.fx[i];
-      d.vy[i] += kick * d.fy[i];
-      d.x[i] += dt * d.vx[i];
-      d.y[i] += dt * d.vy[i];
-      wrap_periodic(d.x[i], d.image[i], length);
-    }
+    force.relax(d, 0.5 * dt, true);
+    verlet_kick_drift<false>(d, dt, length);  // conservative forces exert no torque
     force.conservative(d);
-    for (std::size_t i = 0; i < n; ++i) {
-      const double kick = half / d.mass[i];
-      d.vx[i] += kick * d.fx[i];
-      d.vy[i] += kick * d.fy[i];
-    }
-    force.relax(d, half, false);
+    verlet_kick<false>(d, dt);
+    force.relax(d, 0.5 * dt, false);
   }
 };
 
