@@ -25,6 +25,18 @@ struct EnergyWatch {
   }
 };
 
+// Runs `seconds` of simulated time, sampling the energy `samples` times; no guard may trip.
+EnergyWatch run_watched(Engine& engine, double seconds, double dt, long samples) {
+  EnergyWatch watch;
+  const long steps = std::lround(seconds / dt), every = std::max(1L, steps / samples);
+  for (long k = 0; k < steps; k += every) {
+    engine.advance(every);
+    REQUIRE_FALSE(engine.trip().tripped());
+    watch.sample(engine);
+  }
+  return watch;
+}
+
 Scene bed_scene(BedType bed, IntegratorKind kind, double dt) {
   Scene s;
   s.bed.type = bed;
@@ -47,13 +59,7 @@ TEST_CASE("hard case: a 30 m/s impact into the smooth bed neither tunnels nor ga
     d.y = {6.6 + 10.0 + 0.5};
     d.vy = {-30.0};
     Engine engine(s, build_chute(s), d);
-    EnergyWatch watch;
-    const long steps = std::lround(2.0 / dt), every = std::max(1L, steps / 400);
-    for (long k = 0; k < steps; k += every) {
-      engine.advance(every);
-      REQUIRE_FALSE(engine.trip().tripped());
-      watch.sample(engine);
-    }
+    const EnergyWatch watch = run_watched(engine, 2.0, dt, 400);
     INFO(to_string(kind) << ": lowest centre " << watch.lowest_y << " m, worst energy rise " << watch.worst_rise << " J");
     CHECK(watch.lowest_y > 6.6);           // the centre stays above the bed discs' tops
     CHECK(watch.worst_rise < 1e-6 * 450);  // 450 J came in: round-off at most
@@ -76,13 +82,7 @@ TEST_CASE("hard case: grazing frictional impacts and sliding-to-rolling never ga
       d.vy = {-0.5};
       d.omega = {spin};  // backspin, none, topspin
       Engine engine(s, build_chute(s), d);
-      EnergyWatch watch;
-      const long steps = std::lround(3.0 / dt), every = std::max(1L, steps / 600);
-      for (long k = 0; k < steps; k += every) {
-        engine.advance(every);
-        REQUIRE_FALSE(engine.trip().tripped());
-        watch.sample(engine);
-      }
+      const EnergyWatch watch = run_watched(engine, 3.0, dt, 600);
       const Discs& q = engine.discs();
       INFO(to_string(kind) << " spin " << spin << ": worst rise " << watch.worst_rise << " J");
       CHECK(watch.worst_rise < 1e-9 * 100);
