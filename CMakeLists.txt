@@ -30,6 +30,10 @@ add_library(chute_core STATIC
   src/hdf5_io.cpp
   src/derived.cpp
   src/accuracy_limits.cpp
+  src/profiles.cpp
+  src/clusters.cpp
+  src/regime.cpp
+  src/observers.cpp
 )
 target_include_directories(chute_core PUBLIC src ${CMAKE_CURRENT_BINARY_DIR}/generated)
 target_compile_options(chute_core PRIVATE ${CHUTE_WARNINGS})

@@ -11,6 +11,7 @@
 #include "errors.hpp"
 #include "initial_state.hpp"
 #include "integrators.hpp"
+#include "observers.hpp"
 #include "version.hpp"
 
 namespace chute {
@@ -313,7 +314,7 @@ std::string describe_trip(const GuardTrip& t, const Scene& s) {
 // chunk is kept so a failure can be written with it. Returns "completed" or "interrupted";
 // throws NumericalFailure after recording a stopping guard in the file.
 std::string advance_to_end(Engine& engine, RunWriter& writer, const Scene& s, const RunOptions& options,
-                           std::vector<std::string>& warnings) {
+                           Observers& observers, std::vector<std::string>& warnings) {
   const long total = s.integration.steps;
   const long energy_every = s.output.energy_interval;
   const long frame_every = s.output.trajectory_interval;
@@ -331,6 +332,7 @@ std::string advance_to_end(Engine& engine, RunWriter& writer, const Scene& s, co
       FailureRecord failure{trip.step, trip.guard, trip.particles, trip.value, trip.limit, msg,
                             frame_of_discs(last_good, last_good_step, static_cast<double>(last_good_step) * s.integration.dt)};
       writer.write_failure(failure);
+      if (const auto regime = observers.regime(s.integration.dt)) writer.write_regime(*regime);
       writer.write_run_status("numerical_failure", last_good_step, msg);
       writer.close();
       throw NumericalFailure(trip.step, msg);
@@ -344,11 +346,13 @@ std::string advance_to_end(Engine& engine, RunWriter& writer, const Scene& s, co
     if (trip.guard == "energy balance") energy_limit = INFINITY;
     engine.clear_trip();
   };
+  bool steady_stop = false;
   auto record = [&] {
     const long step = engine.step();
     if (energy_every > 0 && step % energy_every == 0) {
       const EnergySample e = engine.energy();
       writer.append_energy(e);
+      steady_stop = observers.on_energy(e) || steady_stop;
       // MODEL.md's balance: an unstable step creates energy. Against the energy in play, so a
       // run without dissipation (an elastic box) is judged by its kinetic energy instead.
       if (std::isnan(initial_total)) initial_total = e.total();
@@ -359,6 +363,7 @@ std::string advance_to_end(Engine& engine, RunWriter& writer, const Scene& s, co
         handle({step, "energy balance", {}, residual / in_play, energy_limit});
     }
     if (frame_every > 0 && step % frame_every == 0) writer.append_frame(frame_of(engine));
+    observers.observe(engine.discs(), step, engine.time(), writer);
   };
   record();
   writer.flush();
@@ -366,7 +371,7 @@ std::string advance_to_end(Engine& engine, RunWriter& writer, const Scene& s, co
   while (engine.step() < total) {
     const long now = engine.step();
     const long next = std::min({total, next_multiple(now, energy_every), next_multiple(now, frame_every),
-                                next_multiple(now, flush_every), now + kCheckChunk});
+                                next_multiple(now, flush_every), observers.next_due(now), now + kCheckChunk});
     engine.advance(next - now);
     if (const GuardTrip trip = engine.trip(); trip.tripped()) {
       handle(trip);
@@ -384,6 +389,7 @@ std::string advance_to_end(Engine& engine, RunWriter& writer, const Scene& s, co
       last_progress = wall;
     }
     if (options.stop_requested && options.stop_requested->load()) return "interrupted";
+    if (steady_stop) return "steady_state";
   }
   return "completed";
 }
@@ -393,17 +399,23 @@ std::string advance_to_end(Engine& engine, RunWriter& writer, const Scene& s, co
 RunSummary run_scene(const LoadedScene& loaded, const RunOptions& options) {
   Engine engine = make_engine(loaded.scene);  // scene errors surface before the output file exists
   const auto t0 = std::chrono::steady_clock::now();
-  auto writer = RunWriter::create(options.output_path, options.overwrite, metadata_of(loaded, engine),
-                                  static_data(engine, loaded.scene));
+  Observers observers(loaded.scene, engine.chute().length, engine.discs().size());
+  RunMetadata meta = metadata_of(loaded, engine);
+  meta.observables = observers.describe();
+  auto writer = RunWriter::create(options.output_path, options.overwrite, meta, static_data(engine, loaded.scene));
   RunSummary summary;
   summary.kernel = engine.kernel_name();
   summary.output_path = options.output_path;
   try {
+    observers.begin(*writer);
     std::vector<std::string> warnings;
-    summary.status = advance_to_end(engine, *writer, loaded.scene, options, warnings);
-    std::string message = summary.status == "completed"
-                              ? "ran all " + std::to_string(loaded.scene.integration.steps) + " steps"
+    summary.status = advance_to_end(engine, *writer, loaded.scene, options, observers, warnings);
+    std::string message = summary.status == "completed" ? "ran all " + std::to_string(loaded.scene.integration.steps) + " steps"
+                          : summary.status == "steady_state"
+                              ? "stopped at the steady state (regime.stop_at_steady) after step " +
+                                    std::to_string(engine.step())
                               : "stopped by a signal after step " + std::to_string(engine.step());
+    if (const auto regime = observers.regime(loaded.scene.integration.dt)) writer->write_regime(*regime);
     for (const std::string& w : warnings) message += "; warning: " + w;
     writer->write_run_status(summary.status, engine.step(), message);
     writer->close();

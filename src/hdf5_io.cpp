@@ -345,17 +345,21 @@ class Series {
   }
 
   // Extends by one frame and writes `data` (product of inner dims elements of mem_type).
-  void append(const Ctx& c, const void* data) {
+  void append(const Ctx& c, const void* data) { append_rows(c, data, 1); }
+
+  // Extends by `rows` frames at once (a ragged record of a 1-D series).
+  void append_rows(const Ctx& c, const void* data, hsize_t rows) {
+    if (rows == 0) return;
     std::vector<hsize_t> grown = dims_;
-    grown[0] += 1;
+    grown[0] += rows;
     c.check(H5Dset_extent(ds_.get(), grown.data()), "extending dataset " + name_);
     dims_ = grown;
 
     const int rank = static_cast<int>(dims_.size());
     std::vector<hsize_t> start(dims_.size(), 0);
-    start[0] = dims_[0] - 1;
+    start[0] = dims_[0] - rows;
     std::vector<hsize_t> count = dims_;
-    count[0] = 1;
+    count[0] = rows;
     hsize_t total = 1;
     for (hsize_t d : count) total *= d;
     if (total == 0) return;
@@ -370,6 +374,7 @@ class Series {
   }
 
   hid_t id() const { return ds_.get(); }
+  hsize_t rows() const { return dims_.empty() ? 0 : dims_[0]; }
   herr_t close() { return ds_.reset(); }
 
  private:
@@ -549,6 +554,157 @@ class Hdf5RunWriter final : public RunWriter {
     flush();
   }
 
+  void begin_profiles(const ProfileHeader& h) override {
+    require_open("begin_profiles");
+    const Ctx& c = ctx_;
+    Handle obs = own_group(c, H5Gopen2(file_.get(), "/observables", H5P_DEFAULT), "opening /observables");
+    Handle g = make_group(c, obs.get(), "profiles");
+    attr_string(c, g.get(), "description",
+                "height-binned profiles: bins [edge_k, edge_k+1) of height above the bed's centre line y = 0; "
+                "each record averages `average_frames` frames sampled every `interval_steps` steps; an incomplete last window is not written");
+    attr_string(c, g.get(), "height_origin", "bed centre line y = 0");
+    attr_int64(c, g.get(), "interval_steps", h.interval);
+    attr_int64(c, g.get(), "average_frames", h.average);
+    const hsize_t bins = h.bin_edges.empty() ? 0 : h.bin_edges.size() - 1;
+    Handle edges = dataset_doubles(c, g.get(), "bin_edges", {h.bin_edges.size()}, h.bin_edges.data());
+    attr_string(c, edges.get(), "unit", "m");
+    profile_step_ = Series(c, g.get(), "step", H5T_STD_I64LE, H5T_NATIVE_INT64, {}, false);
+    attr_string(c, profile_step_.id(), "description", "last sampled step of the window");
+    profile_time_ = Series(c, g.get(), "time", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, {}, false);
+    attr_string(c, profile_time_.id(), "unit", "s");
+    attr_string(c, profile_time_.id(), "description", "midpoint of the averaging window");
+    profile_window_start_ = Series(c, g.get(), "window_start", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, {}, false);
+    attr_string(c, profile_window_start_.id(), "unit", "s");
+    profile_window_end_ = Series(c, g.get(), "window_end", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, {}, false);
+    attr_string(c, profile_window_end_.id(), "unit", "s");
+    profile_samples_ = Series(c, g.get(), "samples", H5T_STD_I64LE, H5T_NATIVE_INT64, {}, false);
+    attr_string(c, profile_samples_.id(), "description", "frames averaged in the record");
+    profile_above_ = Series(c, g.get(), "above_top", H5T_STD_I64LE, H5T_NATIVE_INT64, {}, false);
+    attr_string(c, profile_above_.id(), "description", "disc centres above the last bin, summed over the samples");
+    struct BinSpec {
+      const char* name;
+      const char* unit;
+      const char* description;
+    };
+    const BinSpec specs[] = {
+        {"area_fraction", "1", "fraction of the slab area L w covered by discs (exact disc-slab intersection)"},
+        {"number_density", "1/m^2", "disc centres per unit area: mean count / (L w)"},
+        {"mean_count", "1", "disc centres in the bin per frame"},
+        {"velocity_x", "m/s", "mean velocity along the chute of the centres in the bin (negative: downhill)"},
+        {"velocity_y", "m/s", "mean velocity normal to the chute of the centres in the bin"},
+        {"temperature", "m^2/s^2",
+         "granular temperature per unit mass, (var v_x + var v_y)/2 over the centres pooled over the window"},
+        {"cluster_density", "1", "fraction of the bin's centres that belong to a cluster (paper section 3.2)"},
+    };
+    profile_bins_.clear();
+    for (const BinSpec& b : specs) {
+      if (std::string(b.name) == "cluster_density" && !h.has_cluster_density) continue;
+      Series series(c, g.get(), b.name, H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, {bins}, false);
+      attr_string(c, series.id(), "unit", b.unit);
+      attr_string(c, series.id(), "description", b.description);
+      attr_string(c, series.id(), "empty_bins", "NaN where no centre fell in the bin (for centre-based means)");
+      profile_bins_.emplace_back(b.name, std::move(series));
+    }
+  }
+
+  void append_profile(const ProfileRecord& r) override {
+    require_open("append_profile");
+    const std::int64_t step = r.step, samples = r.samples, above = r.above_top;
+    profile_step_.append(ctx_, &step);
+    profile_time_.append(ctx_, &r.time);
+    profile_window_start_.append(ctx_, &r.window_start);
+    profile_window_end_.append(ctx_, &r.window_end);
+    profile_samples_.append(ctx_, &samples);
+    profile_above_.append(ctx_, &above);
+    for (auto& [name, series] : profile_bins_) {
+      const std::vector<double>& v = name == "area_fraction"     ? r.area_fraction
+                                     : name == "number_density"  ? r.number_density
+                                     : name == "mean_count"      ? r.mean_count
+                                     : name == "velocity_x"      ? r.velocity_x
+                                     : name == "velocity_y"      ? r.velocity_y
+                                     : name == "temperature"     ? r.temperature
+                                                                 : r.cluster_density;
+      series.append(ctx_, v.data());
+    }
+  }
+
+  void begin_clusters(const ClusterHeader& h) override {
+    require_open("begin_clusters");
+    const Ctx& c = ctx_;
+    Handle obs = own_group(c, H5Gopen2(file_.get(), "/observables", H5P_DEFAULT), "opening /observables");
+    Handle g = make_group(c, obs.get(), "clusters");
+    attr_string(c, g.get(), "description",
+                "paper section 3.2: two discs are linked while their centres have stayed within lambda (r_i + r_j)/2 "
+                "(lambda R for equal discs) for at least min_steps consecutive steps; clusters are the connected "
+                "components of two or more linked discs");
+    attr_double(c, g.get(), "lambda", h.lambda);
+    attr_int64(c, g.get(), "min_steps", h.min_steps);
+    attr_int64(c, g.get(), "check_interval_steps", h.check_interval);
+    attr_int64(c, g.get(), "interval_steps", h.interval);
+    cluster_step_ = Series(c, g.get(), "step", H5T_STD_I64LE, H5T_NATIVE_INT64, {}, false);
+    cluster_time_ = Series(c, g.get(), "time", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, {}, false);
+    attr_string(c, cluster_time_.id(), "unit", "s");
+    cluster_count_ = Series(c, g.get(), "cluster_count", H5T_STD_I64LE, H5T_NATIVE_INT64, {}, false);
+    cluster_largest_ = Series(c, g.get(), "largest", H5T_STD_I64LE, H5T_NATIVE_INT64, {}, false);
+    attr_string(c, cluster_largest_.id(), "description", "discs in the largest cluster (0: none)");
+    cluster_members_ = Series(c, g.get(), "members", H5T_STD_I64LE, H5T_NATIVE_INT64, {}, false);
+    attr_string(c, cluster_members_.id(), "description", "discs that belong to a cluster");
+    cluster_id_ = Series(c, g.get(), "cluster_id", H5T_STD_I32LE, H5T_NATIVE_INT32, {n_}, true);
+    attr_string(c, cluster_id_.id(), "description", "per frame and disc: index of its cluster, -1 for none");
+    cluster_sizes_ = Series(c, g.get(), "sizes", H5T_STD_I64LE, H5T_NATIVE_INT64, {}, false);
+    attr_string(c, cluster_sizes_.id(), "description",
+                "all frames' cluster sizes, concatenated: frame f holds sizes[sizes_offset[f] : sizes_offset[f] + "
+                "cluster_count[f]], size of cluster k at index k");
+    cluster_sizes_offset_ = Series(c, g.get(), "sizes_offset", H5T_STD_I64LE, H5T_NATIVE_INT64, {}, false);
+  }
+
+  void append_clusters(const ClusterFrame& f) override {
+    require_open("append_clusters");
+    if (n_ > 0 && f.cluster_id == nullptr) throw std::invalid_argument("append_clusters: null cluster_id");
+    const std::int64_t step = f.step, count = static_cast<std::int64_t>(f.sizes.size());
+    std::int64_t largest = 0, members = 0;
+    for (std::int64_t size : f.sizes) largest = std::max(largest, size), members += size;
+    const auto offset = static_cast<std::int64_t>(cluster_sizes_.rows());
+    cluster_step_.append(ctx_, &step);
+    cluster_time_.append(ctx_, &f.time);
+    cluster_count_.append(ctx_, &count);
+    cluster_largest_.append(ctx_, &largest);
+    cluster_members_.append(ctx_, &members);
+    cluster_id_.append(ctx_, f.cluster_id);
+    cluster_sizes_offset_.append(ctx_, &offset);
+    cluster_sizes_.append_rows(ctx_, f.sizes.data(), f.sizes.size());
+  }
+
+  void write_regime(const RegimeRecord& r) override {
+    require_open("write_regime");
+    const Ctx& c = ctx_;
+    Handle obs = own_group(c, H5Gopen2(file_.get(), "/observables", H5P_DEFAULT), "opening /observables");
+    const htri_t exists = H5Lexists(obs.get(), "regime", H5P_DEFAULT);
+    Handle g = exists > 0 ? own_group(c, H5Gopen2(obs.get(), "regime", H5P_DEFAULT), "opening regime")
+                          : make_group(c, obs.get(), "regime");
+    attr_string(c, g.get(), "description",
+                "markers on the kinetic energy series (translational + rotational): the kink of the smooth-bed curve "
+                "(paper fig. 3; best two-line fit against the best parabola) and saturation into a steady state "
+                "(paper fig. 17; relative change of the mean over two consecutive windows)");
+    attr_int32(c, g.get(), "kink_searched", r.kink_searched ? 1 : 0);
+    attr_int32(c, g.get(), "kink_detected", r.kink_detected ? 1 : 0);
+    attr_int64(c, g.get(), "kink_step", r.kink_step);
+    attr_double(c, g.get(), "kink_time_s", r.kink_time);
+    attr_double(c, g.get(), "slope_before_J_per_s", r.slope_before);
+    attr_double(c, g.get(), "slope_after_J_per_s", r.slope_after);
+    attr_double(c, g.get(), "kink_sharpness", r.sharpness);
+    attr_double(c, g.get(), "kink_after_time_s", r.kink_after_time);
+    attr_double(c, g.get(), "kink_min_slope_ratio", r.kink_min_slope_ratio);
+    attr_double(c, g.get(), "kink_min_sharpness", r.kink_min_sharpness);
+    attr_int32(c, g.get(), "steady_searched", r.steady_searched ? 1 : 0);
+    attr_int32(c, g.get(), "steady_reached", r.steady_reached ? 1 : 0);
+    attr_int64(c, g.get(), "steady_step", r.steady_step);
+    attr_double(c, g.get(), "steady_time_s", r.steady_time);
+    attr_double(c, g.get(), "steady_tolerance", r.steady_tolerance);
+    attr_double(c, g.get(), "steady_window_s", r.steady_window);
+    attr_double(c, g.get(), "steady_last_change", r.last_change);
+  }
+
   void flush() override {
     require_open("flush");
     ctx_.check(H5Fflush(file_.get(), H5F_SCOPE_GLOBAL), "flushing");
@@ -579,6 +735,11 @@ class Hdf5RunWriter final : public RunWriter {
     done(energy_step_.close());
     done(energy_time_.close());
     for (auto& s : energy_value_) done(s.close());
+    for (Series* s : {&profile_step_, &profile_time_, &profile_window_start_, &profile_window_end_, &profile_samples_,
+                      &profile_above_, &cluster_step_, &cluster_time_, &cluster_count_, &cluster_largest_,
+                      &cluster_members_, &cluster_id_, &cluster_sizes_, &cluster_sizes_offset_})
+      done(s->close());
+    for (auto& named : profile_bins_) done(named.second.close());
     done(run_status_.reset());
     return ok;
   }
@@ -693,6 +854,7 @@ class Hdf5RunWriter final : public RunWriter {
       attr_string(c, p.get(), "integrator", meta.integrator);
       attr_string(c, p.get(), "effect_set", meta.effect_set);
       attr_string(c, p.get(), "kernel", meta.kernel);
+      attr_string(c, p.get(), "observables", meta.observables);
       attr_string(c, p.get(), "scene_path", meta.scene_path);
       attr_string(c, p.get(), "height_origin", meta.height_origin);
       attr_string(c, p.get(), "created_utc", meta.created_utc.empty() ? utc_now() : meta.created_utc);
@@ -716,6 +878,10 @@ class Hdf5RunWriter final : public RunWriter {
   Series frame_step_, frame_time_, position_, image_series_, velocity_, angular_velocity_;
   Series energy_step_, energy_time_;
   std::array<Series, kEnergies.size()> energy_value_;
+  Series profile_step_, profile_time_, profile_window_start_, profile_window_end_, profile_samples_, profile_above_;
+  std::vector<std::pair<std::string, Series>> profile_bins_;
+  Series cluster_step_, cluster_time_, cluster_count_, cluster_largest_, cluster_members_, cluster_id_, cluster_sizes_,
+      cluster_sizes_offset_;
   Handle run_status_;
   std::vector<double> pair_;
   std::vector<std::int32_t> image_;

@@ -18,6 +18,7 @@ struct RunMetadata {
   std::string integrator;   // e.g. "gear-3/16"
   std::string effect_set;   // e.g. "normal=hertz+damping, clamp=off, friction=haff-werner, rotation=on"
   std::string kernel;       // the instantiated kernel's name
+  std::string observables = "none";  // observers beyond energies/trajectories, e.g. "profiles, clusters"
   double dt = 0;
   double chute_length = 0;  // fitted L, m
   double angle_deg = 0;
@@ -71,6 +72,45 @@ struct FailureRecord {
   FrameView last_good;                 // step/time of the state that passed the last check
 };
 
+// Height profiles: written once as a header, then one record per averaging window.
+struct ProfileHeader {
+  std::vector<double> bin_edges;  // m, heights above the bed's centre line
+  long interval = 0;              // steps between sampled frames
+  long average = 1;               // sampled frames per record
+  bool has_cluster_density = false;
+};
+struct ProfileRecord {
+  long step = 0;                  // last sampled step of the window
+  double time = 0;                // s, midpoint of the window
+  double window_start = 0, window_end = 0;  // s, first and last sampled frame
+  long samples = 0;
+  long above_top = 0;             // centres above the last bin, summed over the samples
+  std::vector<double> area_fraction, number_density, mean_count, velocity_x, velocity_y, temperature,
+      cluster_density;
+};
+
+struct ClusterHeader {
+  double lambda = 0;
+  long min_steps = 0, check_interval = 0, interval = 0;
+};
+struct ClusterFrame {
+  long step = 0;
+  double time = 0;
+  const std::int32_t* cluster_id = nullptr;  // n entries: cluster index or -1
+  std::vector<std::int64_t> sizes;           // sizes of clusters 0, 1, ...
+};
+
+// Kink and steady-state markers (regime.hpp), written at the end of a run.
+struct RegimeRecord {
+  bool kink_searched = false, kink_detected = false;
+  long kink_step = -1;
+  double kink_time = 0, slope_before = 0, slope_after = 0, sharpness = 0;
+  double kink_after_time = 0, kink_min_slope_ratio = 0, kink_min_sharpness = 0;
+  bool steady_searched = false, steady_reached = false;
+  long steady_step = -1;
+  double steady_time = 0, steady_tolerance = 0, steady_window = 0, last_change = 0;
+};
+
 class RunWriter {
  public:
   // Creates `path`. Throws IoError if it exists and !overwrite, or cannot be created.
@@ -83,6 +123,11 @@ class RunWriter {
   virtual void write_run_status(const std::string& status, long last_step, const std::string& message) = 0;
   // Writes /failure (attributes and the last good state); flushes.
   virtual void write_failure(const FailureRecord& failure) = 0;
+  virtual void begin_profiles(const ProfileHeader& header) = 0;  // once, before append_profile
+  virtual void append_profile(const ProfileRecord& record) = 0;
+  virtual void begin_clusters(const ClusterHeader& header) = 0;  // once, before append_clusters
+  virtual void append_clusters(const ClusterFrame& frame) = 0;
+  virtual void write_regime(const RegimeRecord& record) = 0;
   virtual void flush() = 0;  // throws IoError on failure
   virtual void close() = 0;  // idempotent
 };

@@ -79,7 +79,7 @@ int run_command(const std::string& scene_path, const std::vector<std::string>& o
               summary.status.c_str(), summary.steps_done, summary.wall_seconds, rate,
               rate * static_cast<double>(loaded.scene.particles.count), summary.kernel.c_str());
   std::printf("output: %s\n", summary.output_path.c_str());
-  return summary.status == "completed" ? chute::kExitOk : chute::kExitInterrupted;
+  return summary.status == "completed" || summary.status == "steady_state" ? chute::kExitOk : chute::kExitInterrupted;
 }
 
 int check_command(const std::string& scene_path, const std::vector<std::string>& overrides, double tolerance) {

@@ -68,6 +68,34 @@ struct Scene {
     long flush_interval = 10000;      // steps between HDF5 flushes
   } output;
 
+  // Observables beyond energies and trajectories; each runs only when its interval is > 0.
+  // Profiles: height bins [k w, (k+1) w) above the bed's centre line (paper figs. 5-7).
+  struct Profiles {
+    long interval = 0;          // steps between sampled frames (0: off)
+    long average = 1;           // sampled frames averaged into one written profile
+    double bin_width_R = 1.0;   // w / R
+    double height_R = 80.0;     // top of the last bin / R; centres above are counted, not binned
+  } profiles;
+
+  // Clusters (paper section 3.2): pairs within lambda R for at least min_steps consecutive steps.
+  struct Clusters {
+    long interval = 0;          // steps between written cluster frames (0: off)
+    double lambda = 2.2;
+    long min_steps = 5000;      // the paper's 5000 steps of 1e-3 s
+    long check_interval = 1;    // steps between pair checks (1: every step, as the paper)
+  } clusters;
+
+  // Regime markers on the kinetic-energy series (regime.hpp).
+  struct Regime {
+    bool detect_kink = false;
+    double kink_after_time = 10.0;      // s: the fall and landing come first
+    double kink_min_slope_ratio = 3.0;
+    double kink_min_sharpness = 2.0;
+    double steady_tolerance = 0.0;      // relative change of mean T between windows (0: off)
+    double steady_window = 10.0;        // s
+    bool stop_at_steady = false;
+  } regime;
+
   // Checked after every step by the kernel (engine.cpp): the state is still physical.
   struct Guards {
     double max_overlap = 1.0;        // overlap / smaller radius of the pair

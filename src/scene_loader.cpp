@@ -669,6 +669,94 @@ const std::vector<KeyDescriptor>& schema() {
        .integer = integers_from(1),
        .access = field<&S::output, &S::Output::flush_interval>()},
 
+      {.path = "profiles.interval",
+       .kind = ValueKind::integer,
+       .default_yaml = "0",
+       .unit = "steps",
+       .integer = integers_from(0),
+       .rule = "0 turns profiles off; a multiple of clusters.check_interval when clusters are on",
+       .access = field<&S::profiles, &S::Profiles::interval>()},
+      {.path = "profiles.average",
+       .kind = ValueKind::integer,
+       .default_yaml = "1",
+       .unit = "sampled frames per written profile",
+       .integer = integers_between(1, 1'000'000'000),
+       .access = field<&S::profiles, &S::Profiles::average>()},
+      {.path = "profiles.bin_width_R",
+       .default_yaml = "1",
+       .unit = "units of R",
+       .real = above(0),
+       .rule = "at most 100000 bins: height_R / bin_width_R <= 100000",
+       .access = field<&S::profiles, &S::Profiles::bin_width_R>()},
+      {.path = "profiles.height_R",
+       .default_yaml = "80",
+       .unit = "units of R",
+       .real = above(0),
+       .access = field<&S::profiles, &S::Profiles::height_R>()},
+
+      {.path = "clusters.interval",
+       .kind = ValueKind::integer,
+       .default_yaml = "0",
+       .unit = "steps",
+       .integer = integers_from(0),
+       .rule = "0 turns cluster tracking off; a multiple of clusters.check_interval",
+       .access = field<&S::clusters, &S::Clusters::interval>()},
+      {.path = "clusters.lambda",
+       .default_yaml = "2.2",
+       .unit = "linking distance / R",
+       .real = above(0),
+       .access = field<&S::clusters, &S::Clusters::lambda>()},
+      {.path = "clusters.min_steps",
+       .kind = ValueKind::integer,
+       .default_yaml = "5000",
+       .unit = "consecutive steps",
+       .integer = integers_from(1),
+       .access = field<&S::clusters, &S::Clusters::min_steps>()},
+      {.path = "clusters.check_interval",
+       .kind = ValueKind::integer,
+       .default_yaml = "1",
+       .unit = "steps",
+       .integer = integers_from(1),
+       .rule = "a pair near at two consecutive checks counts as near in between",
+       .access = field<&S::clusters, &S::Clusters::check_interval>()},
+
+      {.path = "regime.detect_kink",
+       .kind = ValueKind::boolean,
+       .default_yaml = "false",
+       .rule = "needs output.energy_interval > 0",
+       .access = field<&S::regime, &S::Regime::detect_kink>()},
+      {.path = "regime.kink_after_time",
+       .default_yaml = "10",
+       .unit = "s",
+       .real = at_least(0),
+       .access = field<&S::regime, &S::Regime::kink_after_time>()},
+      {.path = "regime.kink_min_slope_ratio",
+       .default_yaml = "3",
+       .unit = "slope after / slope before",
+       .real = at_least(1),
+       .access = field<&S::regime, &S::Regime::kink_min_slope_ratio>()},
+      {.path = "regime.kink_min_sharpness",
+       .default_yaml = "2",
+       .unit = "parabola residual / two-line residual",
+       .real = at_least(1),
+       .access = field<&S::regime, &S::Regime::kink_min_sharpness>()},
+      {.path = "regime.steady_tolerance",
+       .default_yaml = "0",
+       .unit = "relative change of mean kinetic energy",
+       .real = at_least(0),
+       .rule = "0 turns steady-state detection off; needs output.energy_interval > 0",
+       .access = field<&S::regime, &S::Regime::steady_tolerance>()},
+      {.path = "regime.steady_window",
+       .default_yaml = "10",
+       .unit = "s",
+       .real = above(0),
+       .access = field<&S::regime, &S::Regime::steady_window>()},
+      {.path = "regime.stop_at_steady",
+       .kind = ValueKind::boolean,
+       .default_yaml = "false",
+       .rule = "needs regime.steady_tolerance > 0",
+       .access = field<&S::regime, &S::Regime::stop_at_steady>()},
+
       {.path = "guards.max_overlap",
        .default_yaml = "1",
        .unit = "of the smaller radius",
@@ -1341,7 +1429,32 @@ void resolve_step_count(const std::string& source, Resolution& r) {
   r.scene.integration.steps = static_cast<long>(std::llround(ratio));
 }
 
+void check_observables(const Resolution& r) {
+  const Scene& s = r.scene;
+  const double bins = s.profiles.height_R / s.profiles.bin_width_R;
+  if (bins > 100000)
+    fail(r.at("profiles.bin_width_R"), "gives " + format_brief(bins) + " bins for profiles.height_R = " +
+                                            format_exact(s.profiles.height_R) +
+                                            "; valid: height_R / bin_width_R <= 100000");
+  const long check = s.clusters.check_interval;
+  if (s.clusters.interval > 0 && s.clusters.interval % check != 0)
+    fail(r.at("clusters.interval"), "is not a multiple of clusters.check_interval = " + std::to_string(check) +
+                                         "; valid: a multiple of check_interval, so each frame is labelled from a "
+                                         "check made at that step");
+  if (s.clusters.interval > 0 && s.profiles.interval > 0 && s.profiles.interval % check != 0)
+    fail(r.at("profiles.interval"), "is not a multiple of clusters.check_interval = " + std::to_string(check) +
+                                         " while clusters are tracked; valid: a multiple of check_interval, so the "
+                                         "cluster density uses a check made at the profile's step");
+  const bool needs_energy = s.regime.detect_kink || s.regime.steady_tolerance > 0;
+  if (needs_energy && s.output.energy_interval == 0)
+    fail(r.at(s.regime.detect_kink ? "regime.detect_kink" : "regime.steady_tolerance"),
+         "needs the energy series; valid: output.energy_interval > 0");
+  if (s.regime.stop_at_steady && s.regime.steady_tolerance == 0)
+    fail(r.at("regime.stop_at_steady"), "needs steady-state detection; valid: regime.steady_tolerance > 0");
+}
+
 void apply_cross_key_rules(const LoadContext& context, Resolution& resolution) {
+  check_observables(resolution);
   check_rough_bed_fit(resolution);
   check_lattice_disturbance(resolution);
   check_lattice_clears_bed(resolution);
