@@ -1,0 +1,52 @@
+# Reproduction of Poeschel 1993, section 3.2 (figs 3-11): 400 discs on the smooth bed at 20 degrees,
+# with the observables the paper shows. The paper's constants and its dt = 1e-3 s; the integrator
+# is verlet-exact-damping, the one method measured stable at that dt with the literal law
+# (docs/accuracy.md; the paper's Gear blows up at 1e-3 s). scripts/reproduce-paper.sh runs it
+# over 8 seeds and renders the figures; step counts below are for dt = 1e-3 s.
+# The paper's snapshots at 90,000 and 110,000 steps are t = 90 s and 110 s.
+chute:
+  angle_deg: 20
+  length_R: 50
+bed:
+  type: smooth
+  radius_ratio: 0.66
+  effective_mass: same_as_flow
+particles:
+  count: 400
+  radius: 10.0
+  mass: 1.0
+  inertia_factor: 0.5
+contact:
+  k_N: 100
+  gamma_N: 1000
+  gamma_S: 300
+  mu: 0.5
+  clamp_normal_force: false
+  friction: haff_werner
+initial:
+  kind: lattice
+  spacing_R: 2.2
+  disturbance_R: 0.05
+  first_row_height_R: 2.5
+integration:
+  integrator: verlet-exact-damping
+  dt: 1.0e-3
+  end_time: 150.0
+output:
+  energy_interval: 10           # 0.01 s
+  trajectory_interval: 500      # 0.5 s
+  flush_interval: 10000
+profiles:
+  interval: 100                 # a frame every 0.1 s ...
+  average: 50                   # ... averaged over 5 s windows
+  bin_width_R: 1.0
+  height_R: 80
+clusters:
+  interval: 500                 # a cluster frame with every trajectory frame
+  lambda: 2.2                   # the paper's value
+  min_steps: 5000               # the paper's 5000 steps (5 s)
+  check_interval: 1             # every step, as the paper
+regime:
+  detect_kink: true
+  kink_after_time: 10.0         # s: after the fall and landing
+seed: 1
