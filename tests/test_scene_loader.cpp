@@ -65,6 +65,21 @@ const std::string kFull =
     "  energy_interval: 0\n"
     "  trajectory_interval: 50\n"
     "  flush_interval: 7\n"
+    "profiles:\n"
+    "  interval: 20\n"
+    "  average: 3\n"
+    "  bin_width_R: 0.5\n"
+    "  height_R: 40\n"
+    "clusters:\n"
+    "  interval: 100\n"
+    "  lambda: 2.5\n"
+    "  min_steps: 300\n"
+    "  check_interval: 5\n"
+    "regime:\n"
+    "  kink_after_time: 5\n"
+    "  kink_min_slope_ratio: 4\n"
+    "  kink_min_sharpness: 3\n"
+    "  steady_window: 7\n"
     "guards:\n"
     "  max_overlap: 0.75\n"
     "  max_step_fraction: 0.25\n"
@@ -773,7 +788,7 @@ TEST_CASE("to_string names every enumerator", "[scene_loader]") {
 
 TEST_CASE("describe_schema lists every key once", "[scene_loader]") {
   const std::string schema = chute::describe_schema();
-  CHECK(std::count(schema.begin(), schema.end(), '\n') == 33);  // 33 keys
+  CHECK(std::count(schema.begin(), schema.end(), '\n') == 48);  // 48 keys
   CHECK_THAT(schema, Contains("chute.angle_deg"));
   CHECK_THAT(schema, Contains("-90 < angle_deg < 90"));
   CHECK_THAT(schema, Contains("integration.end_time"));
@@ -781,4 +796,36 @@ TEST_CASE("describe_schema lists every key once", "[scene_loader]") {
   CHECK_THAT(schema, Contains("N/m^1.5"));
   CHECK_THAT(schema, Contains("required"));
   CHECK_THAT(schema, Contains("seed"));
+}
+
+TEST_CASE("observer keys are read and their cross-key rules name the key", "[scene_loader]") {
+  const chute::Scene full = load(kFull).scene;
+  CHECK(full.profiles.interval == 20);
+  CHECK(full.profiles.average == 3);
+  CHECK(full.profiles.bin_width_R == 0.5);
+  CHECK(full.clusters.lambda == 2.5);
+  CHECK(full.clusters.min_steps == 300);
+  CHECK(full.clusters.check_interval == 5);
+  CHECK(full.regime.kink_min_sharpness == 3);
+  CHECK(full.regime.steady_window == 7);
+  const chute::Scene defaults = load(kMinimal).scene;
+  CHECK(defaults.profiles.interval == 0);  // every observer is off unless asked
+  CHECK(defaults.clusters.interval == 0);
+  CHECK_FALSE(defaults.regime.detect_kink);
+  CHECK(defaults.regime.steady_tolerance == 0);
+
+  const SceneError off_grid = error_of(kMinimal + "clusters:\n  interval: 15\n  check_interval: 10\n");
+  CHECK(off_grid.key() == "clusters.interval");
+  CHECK_THAT(off_grid.what(), Contains("is not a multiple of clusters.check_interval = 10"));
+  const SceneError profile_grid =
+      error_of(kMinimal + "clusters:\n  interval: 20\n  check_interval: 10\nprofiles:\n  interval: 5\n");
+  CHECK(profile_grid.key() == "profiles.interval");
+  const SceneError no_energy = error_of(kMinimal + "output:\n  energy_interval: 0\nregime:\n  detect_kink: true\n");
+  CHECK(no_energy.key() == "regime.detect_kink");
+  CHECK_THAT(no_energy.what(), Contains("valid: output.energy_interval > 0"));
+  const SceneError stop = error_of(kMinimal + "regime:\n  stop_at_steady: true\n");
+  CHECK(stop.key() == "regime.stop_at_steady");
+  const SceneError bins = error_of(kMinimal + "profiles:\n  bin_width_R: 0.0001\n");
+  CHECK(bins.key() == "profiles.bin_width_R");
+  CHECK_THAT(bins.what(), Contains("800000 bins"));
 }
