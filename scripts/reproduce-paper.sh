@@ -1,0 +1,144 @@
+#!/usr/bin/env bash
+# Reproduces the figures and claims of T. Poeschel, J. Phys. I France 3 (1993) with chute-sim.
+#
+# Usage: scripts/reproduce-paper.sh [--quick] [--fresh] [--out DIR] [--jobs N] [--with-gear]
+#   --quick      2 seeds and short end times (smooth-20 and rough-20 30 s, steady-10 40 s, cheap
+#                variants 20 s, dt/4, N = 1000 and gear 8 s), about 2-3 minutes on 2 free cores;
+#                a smoke test of the pipeline, not a reproduction (no kink before 30 s).
+#   --fresh      rerun everything (default: skip runs whose HDF5 has run_status completed or
+#                steady_state).
+#   --out DIR    output directory (default out/reproduce, git-ignored; --quick: out/reproduce-quick).
+#   --jobs N     parallel simulation jobs (default 2).
+#   --with-gear  also run the paper's integrator gear-3/16 at dt = 5e-5 s (its stable step) on
+#                the smooth-20 scene, 4 seeds (about 3 min per run or more).
+#
+# Layout: DIR/runs/<case>/seed<k>.h5, DIR/logs/<case>/seed<k>.{log,wall}, DIR/figures/*.png,
+#         DIR/claims.md, DIR/claims.csv, DIR/wall_time.txt, DIR/matrix.tsv.
+#
+# Run matrix (seeds 1..8, `--set seed=k`):
+#   smooth-20        configs/reproduce/smooth-20.yaml (150 s)
+#   rough-20         configs/reproduce/rough-20.yaml  (100 s)
+#   steady-10        configs/reproduce/steady-10.yaml (300 s; not stopped at the steady state,
+#                    so that fig. 17 shows the plateau)
+#   smooth-20-N250   --set particles.count=250
+#   smooth-20-N1000  --set particles.count=1000
+#   smooth-20-R20    --set particles.radius=20
+#   smooth-20-clamp  --set contact.clamp_normal_force=true
+#   smooth-20-infmass --set bed.effective_mass=infinite_mass
+#   smooth-20-dt2.5e-4  --set integration.dt=2.5e-4 with every step-count key scaled by 4
+#                    (energy/trajectory/flush/profiles/cluster intervals, clusters.min_steps), so
+#                    that all outputs and the 5 s cluster link time stay the same in seconds;
+#                    clusters.check_interval = 4 (a check every 1e-3 s, as in the base case) keeps
+#                    the per-simulated-second cost of cluster tracking the same.
+#   smooth-20-gear   (--with-gear, seeds 1..4) integrator gear-3/16 at dt = 5e-5 s, step keys
+#                    scaled by 20, clusters.check_interval = 20.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+root=$(pwd)
+PY=/usr/bin/python3
+quick=0; fresh=0; out=""; jobs=2; gear=0
+while [ $# -gt 0 ]; do
+  case "$1" in
+    --quick) quick=1 ;;
+    --fresh) fresh=1 ;;
+    --out) out="$2"; shift ;;
+    --jobs) jobs="$2"; shift ;;
+    --with-gear) gear=1 ;;
+    -h|--help) sed -n '2,/^set -euo/p' "$0" | sed '$d'; exit 0 ;;
+    *) echo "unknown option: $1" >&2; exit 1 ;;
+  esac
+  shift
+done
+[ -n "$out" ] || { [ $quick = 1 ] && out=out/reproduce-quick || out=out/reproduce; }
+mkdir -p "$out/runs" "$out/logs" "$out/figures"
+out=$(cd "$out" && pwd)
+
+t_start=$(date +%s)
+[ -x build/chute-sim ] || bash scripts/build.sh
+
+S=configs/reproduce/smooth-20.yaml
+R=configs/reproduce/rough-20.yaml
+T=configs/reproduce/steady-10.yaml
+if [ $quick = 1 ]; then
+  seeds="1 2"; gear_seeds="1"
+  e_s="--set integration.end_time=30"; e_r="--set integration.end_time=30"; e_t="--set integration.end_time=40"
+  e_v="--set integration.end_time=20"; e_x="--set integration.end_time=8"
+else
+  seeds="1 2 3 4 5 6 7 8"; gear_seeds="1 2 3 4"
+  e_s=""; e_r=""; e_t=""; e_v=""; e_x=""
+fi
+scale_steps() {  # step keys of the reproduce scenes (dt = 1e-3 s) times factor $1
+  local f=$1 ci=$2
+  echo "--set output.energy_interval=$((10*f)) --set output.trajectory_interval=$((500*f))" \
+       "--set output.flush_interval=$((10000*f)) --set profiles.interval=$((100*f))" \
+       "--set clusters.interval=$((500*f)) --set clusters.min_steps=$((5000*f))" \
+       "--set clusters.check_interval=$ci"
+}
+# case <tab> seeds <tab> scene <tab> extra --set arguments. The task list below reorders
+# them into seed rounds; rerunning skips what is done.
+{
+  printf 'smooth-20\t%s\t%s\t%s\n' "$seeds" $S "$e_s"
+  printf 'rough-20\t%s\t%s\t%s\n' "$seeds" $R "$e_r"
+  printf 'steady-10\t%s\t%s\t%s\n' "$seeds" $T "$e_t"
+  printf 'smooth-20-N250\t%s\t%s\t%s\n' "$seeds" $S "--set particles.count=250 $e_v"
+  printf 'smooth-20-clamp\t%s\t%s\t%s\n' "$seeds" $S "--set contact.clamp_normal_force=true $e_v"
+  printf 'smooth-20-infmass\t%s\t%s\t%s\n' "$seeds" $S "--set bed.effective_mass=infinite_mass $e_v"
+  printf 'smooth-20-R20\t%s\t%s\t%s\n' "$seeds" $S "--set particles.radius=20 $e_v"
+  printf 'smooth-20-dt2.5e-4\t%s\t%s\t%s\n' "$seeds" $S "--set integration.dt=2.5e-4 $(scale_steps 4 4) $e_x"
+  printf 'smooth-20-N1000\t%s\t%s\t%s\n' "$seeds" $S "--set particles.count=1000 $e_x"
+  if [ $gear = 1 ]; then
+    printf 'smooth-20-gear\t%s\t%s\t%s\n' "$gear_seeds" $S "--set integration.integrator=gear-3/16 --set integration.dt=5e-5 $(scale_steps 20 20) $e_x"
+  fi
+} > "$out/matrix.tsv"
+
+status_of() {  # run_status of an HDF5 file, or "missing"
+  [ -f "$1" ] || { echo missing; return; }
+  $PY - "$1" <<'PYEOF' 2>/dev/null || echo unreadable
+import sys, h5py
+with h5py.File(sys.argv[1], "r") as f:
+    s = f["/parameters/run_status"].attrs["status"]
+    print(s.decode() if isinstance(s, bytes) else s)
+PYEOF
+}
+
+# Task order: seed rounds (all cheap cases for seed 1, then seed 2, ...), then the expensive
+# cases (dt/4, N = 1000, gear) in the same way, so that a batch stopped early has every cheap
+# case over the first few seeds.
+tasks="$out/tasks.txt"; : > "$tasks.tmp"
+nskip=0; ci=0
+while IFS=$'\t' read -r name cseeds scene extra; do
+  ci=$((ci+1))
+  case "$name" in *dt2.5e-4|*N1000|*gear) tier=1 ;; *) tier=0 ;; esac
+  for k in $cseeds; do
+    h5="$out/runs/$name/seed$k.h5"
+    if [ $fresh = 0 ]; then
+      st=$(status_of "$h5")
+      if [ "$st" = completed ] || [ "$st" = steady_state ]; then nskip=$((nskip+1)); continue; fi
+    fi
+    printf '%d %03d %03d\t%s\n' $tier $k $ci "$h5 $out/logs/$name/seed$k $scene $extra --set seed=$k" >> "$tasks.tmp"
+  done
+done < "$out/matrix.tsv"
+sort "$tasks.tmp" | cut -f2 > "$tasks"; rm -f "$tasks.tmp"
+ntask=$(wc -l < "$tasks")
+echo "reproduce-paper: $ntask runs to do, $nskip already done, $jobs parallel jobs, output $out"
+if [ "$ntask" -gt 0 ]; then
+  xargs -P "$jobs" -L 1 bash scripts/run-one.sh < "$tasks"
+fi
+t_runs=$(date +%s)
+
+echo "reproduce-paper: figures"
+$PY scripts/paper_figures.py "$out" || echo "paper_figures.py failed (exit $?)" >&2
+t_fig=$(date +%s)
+{
+  echo "total_wall_s=$((t_fig - t_start))"
+  echo "runs_wall_s=$((t_runs - t_start))"
+  echo "figures_wall_s=$((t_fig - t_runs))"
+  echo "runs_done=$ntask runs_skipped=$nskip jobs=$jobs quick=$quick"
+  echo "date=$(date -u +%Y-%m-%dT%H:%M:%SZ)"
+} > "$out/wall_time.txt"
+echo "reproduce-paper: claims"
+$PY scripts/paper_claims.py "$out" || echo "paper_claims.py failed (exit $?)" >&2
+t_end=$(date +%s)
+[ -f "$out/claims.md" ] && printf "\nTotal wall time of reproduce-paper.sh (runs, figures, claims): %s s.\n" "$((t_end - t_start))" >> "$out/claims.md"
+sed -i "s/^total_wall_s=.*/total_wall_s=$((t_end - t_start))/" "$out/wall_time.txt"
+echo "reproduce-paper: total wall time $((t_end - t_start)) s (runs $((t_runs - t_start)) s); report $out/claims.md, figures $out/figures"

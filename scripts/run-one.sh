@@ -1,0 +1,21 @@
+#!/usr/bin/env bash
+# One chute-sim run for the batch scripts (reproduce-paper.sh, sweep-angle.sh).
+# Usage: scripts/run-one.sh OUT.h5 LOGBASE SCENE.yaml [--set key=value ...]
+#   Runs `build/chute-sim run SCENE -o OUT.h5 --overwrite -q [--set ...]`, writes stdout and
+#   stderr to LOGBASE.log and "wall_s=<seconds> rc=<exit code>" to LOGBASE.wall.
+#   Always exits 0 so that one failed run (exit 3, numerical failure) does not stop the batch;
+#   the run's status is in the HDF5 file (/parameters/run_status) and in LOGBASE.wall.
+set -uo pipefail
+here="$(cd "$(dirname "$0")/.." && pwd)"
+out="$1"; logbase="$2"; scene="$3"; shift 3
+bin="$here/build/chute-sim"
+for _ in 1 2 3 4 5 6 7 8 9 10; do [ -x "$bin" ] && break; sleep 30; done   # relinking
+mkdir -p "$(dirname "$out")" "$(dirname "$logbase")"
+t0=$(date +%s.%N)
+"$bin" run "$scene" -o "$out" --overwrite -q "$@" > "$logbase.log" 2>&1
+rc=$?
+t1=$(date +%s.%N)
+wall=$(awk -v a="$t0" -v b="$t1" 'BEGIN{printf "%.2f", b-a}')
+echo "wall_s=$wall rc=$rc" > "$logbase.wall"
+echo "[$(date +%H:%M:%S)] rc=$rc ${wall}s $out" 
+exit 0
