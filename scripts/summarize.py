@@ -1,0 +1,155 @@
+#!/usr/bin/python3
+"""One summary row per chute-sim output file.
+
+Usage: /usr/bin/python3 scripts/summarize.py FILE.h5 [FILE.h5 ...] -o DIR [--plot-x angle_deg]
+  Works on any chute-sim outputs (observables that a scene turned off give NaN). Writes
+  DIR/summary.csv, DIR/summary.h5 (one dataset per column in group /summary) and, when the files
+  span more than one angle, DIR/velocity_vs_angle.png: the mean flow velocity vs angle, one line
+  per bed type, median over seeds with min-max error bars. Unreadable files and runs that stopped
+  early (numerical_failure, exit 3) keep their row, with their status.
+Columns:
+  file, bed, angle_deg, seed, N, dt, integrator, status, last_step, end_time_s,
+  mean_vx   mean v_x (m/s, negative = downhill) over all discs and all trajectory frames in the
+            last 20 % of the simulated time,
+  T_10s, T_30s, T_60s   translational kinetic energy (J) at 10/30/60 s (NaN when not reached),
+  T_end     translational kinetic energy at the last energy sample,
+  steady_reached, steady_time_s, kink_detected, kink_step, kink_time_s,
+  h95_m     height below which 95 % of the disc centres lie, last frame (m above y = 0),
+  h50_m     median centre height, last frame,
+  max_energy_residual   max over energy samples of |E(t) - E(0)| / (dissipated + kinetic +
+            elastic), E = total; the simulator's own accuracy meter.
+"""
+import argparse
+import csv
+import os
+import sys
+import warnings
+
+import numpy as np
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import chute_data as cd  # noqa: E402
+
+warnings.simplefilter("ignore", RuntimeWarning)
+
+COLS = ["file", "bed", "angle_deg", "seed", "N", "dt", "integrator", "status", "last_step",
+        "end_time_s", "mean_vx", "T_10s", "T_30s", "T_60s", "T_end", "steady_reached",
+        "steady_time_s", "kink_detected", "kink_step", "kink_time_s", "h95_m", "h50_m",
+        "max_energy_residual"]
+
+
+def row_of(path):
+    r = cd.load(path)
+    row = {c: np.nan for c in COLS}
+    row["file"] = path
+    if r is None:
+        row.update(bed="", status="unreadable", integrator="", seed=-1, N=0, last_step=-1,
+                   steady_reached=False, kink_detected=False, kink_step=-1)
+        return row
+    row.update(bed=r.scene("bed.type", "") or "", angle_deg=r.angle,
+               seed=r.seed if r.seed is not None else -1, N=r.N, dt=r.dt,
+               integrator=str(r.params.get("integrator", "")), status=r.status,
+               last_step=int(r.last_step), end_time_s=r.end_time)
+    # mean flow velocity over the last 20 % of the run's time
+    if len(r.traj_time):
+        t0, t1 = r.traj_time[0], r.traj_time[-1]
+        v = r.velocities_x(t1 - 0.2 * (t1 - t0))
+        row["mean_vx"] = float(v.mean()) if len(v) and np.isfinite(v).all() else np.nan
+        _, pos, _, _ = r.frame(len(r.traj_time) - 1)
+        h = pos[:, 1]
+        if np.isfinite(h).all():
+            row["h95_m"] = float(np.percentile(h, 95))
+            row["h50_m"] = float(np.median(h))
+    for t in (10, 30, 60):
+        row[f"T_{t}s"] = r.energy_at("kinetic_translational", t)
+    tt, T = r.E("kinetic_translational")
+    row["T_end"] = float(T[-1]) if len(T) else np.nan
+    rg = r.regime
+    row["steady_reached"] = bool(rg.get("steady_reached", False))
+    row["steady_time_s"] = float(rg.get("steady_time_s", np.nan)) if row["steady_reached"] else np.nan
+    row["kink_detected"] = bool(rg.get("kink_detected", False))
+    row["kink_step"] = int(rg.get("kink_step", -1)) if row["kink_detected"] else -1
+    row["kink_time_s"] = float(rg.get("kink_time_s", np.nan)) if row["kink_detected"] else np.nan
+    _, E = r.E("total")
+    if len(E):
+        denom = sum(r.E(k)[1] for k in ("dissipated_normal", "dissipated_tangential",
+                                        "kinetic_translational", "kinetic_rotational", "elastic")
+                    if len(r.E(k)[1]) == len(E))
+        with np.errstate(all="ignore"):
+            res = np.abs(E - E[0]) / np.where(denom > 0, denom, np.nan)
+        row["max_energy_residual"] = float(np.nanmax(res)) if np.isfinite(res).any() else np.nan
+    return row
+
+
+def plot(rows, path):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    fig, ax = plt.subplots(figsize=(6, 4))
+    nfail = 0
+    for k, bed in enumerate(sorted({r["bed"] for r in rows})):
+        sel = [r for r in rows if r["bed"] == bed]
+        angles = sorted({r["angle_deg"] for r in sel if np.isfinite(r["angle_deg"])})
+        xs, med, lo, hi, ns = [], [], [], [], []
+        for a in angles:
+            v = [r["mean_vx"] for r in sel if r["angle_deg"] == a and np.isfinite(r["mean_vx"])
+                 and r["status"] in ("completed", "steady_state")]
+            nfail += sum(1 for r in sel if r["angle_deg"] == a
+                         and r["status"] not in ("completed", "steady_state"))
+            if not v:
+                continue
+            xs.append(a); med.append(np.median(v)); lo.append(np.min(v)); hi.append(np.max(v))
+            ns.append(len(v))
+        if xs:
+            med, lo, hi = map(np.array, (med, lo, hi))
+            ax.errorbar(xs, med, yerr=[med - lo, hi - med], marker="o", capsize=3, color=f"C{k}",
+                        label=f"{bed or '?'} bed (n per angle: {','.join(map(str, ns))})")
+    ax.set_xlabel("inclination angle [deg]")
+    ax.set_ylabel("mean v_x, last 20 % of the run [m/s]")
+    ends = sorted({round(r["end_time_s"], 1) for r in rows if np.isfinite(r["end_time_s"])})
+    ax.set_title("Mean flow velocity vs angle; median over seeds, bars: min-max over seeds\n"
+                 f"(completed runs only; {nfail} failed/stopped runs left out; end times {ends} s)",
+                 fontsize=8)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+    print("wrote", path)
+
+
+def main(argv):
+    ap = argparse.ArgumentParser(description="Summarize chute-sim HDF5 outputs")
+    ap.add_argument("files", nargs="+")
+    ap.add_argument("-o", "--out", required=True, help="output directory")
+    a = ap.parse_args(argv[1:])
+    os.makedirs(a.out, exist_ok=True)
+    rows = [row_of(p) for p in sorted(a.files)]
+    with open(os.path.join(a.out, "summary.csv"), "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=COLS)
+        w.writeheader()
+        for r in rows:
+            w.writerow({k: (f"{v:.6g}" if isinstance(v, float) else v) for k, v in r.items()})
+    import h5py
+    with h5py.File(os.path.join(a.out, "summary.h5"), "w") as f:
+        g = f.create_group("summary")
+        g.attrs["description"] = "one row per chute-sim output; see scripts/summarize.py"
+        for c in COLS:
+            vals = [r[c] for r in rows]
+            if c in ("file", "bed", "integrator", "status"):
+                g.create_dataset(c, data=np.array([str(v) for v in vals], dtype=h5py.string_dtype()))
+            elif c in ("steady_reached", "kink_detected"):
+                g.create_dataset(c, data=np.array(vals, dtype=bool))
+            elif c in ("seed", "N", "last_step", "kink_step"):
+                g.create_dataset(c, data=np.array(vals, dtype=np.int64))
+            else:
+                g.create_dataset(c, data=np.array(vals, dtype=float))
+    print(f"wrote {a.out}/summary.csv and summary.h5 ({len(rows)} rows; "
+          f"{sum(r['status'] not in ('completed', 'steady_state') for r in rows)} not completed)")
+    if len({r["angle_deg"] for r in rows if np.isfinite(r["angle_deg"])}) > 1:
+        plot(rows, os.path.join(a.out, "velocity_vs_angle.png"))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv))
