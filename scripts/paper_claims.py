@@ -14,7 +14,10 @@ Definitions ("frame" = trajectory frame, every 0.5 s; "window" = 5 s profile rec
 of a disc centre above the bed centre line y = 0; "block" = the largest cluster of a frame,
 clusters from /observables/clusters, lambda = 2.2, 5 s link time):
  (a) smooth-20 kink: fraction of seeds with /observables/regime kink_detected; median [IQR] of
-     kink_time_s over the seeds with a kink. Reproduced: fraction >= 0.75 and median in
+     kink_time_s over the seeds with a kink. The detector also fires on the end of the decay
+     after the landing, so the verdict uses "paper-like" kinks only: detected, with
+     slope_before_J_per_s > 0 and slope_after_J_per_s > slope_before (the energy rises and
+     its rise steepens, as in fig. 3). Reproduced: fraction >= 0.75 and median in
      [90, 110] s; partly: fraction >= 0.5, or fraction >= 0.25 with median in [90, 110] s.
  (b) one block below h ~ 100 m: in the frame nearest t (t = 90 s; and kink - 5 s for each seed
      with a kink), share = (discs with h < 100 m in the largest cluster) / (discs with h < 100 m);
@@ -22,8 +25,10 @@ clusters from /observables/clusters, lambda = 2.2, 5 s link time):
      p90 in [60, 140] m; partly: median share >= 0.4.
  (c) surface 1.3-1.5x faster than the block: in each frame of the 5 s around t (11 frames),
      ratio = mean |v_x| of non-cluster discs above the block's highest member / mean |v_x| of the
-     block members; per seed the mean over frames that have such surface discs. Reproduced:
-     median in [1.2, 1.6]; partly: median in [1.05, 2.0].
+     block members; per seed the mean over frames that have such surface discs. A seed with no
+     free disc above the block in any frame has no ratio and counts against the claim.
+     Reproduced: median in [1.2, 1.6] and at most 1/4 of the seeds without free discs; partly:
+     median in [1.05, 2.0].
  (d) density profile unchanged across the kink: max over bins of |area_fraction(90 s window) -
      area_fraction(110 s window)|, bins with area fraction > 0.1 in both; and the same between
      the window ending before each seed's own kink and the one starting after it. Reproduced:
@@ -90,16 +95,18 @@ def verdict(rep, part):
 def block_metrics(run, t):
     """(share below 100 m, p90 height of block, mean surface/block speed ratio) around t."""
     if run.clusters is None or len(run.traj_time) == 0 or not np.isfinite(t):
-        return np.nan, np.nan, np.nan
+        return np.nan, np.nan, np.nan, 0
     i0 = run.frame_index(t)
     if abs(run.traj_time[i0] - t) > 1.0:
-        return np.nan, np.nan, np.nan
+        return np.nan, np.nan, np.nan, 0
     share = p90 = np.nan
     ratios = []
+    nframes = 0
     for i in np.nonzero(np.abs(run.traj_time - t) <= 2.5 + 1e-9)[0]:
         _, pos, vel, cid = run.frame(i)
         if cid is None:
             continue
+        nframes += 1
         h = pos[:, 1]
         ids, counts = np.unique(cid[cid >= 0], return_counts=True)
         if len(ids) == 0:
@@ -117,7 +124,16 @@ def block_metrics(run, t):
             vb = np.abs(vel[blk, 0]).mean()
             if vb > 0:
                 ratios.append(np.abs(vel[surf, 0]).mean() / vb)
-    return share, p90, (float(np.mean(ratios)) if ratios else np.nan)
+    return share, p90, (float(np.mean(ratios)) if ratios else np.nan), nframes
+
+
+def paper_like_kink(run):
+    """A detected kink with the energy rising on both sides and the slope increasing."""
+    if not run.kink_detected:
+        return False
+    a = float(run.regime.get("slope_before_J_per_s", np.nan))
+    b = float(run.regime.get("slope_after_J_per_s", np.nan))
+    return bool(a > 0 and b > a)
 
 
 def max_daf(run, j1, j2):
@@ -208,13 +224,16 @@ def main(argv):
     # (a)
     if S:
         fs, f = frac(r.kink_detected for r in S)
-        ts, tm = miqr([r.kink_time for r in S if r.kink_detected], "{:.1f}")
+        ts, _ = miqr([r.kink_time for r in S if r.kink_detected], "{:.1f}")
+        like = [r for r in S if paper_like_kink(r)]
+        fl_s, fl = frac(paper_like_kink(r) for r in S)
+        tl_s, tm = miqr([r.kink_time for r in like], "{:.1f}")
         inwin = np.isfinite(tm) and 90 <= tm <= 110
-        add("a", "Smooth bed, 20°: the kinetic energy shows a sharp kink (between 90,000 and 110,000 steps)",
-            "fraction of seeds with a detected kink; median [IQR] kink time (s)",
-            f"{fs}; kink time {ts}",
-            "reproduced: fraction >= 0.75 and median in [90,110] s; partly: fraction >= 0.5, or >= 0.25 with median in [90,110] s",
-            verdict(f >= 0.75 and inwin, f >= 0.5 or (f >= 0.25 and inwin)))
+        add("a", "Smooth bed, 20°: the kinetic energy rises with a sharp kink (between 90,000 and 110,000 steps)",
+            "fraction of seeds with a detected kink (simulator's detector); of those, 'paper-like' = energy rising before and after and the slope increasing at the break; median [IQR] kink times (s)",
+            f"detected {fs}, kink time {ts}; paper-like {fl_s}, kink time {tl_s}",
+            "on paper-like kinks — reproduced: fraction >= 0.75 and median in [90,110] s; partly: fraction >= 0.5, or >= 0.25 with median in [90,110] s",
+            verdict(fl >= 0.75 and inwin, fl >= 0.5 or (fl >= 0.25 and inwin)))
     # (b), (c)
     if S:
         for label, tsel in (("t = 90 s", lambda r: 90.0),
@@ -231,11 +250,14 @@ def main(argv):
                 "reproduced: median share >= 0.7 and median p90 in [60,140] m; partly: median share >= 0.4",
                 verdict(sm >= 0.7 and 60 <= pm <= 140, sm >= 0.4), np.isfinite(sm))
             rs, rm = miqr([x[2] for x in res], "{:.2f}")
+            nofree = sum(1 for x in res if x[3] > 0 and not np.isfinite(x[2]))
             add("c", f"Low-energy regime ({label}): free surface grains are 1.3 to 1.5 times as fast as the block",
-                "mean |v_x| of non-cluster discs above the block's top / mean |v_x| of block members (11 frames, ±2.5 s)",
-                rs, "reproduced: median in [1.2,1.6]; partly: median in [1.05,2.0]",
-                verdict(np.isfinite(rm) and 1.2 <= rm <= 1.6, np.isfinite(rm) and 1.05 <= rm <= 2.0),
-                np.isfinite(rm))
+                "mean |v_x| of non-cluster discs above the block's top / mean |v_x| of block members (11 frames, ±2.5 s); seeds with no free disc above the block in any of those frames count against the claim",
+                f"{rs}; {nofree}/{sum(1 for x in res if x[3] > 0)} seeds without free discs above the block",
+                "reproduced: median in [1.2,1.6] and at most 1/4 of the seeds without free discs; partly: median in [1.05,2.0]",
+                verdict(np.isfinite(rm) and 1.2 <= rm <= 1.6 and nofree <= 0.25 * len(res),
+                        np.isfinite(rm) and 1.05 <= rm <= 2.0),
+                np.isfinite(rm) or nofree > 0)
     # (d)
     if S:
         d1 = [max_daf(r, r.profile_record(90, "contains"), r.profile_record(110, "contains")) for r in S

@@ -76,8 +76,8 @@ def energy_figure(out, case, runs, name, title):
     axes[0].plot([], [], "o", mfc="none", mec="k", label=f"detected kink ({nk}/{len(runs)})")
     axes[0].legend(fontsize=7, loc="upper left")
     axes[1].set_xlabel("t [s]")
-    axes[0].set_title(f"{title}\n{case}, {seeds_label(runs)}; thin: each seed, bold: median; "
-                      "y range set by t >= 10 s (the initial fall is clipped)",
+    axes[0].set_title(f"{title}: {case}, {seeds_label(runs)}\nthin: each seed, bold: median "
+                      "over seeds; y range from t >= 10 s (initial fall clipped)",
                       fontsize=9)
     fig.tight_layout()
     save(fig, out, name)
@@ -204,6 +204,7 @@ def variant_figure(out, cases, names, labels, name, title, per_disc=False):
         print(f"skip {name}: cases missing ({names})")
         return
     fig, ax = plt.subplots(figsize=SIZE)
+    ymax = 0.0
     for k, (c, l) in enumerate(present):
         runs = cases[c]
         tg, Y = cd.common_series(runs, "kinetic_translational", per_disc=per_disc)
@@ -213,9 +214,15 @@ def variant_figure(out, cases, names, labels, name, title, per_disc=False):
         bad = sum(not r.ok for r in runs)
         ax.plot(tg, med, f"C{k}", lw=1.8,
                 label=f"{l}: n={len(runs)}, kinks {nk}/{len(runs)}" + (f", {bad} failed" if bad else ""))
+        late = tg >= 10.0
+        if late.any() and np.isfinite(q3[late]).any():
+            ymax = max(ymax, 1.1 * np.nanmax(q3[late]))
+    if ymax > 0:
+        ax.set_ylim(0, ymax)   # the initial fall (t < 10 s) is clipped
     ax.set_xlabel("t [s]")
     ax.set_ylabel("T per disc [J]" if per_disc else "T (translational) [J]")
-    ax.set_title(f"{title}\nmedian over seeds, band: interquartile range over seeds", fontsize=8)
+    ax.set_title(f"{title}\nmedian over seeds, band: interquartile range over seeds; "
+                 "y range set by t >= 10 s", fontsize=8)
     ax.legend(fontsize=7)
     ax.grid(alpha=0.3)
     fig.tight_layout()
