@@ -358,17 +358,31 @@ def main(argv):
                 "reproduced: |kink fraction difference| <= 0.25 and all ratios in [0.67,1.5] (ratios at times a run reached); partly: one of the two",
                 verdict(k_ok and r_ok, k_ok or r_ok), bool(fin))
 
-    # run times and statuses
+    # run times and statuses; the matrix (OUT/matrix.tsv) tells which runs are missing
+    planned = {}
+    try:
+        for line in open(os.path.join(out, "matrix.tsv")):
+            parts = line.rstrip("\n").split("\t")
+            if len(parts) >= 2:
+                planned[parts[0]] = [int(x) for x in parts[1].split()]
+    except OSError:
+        pass
     rt_rows = []
+    for c in planned:
+        if c not in cases:
+            rt_rows.append((c, f"0 of {len(planned[c])}", "not run", "", "", "0"))
     for c, runs in cases.items():
         w = [cd.read_wall(out, c, r.seed) for r in runs]
         ws, _ = miqr(w, "{:.0f}")
         st = {}
         for r in runs:
             st[r.status] = st.get(r.status, 0) + 1
-        rt_rows.append((c, len(runs), ", ".join(f"{k} {v}" for k, v in sorted(st.items())),
+        nplan = f" of {len(planned[c])}" if c in planned else ""
+        rt_rows.append((c, f"{len(runs)}{nplan}", ", ".join(f"{k} {v}" for k, v in sorted(st.items())),
                         f"{runs[0].end_time:.0f}" if runs else "", ws, f"{np.nansum(w):.0f}"))
 
+    order = {c: i for i, c in enumerate(planned)}
+    rt_rows.sort(key=lambda r: order.get(r[0], len(order)))
     with open(os.path.join(out, "claims.csv"), "w", newline="") as f:
         wr = csv.DictWriter(f, fieldnames=["id", "claim", "metric", "value", "threshold", "verdict"])
         wr.writeheader()

@@ -162,6 +162,8 @@ def profile_figure(out, case, runs, t, quantity, name, title):
     ax.plot(h[sl], med[sl], "C0", lw=2, label="median over seeds")
     ax.set_xlabel("h above the bed centre line [m]")
     ax.set_ylabel(PROFILE_LABEL[quantity])
+    if quantity in ("area_fraction", "cluster_density"):
+        ax.set_ylim(-0.02, 1.05)
     w0 = np.median([w[0] for w in wins]); w1 = np.median([w[1] for w in wins])
     ax.set_title(f"{title}\n{case}, {seeds_label(runs)}, window {w0:.1f}-{w1:.1f} s "
                  f"(requested t = {t:g} s); band: IQR over seeds", fontsize=8)
@@ -190,6 +192,8 @@ def kink_profiles_figure(out, case, runs, name):
             ax.plot(h[sl], med[sl], col, lw=1.8, label=f"{lab} (n={len(Y)})")
         ax.set_xlabel("h [m]")
         ax.set_title(PROFILE_LABEL[q], fontsize=8)
+        if q in ("area_fraction", "cluster_density"):
+            ax.set_ylim(-0.02, 1.05)
         ax.grid(alpha=0.3)
     axes[0].legend(fontsize=7)
     fig.suptitle(f"{case}: 5 s windows ending before / starting after each seed's own kink; "

@@ -2,6 +2,7 @@
 # Reproduces the figures and claims of T. Poeschel, J. Phys. I France 3 (1993) with chute-sim.
 #
 # Usage: scripts/reproduce-paper.sh [--quick] [--fresh] [--out DIR] [--jobs N] [--with-gear]
+#                                   [--deadline MINUTES]
 #   --quick      2 seeds and short end times (smooth-20 and rough-20 30 s, steady-10 40 s, cheap
 #                variants 20 s, dt/4, N = 1000 and gear 8 s), about 2-3 minutes on 2 free cores;
 #                a smoke test of the pipeline, not a reproduction (no kink before 30 s).
@@ -9,6 +10,10 @@
 #                steady_state).
 #   --out DIR    output directory (default out/reproduce, git-ignored; --quick: out/reproduce-quick).
 #   --jobs N     parallel simulation jobs (default 2).
+#   --deadline M launch no new run after M minutes (runs going then finish); the figures and
+#                claims then cover what is done, and a later call without --fresh completes the
+#                matrix. `touch DIR/STOP` does the same at any time (remove it before the next
+#                call; a stale DIR/STOP is reported and removed at start).
 #   --with-gear  also run the paper's integrator gear-3/16 at dt = 5e-5 s (its stable step) on
 #                the smooth-20 scene, 4 seeds (about 3 min per run or more).
 #
@@ -44,6 +49,7 @@ while [ $# -gt 0 ]; do
     --out) out="$2"; shift ;;
     --jobs) jobs="$2"; shift ;;
     --with-gear) gear=1 ;;
+    --deadline) export CHUTE_BATCH_DEADLINE=$(( $(date +%s) + ${2%.*} * 60 )); shift ;;
     -h|--help) sed -n '2,/^set -euo/p' "$0" | sed '$d'; exit 0 ;;
     *) echo "unknown option: $1" >&2; exit 1 ;;
   esac
@@ -52,6 +58,7 @@ done
 [ -n "$out" ] || { [ $quick = 1 ] && out=out/reproduce-quick || out=out/reproduce; }
 mkdir -p "$out/runs" "$out/logs" "$out/figures"
 out=$(cd "$out" && pwd)
+[ -e "$out/STOP" ] && { echo "reproduce-paper: removing stale $out/STOP"; rm -f "$out/STOP"; }
 
 t_start=$(date +%s)
 [ -x build/chute-sim ] || bash scripts/build.sh
@@ -122,7 +129,7 @@ sort "$tasks.tmp" | cut -f2 > "$tasks"; rm -f "$tasks.tmp"
 ntask=$(wc -l < "$tasks")
 echo "reproduce-paper: $ntask runs to do, $nskip already done, $jobs parallel jobs, output $out"
 if [ "$ntask" -gt 0 ]; then
-  xargs -P "$jobs" -L 1 bash scripts/run-one.sh < "$tasks"
+  xargs -P "$jobs" -L 1 bash scripts/run-one.sh < "$tasks" | tee "$out/batch.log"
 fi
 t_runs=$(date +%s)
 
@@ -133,7 +140,8 @@ t_fig=$(date +%s)
   echo "total_wall_s=$((t_fig - t_start))"
   echo "runs_wall_s=$((t_runs - t_start))"
   echo "figures_wall_s=$((t_fig - t_runs))"
-  echo "runs_done=$ntask runs_skipped=$nskip jobs=$jobs quick=$quick"
+  nstop=$(grep -c 'skipped (stop file or deadline)' "$out/batch.log" 2>/dev/null || true)
+  echo "runs_listed=$ntask runs_already_done=$nskip runs_not_started_stop_or_deadline=${nstop:-0} jobs=$jobs quick=$quick"
   echo "date=$(date -u +%Y-%m-%dT%H:%M:%SZ)"
 } > "$out/wall_time.txt"
 echo "reproduce-paper: claims"

@@ -5,10 +5,20 @@
 #   stderr to LOGBASE.log and "wall_s=<seconds> rc=<exit code>" to LOGBASE.wall.
 #   Always exits 0 so that one failed run (exit 3, numerical failure) does not stop the batch;
 #   the run's status is in the HDF5 file (/parameters/run_status) and in LOGBASE.wall.
+#   Stopping a batch gracefully: the run is skipped (nothing written) when the environment
+#   variable CHUTE_BATCH_DEADLINE (epoch seconds) has passed, or when a file named STOP exists
+#   in the directory of OUT.h5 or one or two levels above it (e.g. `touch out/reproduce/STOP`);
+#   runs already going finish, and the batch script goes on to its figures and summaries.
 set -uo pipefail
 here="$(cd "$(dirname "$0")/.." && pwd)"
 out="$1"; logbase="$2"; scene="$3"; shift 3
 bin="$here/build/chute-sim"
+d1=$(dirname "$out"); d2=$(dirname "$d1"); d3=$(dirname "$d2")
+if [ -e "$d1/STOP" ] || [ -e "$d2/STOP" ] || [ -e "$d3/STOP" ] ||
+   { [ -n "${CHUTE_BATCH_DEADLINE:-}" ] && [ "$(date +%s)" -ge "$CHUTE_BATCH_DEADLINE" ]; }; then
+  echo "[$(date +%H:%M:%S)] skipped (stop file or deadline) $out"
+  exit 0
+fi
 for _ in 1 2 3 4 5 6 7 8 9 10; do [ -x "$bin" ] && break; sleep 30; done   # relinking
 mkdir -p "$(dirname "$out")" "$(dirname "$logbase")"
 t0=$(date +%s.%N)
