@@ -229,10 +229,13 @@ def quartiles(a, axis=0):
 
 
 def read_wall(out, case, seed):
-    p = os.path.join(out, "logs", case, f"seed{seed}.wall")
-    try:
-        txt = open(p).read()
-        m = re.search(r"wall_s=([\d.]+)", txt)
-        return float(m.group(1)) if m else np.nan
-    except OSError:
-        return np.nan
+    """Wall time (s) of a run from its .wall file, else the simulator's own "in X s" log line."""
+    base = os.path.join(out, "logs", case, f"seed{seed}")
+    for ext, pat in ((".wall", r"wall_s=([\d.]+)"), (".log", r"steps in ([\d.]+) s")):
+        try:
+            m = re.search(pat, open(base + ext).read())
+            if m:
+                return float(m.group(1))
+        except OSError:
+            pass
+    return np.nan

@@ -13,6 +13,7 @@ Usage: /usr/bin/python3 scripts/paper_claims.py OUT
 Definitions ("frame" = trajectory frame, every 0.5 s; "window" = 5 s profile record; h = height
 of a disc centre above the bed centre line y = 0; "block" = the largest cluster of a frame,
 clusters from /observables/clusters, lambda = 2.2, 5 s link time):
+ (a)-(d) are evaluated on smooth-20 and, as extra rows marked "variant", on smooth-20-clamp.
  (a) smooth-20 kink: fraction of seeds with /observables/regime kink_detected; median [IQR] of
      kink_time_s over the seeds with a kink. The detector also fires on the end of the decay
      after the landing, so the verdict uses "paper-like" kinks only: detected, with
@@ -48,9 +49,11 @@ clusters from /observables/clusters, lambda = 2.2, 5 s link time):
      case the median [IQR] over seeds. Reproduced: median < 0.05; partly: < 0.15.
  (h) steady state at 10 degrees: fraction of seeds with steady_reached (the simulator's
      criterion: mean T of the last window within the scene's tolerance of the window before);
-     median steady_time_s; median T over the last 20 s; the relative change between the mean T
-     of the last two 20 s intervals. Reproduced: fraction >= 0.75 and median change < 0.05;
-     partly: fraction >= 0.5 or median change < 0.05.
+     median steady_time_s; mean T per disc over the last 20 s; the relative change between the
+     mean T of the last two 20 s intervals; "rising" = the last-20 s mean T exceeds twice the
+     mean T over [20, 40] s (the energy saturates from below as in fig. 17, rather than the
+     flow coming to rest). Reproduced: steady fraction >= 0.75, median change < 0.05 and rising
+     fraction >= 0.75; partly: steady fraction >= 0.5 or median change < 0.05.
  (i) N = 250 / 1000 and other variants give the same picture as the base (smooth-20, N = 400):
      kink fraction, and the median over seeds of T per disc at 50, 100, 150 s divided by the
      base case's. Same picture (reproduced) if |kink fraction difference| <= 0.25 and all three
@@ -221,59 +224,64 @@ def main(argv):
     Rb = cases.get("rough-20", [])
     T = cases.get("steady-10", [])
 
-    # (a)
-    if S:
-        fs, f = frac(r.kink_detected for r in S)
-        ts, _ = miqr([r.kink_time for r in S if r.kink_detected], "{:.1f}")
-        like = [r for r in S if paper_like_kink(r)]
-        fl_s, fl = frac(paper_like_kink(r) for r in S)
-        tl_s, tm = miqr([r.kink_time for r in like], "{:.1f}")
-        inwin = np.isfinite(tm) and 90 <= tm <= 110
-        add("a", "Smooth bed, 20°: the kinetic energy rises with a sharp kink (between 90,000 and 110,000 steps)",
-            "fraction of seeds with a detected kink (simulator's detector); of those, 'paper-like' = energy rising before and after and the slope increasing at the break; median [IQR] kink times (s)",
-            f"detected {fs}, kink time {ts}; paper-like {fl_s}, kink time {tl_s}",
-            "on paper-like kinks — reproduced: fraction >= 0.75 and median in [90,110] s; partly: fraction >= 0.5, or >= 0.25 with median in [90,110] s",
-            verdict(fl >= 0.75 and inwin, fl >= 0.5 or (fl >= 0.25 and inwin)))
-    # (b), (c)
-    if S:
-        for label, tsel in (("t = 90 s", lambda r: 90.0),
-                            ("kink - 5 s", lambda r: r.kink_time - 5 if r.kink_detected else np.nan)):
-            res = [block_metrics(r, tsel(r)) for r in S]
-            if not any(np.isfinite(x[0]) for x in res):
-                add("b", f"One block below h ~ 100 in the low-energy regime ({label})", "share / p90", "n/a (no frames near that time)", "-", "no data")
-                continue
-            ss, sm = miqr([x[0] for x in res], "{:.2f}")
-            ps, pm = miqr([x[1] for x in res], "{:.0f}")
-            add("b", f"Low-energy regime ({label}): all grains at the bottom (h < 100) form one large block",
-                "largest cluster's share of the discs with h < 100 m; 90th percentile of its members' h (m)",
-                f"share {ss}; p90 {ps} m",
-                "reproduced: median share >= 0.7 and median p90 in [60,140] m; partly: median share >= 0.4",
-                verdict(sm >= 0.7 and 60 <= pm <= 140, sm >= 0.4), np.isfinite(sm))
-            rs, rm = miqr([x[2] for x in res], "{:.2f}")
-            nofree = sum(1 for x in res if x[3] > 0 and not np.isfinite(x[2]))
-            add("c", f"Low-energy regime ({label}): free surface grains are 1.3 to 1.5 times as fast as the block",
-                "mean |v_x| of non-cluster discs above the block's top / mean |v_x| of block members (11 frames, ±2.5 s); seeds with no free disc above the block in any of those frames count against the claim",
-                f"{rs}; {nofree}/{sum(1 for x in res if x[3] > 0)} seeds without free discs above the block",
-                "reproduced: median in [1.2,1.6] and at most 1/4 of the seeds without free discs; partly: median in [1.05,2.0]",
-                verdict(np.isfinite(rm) and 1.2 <= rm <= 1.6 and nofree <= 0.25 * len(res),
-                        np.isfinite(rm) and 1.05 <= rm <= 2.0),
-                np.isfinite(rm) or nofree > 0)
-    # (d)
-    if S:
-        d1 = [max_daf(r, r.profile_record(90, "contains"), r.profile_record(110, "contains")) for r in S
-              if r.profiles is not None and r.end_time >= 110]
-        ds, dm = miqr(d1, "{:.3f}")
-        add("d", "The density profile differs not significantly between the regimes (fig. 5 vs 9)",
-            "max |Δ area fraction| between the 90 s and 110 s windows, bins with area fraction > 0.1 in both",
-            ds, "reproduced: median <= 0.15; partly: median <= 0.3",
-            verdict(np.isfinite(dm) and dm <= 0.15, np.isfinite(dm) and dm <= 0.3), np.isfinite(dm))
-        d2 = [max_daf(r, r.profile_record(r.kink_time, "before"), r.profile_record(r.kink_time, "after"))
-              for r in S if r.kink_detected]
-        ds, dm = miqr(d2, "{:.3f}")
-        add("d", "... and across each seed's own kink",
-            "max |Δ area fraction| between the window ending before and the window starting after the kink",
-            ds, "reproduced: median <= 0.15; partly: median <= 0.3",
-            verdict(np.isfinite(dm) and dm <= 0.15, np.isfinite(dm) and dm <= 0.3), np.isfinite(dm))
+    # (a)-(d) on the base case, and the same metrics on the clamped-force variant (ours)
+    for cname, S_ in (("smooth-20", S), ("smooth-20-clamp", cases.get("smooth-20-clamp", []))):
+        if not S_:
+            continue
+        tag = "" if cname == "smooth-20" else f" [variant {cname}, not the paper's case]"
+        # (a)
+        if S_:
+            fs, f = frac(r.kink_detected for r in S_)
+            ts, _ = miqr([r.kink_time for r in S_ if r.kink_detected], "{:.1f}")
+            like = [r for r in S_ if paper_like_kink(r)]
+            fl_s, fl = frac(paper_like_kink(r) for r in S_)
+            tl_s, tm = miqr([r.kink_time for r in like], "{:.1f}")
+            inwin = np.isfinite(tm) and 90 <= tm <= 110
+            add("a", f"Smooth bed, 20°: the kinetic energy rises with a sharp kink (between 90,000 and 110,000 steps){tag}",
+                "fraction of seeds with a detected kink (simulator's detector); of those, 'paper-like' = energy rising before and after and the slope increasing at the break; median [IQR] kink times (s)",
+                f"detected {fs}, kink time {ts}; paper-like {fl_s}, kink time {tl_s}",
+                "on paper-like kinks — reproduced: fraction >= 0.75 and median in [90,110] s; partly: fraction >= 0.5, or >= 0.25 with median in [90,110] s",
+                verdict(fl >= 0.75 and inwin, fl >= 0.5 or (fl >= 0.25 and inwin)))
+        # (b), (c)
+        if S_:
+            for label, tsel in (("t = 90 s", lambda r: 90.0),
+                                ("kink - 5 s", lambda r: r.kink_time - 5 if r.kink_detected else np.nan)):
+                res = [block_metrics(r, tsel(r)) for r in S_]
+                if not any(np.isfinite(x[0]) for x in res):
+                    add("b", f"One block below h ~ 100 in the low-energy regime ({label}){tag}", "share / p90", "n/a (no frames near that time)", "-", "no data")
+                    continue
+                ss, sm = miqr([x[0] for x in res], "{:.2f}")
+                ps, pm = miqr([x[1] for x in res], "{:.0f}")
+                add("b", f"Low-energy regime ({label}): all grains at the bottom (h < 100) form one large block{tag}",
+                    "largest cluster's share of the discs with h < 100 m; 90th percentile of its members' h (m)",
+                    f"share {ss}; p90 {ps} m",
+                    "reproduced: median share >= 0.7 and median p90 in [60,140] m; partly: median share >= 0.4",
+                    verdict(sm >= 0.7 and 60 <= pm <= 140, sm >= 0.4), np.isfinite(sm))
+                rs, rm = miqr([x[2] for x in res], "{:.2f}")
+                nofree = sum(1 for x in res if x[3] > 0 and not np.isfinite(x[2]))
+                add("c", f"Low-energy regime ({label}): free surface grains are 1.3 to 1.5 times as fast as the block{tag}",
+                    "mean |v_x| of non-cluster discs above the block's top / mean |v_x| of block members (11 frames, ±2.5 s); seeds with no free disc above the block in any of those frames count against the claim",
+                    f"{rs}; {nofree}/{sum(1 for x in res if x[3] > 0)} seeds without free discs above the block",
+                    "reproduced: median in [1.2,1.6] and at most 1/4 of the seeds without free discs; partly: median in [1.05,2.0]",
+                    verdict(np.isfinite(rm) and 1.2 <= rm <= 1.6 and nofree <= 0.25 * len(res),
+                            np.isfinite(rm) and 1.05 <= rm <= 2.0),
+                    np.isfinite(rm) or nofree > 0)
+        # (d)
+        if S_:
+            d1 = [max_daf(r, r.profile_record(90, "contains"), r.profile_record(110, "contains")) for r in S_
+                  if r.profiles is not None and r.end_time >= 110]
+            ds, dm = miqr(d1, "{:.3f}")
+            add("d", f"The density profile differs not significantly between the regimes (fig. 5 vs 9){tag}",
+                "max |Δ area fraction| between the 90 s and 110 s windows, bins with area fraction > 0.1 in both",
+                ds, "reproduced: median <= 0.15; partly: median <= 0.3",
+                verdict(np.isfinite(dm) and dm <= 0.15, np.isfinite(dm) and dm <= 0.3), np.isfinite(dm))
+            d2 = [max_daf(r, r.profile_record(r.kink_time, "before"), r.profile_record(r.kink_time, "after"))
+                  for r in S_ if r.kink_detected]
+            ds, dm = miqr(d2, "{:.3f}")
+            add("d", f"... and across each seed's own kink{tag}",
+                "max |Δ area fraction| between the window ending before and the window starting after the kink",
+                ds, "reproduced: median <= 0.15; partly: median <= 0.3",
+                verdict(np.isfinite(dm) and dm <= 0.15, np.isfinite(dm) and dm <= 0.3), np.isfinite(dm))
     # (e)
     if Rb:
         rs, rm = miqr([parabola_r2(r) for r in Rb], "{:.4f}")
@@ -311,7 +319,7 @@ def main(argv):
         fs, f = frac(r.regime.get("steady_reached", False) for r in T)
         st, _ = miqr([float(r.regime.get("steady_time_s", np.nan)) for r in T
                       if r.regime.get("steady_reached", False)], "{:.0f}")
-        ends, chg = [], []
+        ends, chg, rising = [], [], []
         for r in T:
             t, v = r.E("kinetic_translational")
             if len(t) == 0:
@@ -319,15 +327,18 @@ def main(argv):
             te = t[-1]
             a = v[(t > te - 20)].mean()
             b = v[(t > te - 40) & (t <= te - 20)].mean()
-            ends.append(a)
+            early = v[(t >= 20) & (t <= 40)].mean() if (t >= 40).any() else np.nan
+            ends.append(a / r.N)
             chg.append(abs(a - b) / b if b > 0 else np.nan)
-        es, _ = miqr(ends, "{:.4g}")
+            rising.append(bool(np.isfinite(early) and a > 2 * early))
+        es, _ = miqr(ends, "{:.3g}")
         cs, cm = miqr(chg, "{:.3f}")
-        add("h", "At 10° the kinetic energy saturates to a steady state (fig. 17)",
-            "fraction of seeds with steady_reached; median steady time (s); mean T over the last 20 s (J); relative change of mean T between the last two 20 s intervals",
-            f"{fs}; steady time {st} s; T_end {es} J; change {cs}",
-            "reproduced: fraction >= 0.75 and median change < 0.05; partly: fraction >= 0.5 or median change < 0.05",
-            verdict(f >= 0.75 and cm < 0.05, f >= 0.5 or (np.isfinite(cm) and cm < 0.05)))
+        rs_, rf = frac(rising)
+        add("h", "At 10° the kinetic energy rises and saturates to a steady state (fig. 17; the paper: a steady state of high velocities)",
+            "fraction of seeds with steady_reached (simulator: mean T of the last window within tolerance of the window before); median steady time (s); mean T per disc over the last 20 s (J); relative change of mean T between the last two 20 s intervals; fraction of seeds whose final plateau is above twice the mean T over [20, 40] s (saturation from below, not arrest)",
+            f"steady {fs}; steady time {st} s; T_end per disc {es} J; change {cs}; rising to the plateau {rs_}",
+            "reproduced: steady fraction >= 0.75, median change < 0.05 and rising fraction >= 0.75; partly: steady fraction >= 0.5 or median change < 0.05",
+            verdict(f >= 0.75 and cm < 0.05 and rf >= 0.75, f >= 0.5 or (np.isfinite(cm) and cm < 0.05)))
     # (i)
     if S:
         bf = np.mean([r.kink_detected for r in S])
