@@ -4,8 +4,9 @@
 Usage: /usr/bin/python3 scripts/paper_figures.py OUT
   reads OUT/runs/<case>/seed<k>.h5 and writes PNGs (100 dpi, 6x4 in) to OUT/figures:
   fig03_smooth_energy.png, fig12_rough_energy.png, fig17_steady_energy.png
-      kinetic translational and rotational energy vs time; each seed thin, median bold; a dot
-      on a seed's curve at its detected kink (/observables/regime).
+      kinetic translational and rotational energy vs time; each seed thin, median bold; a circle
+      on a seed's curve at its detected kink, a triangle at its steady-state time
+      (/observables/regime); the y range ignores t < 20 s (the fall and landing).
   fig04_smooth_snapshot_90s.png, fig08_smooth_snapshot_110s.png, fig13_rough_snapshot_80s.png
       seed 1, the trajectory frame nearest the paper's time; flow discs as circles, bed discs
       grey, a line from each centre along its velocity, length |v|/max|v| * R (the fastest
@@ -35,6 +36,7 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import chute_data as cd  # noqa: E402
 
 DPI = 100
+CLIP_T = 20.0   # s: y ranges of energy plots ignore the fall and landing before this
 SIZE = (6, 4)
 
 
@@ -62,6 +64,9 @@ def energy_figure(out, case, runs, name, title):
         tg, Y = cd.common_series(runs, key)
         for r, y in zip(runs, Y):
             ax.plot(tg, y, lw=0.5, alpha=0.6)
+            if key == "kinetic_translational" and r.regime.get("steady_reached", False):
+                st = float(r.regime.get("steady_time_s", np.nan))
+                ax.plot([st], [r.energy_at(key, st)], "v", ms=5, color="C2")
             if key == "kinetic_translational" and r.kink_detected:
                 kt = r.kink_time
                 ax.plot([kt], [r.energy_at(key, kt)], "o", ms=4, mfc="none", mec="k")
@@ -69,15 +74,18 @@ def energy_figure(out, case, runs, name, title):
             _, med, _ = cd.quartiles(Y)
             ax.plot(tg, med, "k", lw=2, label="median over seeds")
         ax.set_ylabel(lab)
-        late = tg >= 10.0
+        late = tg >= CLIP_T
         if late.any() and np.isfinite(Y[:, late]).any():
             ax.set_ylim(0, 1.1 * np.nanmax(Y[:, late]))   # the initial fall (t < 10 s) is clipped
     nk = sum(r.kink_detected for r in runs)
     axes[0].plot([], [], "o", mfc="none", mec="k", label=f"detected kink ({nk}/{len(runs)})")
+    ns = sum(bool(r.regime.get("steady_reached", False)) for r in runs)
+    if any(r.regime.get("steady_searched", False) for r in runs):
+        axes[0].plot([], [], "v", color="C2", label=f"steady state reached ({ns}/{len(runs)})")
     axes[0].legend(fontsize=7, loc="upper left")
     axes[1].set_xlabel("t [s]")
-    axes[0].set_title(f"{title}: {case}, {seeds_label(runs)}\nthin: each seed, bold: median "
-                      "over seeds; y range from t >= 10 s (initial fall clipped)",
+    axes[0].set_title(f"{title}: {case}, {seeds_label(runs)}\nthin: each seed, bold: median; "
+                      "y range from t >= 20 s (fall clipped)",
                       fontsize=9)
     fig.tight_layout()
     save(fig, out, name)
@@ -218,7 +226,7 @@ def variant_figure(out, cases, names, labels, name, title, per_disc=False):
         bad = sum(not r.ok for r in runs)
         ax.plot(tg, med, f"C{k}", lw=1.8,
                 label=f"{l}: n={len(runs)}, kinks {nk}/{len(runs)}" + (f", {bad} failed" if bad else ""))
-        late = tg >= 10.0
+        late = tg >= CLIP_T
         if late.any() and np.isfinite(q3[late]).any():
             ymax = max(ymax, 1.1 * np.nanmax(q3[late]))
     if ymax > 0:
@@ -226,7 +234,7 @@ def variant_figure(out, cases, names, labels, name, title, per_disc=False):
     ax.set_xlabel("t [s]")
     ax.set_ylabel("T per disc [J]" if per_disc else "T (translational) [J]")
     ax.set_title(f"{title}\nmedian over seeds, band: interquartile range over seeds; "
-                 "y range set by t >= 10 s", fontsize=8)
+                 "y range from t >= 20 s", fontsize=8)
     ax.legend(fontsize=7)
     ax.grid(alpha=0.3)
     fig.tight_layout()
