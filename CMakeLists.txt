@@ -14,6 +14,7 @@ find_package(HDF5 REQUIRED COMPONENTS C)
 find_package(yaml-cpp REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(Catch2 2 REQUIRED)
+find_package(OpenMP REQUIRED COMPONENTS CXX)  # gcc's libgomp; threads for the pair forces (--threads)
 
 set(CHUTE_WARNINGS -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-conversion)
 
@@ -26,6 +27,7 @@ add_library(chute_core STATIC
   src/bed.cpp
   src/initial_state.cpp
   src/cell_list.cpp
+  src/neighbour_list.cpp
   src/engine.cpp
   src/hdf5_io.cpp
   src/derived.cpp
@@ -37,7 +39,7 @@ add_library(chute_core STATIC
 )
 target_include_directories(chute_core PUBLIC src ${CMAKE_CURRENT_BINARY_DIR}/generated)
 target_compile_options(chute_core PRIVATE ${CHUTE_WARNINGS})
-target_link_libraries(chute_core PUBLIC Eigen3::Eigen PRIVATE yaml-cpp ${HDF5_C_LIBRARIES})
+target_link_libraries(chute_core PUBLIC Eigen3::Eigen OpenMP::OpenMP_CXX PRIVATE yaml-cpp ${HDF5_C_LIBRARIES})
 target_include_directories(chute_core PRIVATE ${HDF5_C_INCLUDE_DIRS})
 target_compile_definitions(chute_core PRIVATE ${HDF5_C_DEFINITIONS})
 

@@ -8,6 +8,11 @@ bed:
 particles:
   count: 100
   radius: 10.0          # m; why 10 m: docs/physics.md, "Choice of R"
+effects:                        # the terms of the model this scene uses (off unless named)
+  normal_damping: true
+  clamp_normal_force: false
+  friction: haff_werner
+  gravity: true
 integration:
   integrator: gear-3/16
   dt: 5.0e-5            # s; the paper's 1e-3 s blows Gear up on a packing (docs/physics.md)

@@ -11,8 +11,11 @@ bed:
 particles:
   radius: 10.0
   mass: 1.0
-contact:
+effects:                        # the terms of the model this scene uses (off unless named)
+  normal_damping: true
+  clamp_normal_force: false
   friction: none
+  gravity: false
 initial:
   kind: file
   file: two-discs.csv

@@ -28,7 +28,7 @@
 #   smooth-20-N250   --set particles.count=250
 #   smooth-20-N1000  --set particles.count=1000
 #   smooth-20-R20    --set particles.radius=20
-#   smooth-20-clamp  --set contact.clamp_normal_force=true
+#   smooth-20-clamp  --set effects.clamp_normal_force=true
 #   smooth-20-infmass --set bed.effective_mass=infinite_mass
 #   smooth-20-dt2.5e-4  --set integration.dt=2.5e-4 with every step-count key scaled by 4
 #                    (energy/trajectory/flush/profiles/cluster intervals, clusters.min_steps), so
@@ -88,7 +88,7 @@ scale_steps() {  # step keys of the reproduce scenes (dt = 1e-3 s) times factor 
   printf 'rough-20\t%s\t%s\t%s\n' "$seeds" $R "$e_r"
   printf 'steady-10\t%s\t%s\t%s\n' "$seeds" $T "$e_t"
   printf 'smooth-20-N250\t%s\t%s\t%s\n' "$seeds" $S "--set particles.count=250 $e_v"
-  printf 'smooth-20-clamp\t%s\t%s\t%s\n' "$seeds" $S "--set contact.clamp_normal_force=true $e_v"
+  printf 'smooth-20-clamp\t%s\t%s\t%s\n' "$seeds" $S "--set effects.clamp_normal_force=true $e_v"
   printf 'smooth-20-infmass\t%s\t%s\t%s\n' "$seeds" $S "--set bed.effective_mass=infinite_mass $e_v"
   printf 'smooth-20-R20\t%s\t%s\t%s\n' "$seeds" $S "--set particles.radius=20 $e_v"
   printf 'smooth-20-dt2.5e-4\t%s\t%s\t%s\n' "$seeds" $S "--set integration.dt=2.5e-4 $(scale_steps 4 4) $e_x"

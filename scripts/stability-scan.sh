@@ -21,7 +21,7 @@ run_case() {
   set -- $1
   name="${1//\//_}-dt$2-clamp$3"
   build/chute-sim run configs/paper-smooth-20.yaml -q --overwrite --set integration.integrator="$1" \
-    --set integration.dt="$2" --set contact.clamp_normal_force="$3" --set integration.end_time=10 \
+    --set integration.dt="$2" --set effects.clamp_normal_force="$3" --set integration.end_time=10 \
     --set output.energy_interval=1 --set output.trajectory_interval=0 -o "$out/$name.h5" > /dev/null 2>&1 || true
 }
 export -f run_case

@@ -106,7 +106,7 @@ def measure_collision(tmp, integrator, dt, clamp, speed, gamma, t_ref):
         "run", COLLISION, "-q", "--overwrite", "-o", out,
         "--set", f"initial.file={csv_path}", "--set", f"integration.integrator={integrator}",
         "--set", f"integration.dt={dt}", "--set", f"integration.end_time={end:.9g}",
-        "--set", f"contact.gamma_N={gamma}", "--set", f"contact.clamp_normal_force={'true' if clamp else 'false'}",
+        "--set", f"contact.gamma_N={gamma}", "--set", f"effects.clamp_normal_force={'true' if clamp else 'false'}",
         "--set", "output.trajectory_interval=1", "--set", "output.energy_interval=0",
     ])
     with h5py.File(out, "r") as f:
@@ -159,7 +159,7 @@ def chute_run(cfg, tmp, integrator, dt, seed, clamp=False, end=None, frames=True
     args = ["run", PAPER, "-q", "--overwrite", "-o", out,
             "--set", f"integration.integrator={integrator}", "--set", f"integration.dt={dt}",
             "--set", f"integration.end_time={end}", "--set", f"seed={seed}",
-            "--set", f"contact.clamp_normal_force={'true' if clamp else 'false'}",
+            "--set", f"effects.clamp_normal_force={'true' if clamp else 'false'}",
             "--set", f"output.energy_interval={energy_every}", "--set", f"output.trajectory_interval={frame_every}",
             "--set", "output.flush_interval=100000"]
     for s in cfg["scene_sets"]:

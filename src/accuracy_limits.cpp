@@ -79,8 +79,8 @@ std::vector<std::string> integration_warnings(const Scene& s, double first_impac
   std::vector<std::string> out;
   const double dt = s.integration.dt;
   for (const StabilityLimit& limit : kLimits) {
-    if (limit.integrator != s.integration.integrator || limit.clamp != s.contact.clamp_normal_force) continue;
-    if (limit.gamma_dt > 0 && s.contact.gamma_N * dt > limit.gamma_dt)
+    if (limit.integrator != s.integration.integrator || limit.clamp != s.effects.clamp_normal_force) continue;
+    if (limit.gamma_dt > 0 && s.effects.normal_damping && s.contact.gamma_N * dt > limit.gamma_dt)
       out.push_back(format("warning: gamma_N dt = %.3g is beyond the measured stability limit %.3g of this "
                            "integrator (largest stable dt %.3g s here); see docs/accuracy.md",
                            s.contact.gamma_N * dt, limit.gamma_dt, limit.gamma_dt / s.contact.gamma_N));

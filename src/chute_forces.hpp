@@ -10,6 +10,7 @@
 
 #include "bed.hpp"
 #include "cell_list.hpp"
+#include "neighbour_list.hpp"
 #include "contact_law.hpp"
 #include "discs.hpp"
 
@@ -53,12 +54,22 @@ struct ForceTally {
 template <class Law>
 class ChuteForces {
  public:
+  // The neighbour list keeps pairs within reach + skin; a tenth of the largest reach trades
+  // few extra candidate pairs in a dense packing against rebuilds every few hundred steps.
+  static constexpr double kSkinFraction = 0.1;
+
   ChuteForces(Law law, BedDiscs bed, ForceSetup setup)
-      : law_(law), bed_(std::move(bed)), setup_(setup) {}
+      : law_(law), bed_(std::move(bed)), setup_(setup), list_(setup.cell_size, kSkinFraction * setup.cell_size) {}
+
+  long neighbour_builds() const { return list_.builds(); }
 
   const Law& law() const { return law_; }
   const ForceTally& tally() const { return tally_; }
   const ForceSetup& setup() const { return setup_; }
+
+  // Threads for the pair forces (1: none). Any count gives the same bits: see threaded_pairs().
+  void set_threads(int threads) { threads_ = threads < 1 ? 1 : threads; }
+  int threads() const { return threads_; }
 
   void operator()(Discs& d) {
     const std::size_t n = d.size();
@@ -70,8 +81,7 @@ class ChuteForces {
       sample_guards(d, i);
     }
     tally_.finite = std::isfinite(finite_sum_);
-    for_each_contact(d, [&](std::size_t i, std::size_t j, const ContactKinematics& c) {
-      const ContactResponse r = law_.respond(c);
+    auto apply = [&](std::size_t i, std::size_t j, const ContactResponse& r) {
       d.fx[i] += r.fx;
       d.fy[i] += r.fy;
       if constexpr (Law::uses_rotation) d.torque[i] += r.torque_i;
@@ -82,7 +92,13 @@ class ChuteForces {
       }
       tally_.power_normal += r.power_normal;
       tally_.power_tangential += r.power_tangential;
-    });
+    };
+    if (threads_ > 1) {
+      threaded_pairs(d, apply);
+      for_each_wall_contact(d, [&](std::size_t i, std::size_t j, const ContactKinematics& c) { apply(i, j, law_.respond(c)); });
+      return;
+    }
+    for_each_contact(d, [&](std::size_t i, std::size_t j, const ContactKinematics& c) { apply(i, j, law_.respond(c)); });
   }
 
   // Conservative part only (gravity and the Hertz spring of eq. 4), recording every contact
@@ -139,49 +155,117 @@ class ChuteForces {
   static constexpr std::size_t kWall = static_cast<std::size_t>(-1);
   template <class Visit>
   void for_each_contact(const Discs& d, Visit&& visit) {
-    const std::size_t n = d.size();
-    cells_.build(d, bed_, setup_.length, setup_.cell_size);
-    cells_.for_each_candidate_pair([&](std::uint32_t a, std::uint32_t b) {
-      std::size_t i = a, j = b;
-      if (i >= n) std::swap(i, j);  // a bed disc is always j
-      double xj, yj, rj, vxj = 0, vyj = 0, wj = 0, m_eff;
-      if (j < n) {
-        xj = d.x[j], yj = d.y[j], rj = d.radius[j];
-        vxj = d.vx[j], vyj = d.vy[j];
-        if constexpr (Law::uses_rotation) wj = d.omega[j];
-        m_eff = effective_mass(d.mass[i], d.mass[j]);
-      } else {
-        const std::size_t k = j - n;
-        xj = bed_.x[k], yj = bed_.y[k], rj = bed_.radius[k];
-        m_eff = bed_effective_mass(d.mass[i]);
-      }
-      const double dx = minimum_image(d.x[i] - xj, setup_.length);
-      const double dy = d.y[i] - yj;
-      const double reach = d.radius[i] + rj;
-      const double dist2 = dx * dx + dy * dy;
-      if (dist2 >= reach * reach || dist2 == 0) return;
-      const double dist = std::sqrt(dist2);
-      const double overlap = reach - dist;
-      note_overlap(overlap, std::min(d.radius[i], rj), i, j);
-      ContactKinematics c{dx / dist, dy / dist, overlap, d.vx[i] - vxj, d.vy[i] - vyj,
-                          Law::uses_rotation ? d.omega[i] : 0.0, wj,
-                          contact_lever(d.radius[i], overlap), contact_lever(rj, overlap), m_eff};
-      visit(i, j, c);
-    });
-    if (setup_.flat_wall) {
-      for (std::size_t i = 0; i < n; ++i) {
-        const double overlap = d.radius[i] - d.y[i];
-        if (overlap <= 0) continue;
-        note_overlap(overlap, d.radius[i], i, kWall);
-        ContactKinematics c{0.0, 1.0, overlap, d.vx[i], d.vy[i],
-                            Law::uses_rotation ? d.omega[i] : 0.0, 0.0,
-                            contact_lever(d.radius[i], overlap), 0.0, bed_effective_mass(d.mass[i])};
-        visit(i, kWall, c);
-      }
+    refresh_list(d);
+    for (std::size_t q = 0; q < list_.pairs().size(); ++q) {
+      FoundContact f;
+      if (!pair_contact(d, q, f)) continue;
+      note_overlap(f.c.overlap, f.min_radius, f.i, f.j);
+      visit(f.i, f.j, f.c);
+    }
+    for_each_wall_contact(d, visit);
+  }
+
+  template <class Visit>
+  void for_each_wall_contact(const Discs& d, Visit&& visit) {
+    if (!setup_.flat_wall) return;
+    for (std::size_t i = 0; i < d.size(); ++i) {
+      const double overlap = d.radius[i] - d.y[i];
+      if (overlap <= 0) continue;
+      note_overlap(overlap, d.radius[i], i, kWall);
+      ContactKinematics c{0.0, 1.0, overlap, d.vx[i], d.vy[i],
+                          Law::uses_rotation ? d.omega[i] : 0.0, 0.0,
+                          contact_lever(d.radius[i], overlap), 0.0, bed_effective_mass(d.mass[i])};
+      visit(i, kWall, c);
     }
   }
 
  private:
+  struct FoundContact {
+    std::size_t i = 0, j = 0;
+    ContactKinematics c{};
+    double min_radius = 0;
+  };
+
+  // Candidate pair (i flow, j flow or bed) of the list: true and its kinematics if they touch.
+  [[gnu::always_inline]] bool pair_contact(const Discs& d, std::size_t pair, FoundContact& out) const {
+    const std::size_t n = d.size();
+    const std::size_t i = list_.pairs()[pair].i, j = list_.pairs()[pair].j;
+    const double m_eff = pair_m_eff_[pair];
+    double xj, yj, rj, vxj = 0, vyj = 0, wj = 0;
+    if (j < n) {
+      xj = d.x[j], yj = d.y[j], rj = d.radius[j];
+      vxj = d.vx[j], vyj = d.vy[j];
+      if constexpr (Law::uses_rotation) wj = d.omega[j];
+    } else {
+      const std::size_t k = j - n;
+      xj = bed_.x[k], yj = bed_.y[k], rj = bed_.radius[k];
+    }
+    double dx = d.x[i] - xj;  // both within a step of [0, L]: one image shift at most
+    const double half = 0.5 * setup_.length;
+    dx = dx > half ? dx - setup_.length : (dx < -half ? dx + setup_.length : dx);
+    const double dy = d.y[i] - yj;
+    const double reach = d.radius[i] + rj;
+    const double dist2 = dx * dx + dy * dy;
+    if (dist2 >= reach * reach || dist2 == 0) return false;
+    const double dist = std::sqrt(dist2);
+    const double inv_dist = 1.0 / dist;
+    const double overlap = reach - dist;
+    out.i = i;
+    out.j = j;
+    out.min_radius = std::min(d.radius[i], rj);
+    out.c = {dx * inv_dist, dy * inv_dist, overlap, d.vx[i] - vxj, d.vy[i] - vyj,
+             Law::uses_rotation ? d.omega[i] : 0.0, wj,
+             contact_lever(d.radius[i], overlap), contact_lever(rj, overlap), m_eff};
+    return true;
+  }
+
+  // Responses of the disc-disc and disc-bed contacts computed in parallel over contiguous ranges
+  // of the neighbour list, then applied in one serial pass in list order: the same contacts,
+  // summed into each disc in the same order as the serial loop, so every thread count gives
+  // identical bits.
+  struct PairRecord {
+    std::uint32_t i, j;
+    double overlap, min_radius;
+    ContactResponse r;
+  };
+  template <class Apply>
+  void threaded_pairs(const Discs& d, Apply& apply) {
+    refresh_list(d);
+    const std::size_t count = list_.pairs().size();
+    const std::size_t chunks = std::max<std::size_t>(1, std::min<std::size_t>(count, 4 * static_cast<std::size_t>(threads_)));
+    if (records_.size() < chunks) records_.resize(chunks);
+#pragma omp parallel for schedule(static, 1) num_threads(threads_)
+    for (long k = 0; k < static_cast<long>(chunks); ++k) {
+      std::vector<PairRecord>& out = records_[static_cast<std::size_t>(k)];
+      out.clear();
+      const std::size_t first = count * static_cast<std::size_t>(k) / chunks;
+      const std::size_t last = count * static_cast<std::size_t>(k + 1) / chunks;
+      for (std::size_t q = first; q < last; ++q) {
+        FoundContact f;
+        if (!pair_contact(d, q, f)) continue;
+        out.push_back({static_cast<std::uint32_t>(f.i), static_cast<std::uint32_t>(f.j), f.c.overlap, f.min_radius,
+                       law_.respond(f.c)});
+      }
+    }
+    for (std::size_t k = 0; k < chunks; ++k)
+      for (const PairRecord& p : records_[k]) {
+        note_overlap(p.overlap, p.min_radius, p.i, p.j);
+        apply(p.i, p.j, p.r);
+      }
+  }
+
+  // Rebuilds the neighbour list when a disc moved too far, with each pair's eq. 7 mass (the
+  // masses never change, so the division is done once per build, not once per step).
+  void refresh_list(const Discs& d) {
+    if (!list_.update(d, bed_, setup_.length)) return;
+    const std::size_t n = d.size();
+    const std::vector<CandidatePair>& pairs = list_.pairs();
+    pair_m_eff_.resize(pairs.size());
+    for (std::size_t q = 0; q < pairs.size(); ++q)
+      pair_m_eff_[q] = pairs[q].j < n ? effective_mass(d.mass[pairs[q].i], d.mass[pairs[q].j])
+                                      : bed_effective_mass(d.mass[pairs[q].i]);
+  }
+
   double bed_effective_mass(double m_i) const {
     return setup_.bed_infinite_mass ? m_i : effective_mass(m_i, setup_.bed_mass);
   }
@@ -195,14 +279,17 @@ class ChuteForces {
     // Normal: impulse p on i along n (and -p on j).
     const double u0 = (d.vx[i] - vxj) * c.nx + (d.vy[i] - vyj) * c.ny;
     const double inv_mu = inv_mi + inv_mj;
-    const double u1 = u0 * std::exp(-law_.normal.gamma_N * c.m_eff * inv_mu * h);
-    double p = (u1 - u0) / inv_mu;
     const double spring_impulse = hertz_elastic_force(law_.normal.k_N, c.overlap) * h;
-    if constexpr (std::decay_t<decltype(law_.normal)>::clamps_attraction)
-      p = std::max(p, -spring_impulse);  // total normal force >= 0 over the substep
-    apply_impulse(d, i, j, free_j, p * c.nx, p * c.ny, inv_mi, inv_mj);
-    losses_.normal -= p * (u0 + (u0 + p * inv_mu)) * 0.5;  // kinetic energy removed, >= 0
+    double p = 0;
+    if (law_.normal.damps()) {
+      const double u1 = u0 * std::exp(-law_.normal.gamma_N * c.m_eff * inv_mu * h);
+      p = (u1 - u0) / inv_mu;
+      if (law_.normal.clamps()) p = std::max(p, -spring_impulse);  // total normal force >= 0 over the substep
+      apply_impulse(d, i, j, free_j, p * c.nx, p * c.ny, inv_mi, inv_mj);
+      losses_.normal -= p * (u0 + (u0 + p * inv_mu)) * 0.5;  // kinetic energy removed, >= 0
+    }
     if constexpr (Law::uses_rotation) {
+      if (!law_.friction.active()) return;
       const double tx = -c.ny, ty = c.nx;
       const double inv_ii = 1.0 / d.inertia[i], inv_ij = free_j ? 1.0 / d.inertia[j] : 0.0;
       const double wj = free_j ? d.omega[j] : 0.0;
@@ -228,13 +315,19 @@ class ChuteForces {
   }
 
   void note_overlap(double overlap, double r, std::size_t i, std::size_t j) {
-    const double ratio = overlap / r;
-    if (ratio > tally_.max_overlap_ratio) tally_.max_overlap_ratio = ratio, tally_.overlap_i = i, tally_.overlap_j = j;
+    if (!(overlap > tally_.max_overlap_ratio * r)) return;  // divides only for a new maximum
+    tally_.max_overlap_ratio = overlap / r, tally_.overlap_i = i, tally_.overlap_j = j;
   }
   void sample_guards(const Discs& d, std::size_t i) {
-    if (i == 0) finite_sum_ = 0;
+    if (i == 0) {
+      finite_sum_ = 0;
+      if (inv_radius_sq_.size() != d.size()) {
+        inv_radius_sq_.resize(d.size());
+        for (std::size_t k = 0; k < d.size(); ++k) inv_radius_sq_[k] = 1.0 / (d.radius[k] * d.radius[k]);
+      }
+    }
     finite_sum_ += d.x[i] + d.y[i] + d.vx[i] + d.vy[i];
-    const double speed2 = (d.vx[i] * d.vx[i] + d.vy[i] * d.vy[i]) / (d.radius[i] * d.radius[i]);
+    const double speed2 = (d.vx[i] * d.vx[i] + d.vy[i] * d.vy[i]) * inv_radius_sq_[i];
     if (speed2 > tally_.max_speed_per_radius_sq) tally_.max_speed_per_radius_sq = speed2, tally_.fastest = i;
     if (d.y[i] < tally_.lowest_height) tally_.lowest_height = d.y[i], tally_.lowest = i;
   }
@@ -242,9 +335,13 @@ class ChuteForces {
   Law law_;
   BedDiscs bed_;
   ForceSetup setup_;
-  CellList cells_;
+  NeighbourList list_;
   ForceTally tally_;
   std::vector<ContactRecord> contacts_;
+  std::vector<std::vector<PairRecord>> records_;
+  std::vector<double> pair_m_eff_;     // per neighbour-list pair
+  std::vector<double> inv_radius_sq_;  // per flow disc, for the step-length guard
+  int threads_ = 1;
   RelaxationLosses losses_;
   double finite_sum_ = 0;
 };

@@ -39,13 +39,24 @@ inline double haff_werner_tangential_force(double gamma_S, double mu, double m_e
   return slip > 0 ? -magnitude : (slip < 0 ? magnitude : 0.0);
 }
 
+// Normal part without damping: the elastic Hertz spring alone (never attractive).
+struct HertzElasticNormal {
+  double k_N = 0;
+  static constexpr double gamma_N = 0;
+  static constexpr bool damps() { return false; }
+  static constexpr bool clamps() { return false; }
+  static const char* name() { return "hertz-elastic"; }
+  double force(double, double overlap, double) const { return hertz_elastic_force(k_N, overlap); }
+};
+
 // Normal part: Hertz spring with linear normal damping; Clamp removes the attraction that the
 // damping term produces while discs separate (F_N >= 0), as most DEM codes do.
 template <bool Clamp>
 struct HertzDampedNormal {
   double k_N = 0;
   double gamma_N = 0;
-  static constexpr bool clamps_attraction = Clamp;
+  static constexpr bool damps() { return true; }
+  static constexpr bool clamps() { return Clamp; }
   static const char* name() { return Clamp ? "hertz-damped-clamped" : "hertz-damped"; }
 
   double force(double m_eff, double overlap, double overlap_rate) const {
@@ -57,6 +68,7 @@ struct HertzDampedNormal {
 
 struct NoFriction {
   static constexpr bool has_tangential = false;
+  static constexpr bool active() { return false; }
   static const char* name() { return "frictionless"; }
 };
 
@@ -64,6 +76,7 @@ struct HaffWernerFriction {
   double gamma_S = 0;
   double mu = 0;
   static constexpr bool has_tangential = true;
+  static constexpr bool active() { return true; }
   static const char* name() { return "haff-werner"; }
   double force(double m_eff, double slip, double normal_force) const {
     return haff_werner_tangential_force(gamma_S, mu, m_eff, slip, normal_force);

@@ -18,7 +18,7 @@ DerivedQuantities derive_quantities(const Scene& s) {
   const Chute chute = build_chute(s);
   const Discs discs = initial_discs(s, chute.length);
   const double R = s.particles.radius, M = s.particles.mass;
-  const double g_normal = s.chute.gravity * std::cos(s.chute.angle_deg * M_PI / 180.0);
+  const double g_normal = (s.effects.gravity ? s.chute.gravity : 0.0) * std::cos(s.chute.angle_deg * M_PI / 180.0);
   q.flow_discs = static_cast<long>(discs.size());
   q.bed_discs = static_cast<long>(chute.bed.size());
   q.chute_length = chute.length;

@@ -83,8 +83,12 @@ struct KernelVariant {
                             Kernel<Laws, VerletExactDamping<Laws::uses_rotation>>...>;
 };
 
-using AnyKernel = KernelVariant<ContactLaw<HertzDampedNormal<false>, NoFriction>,
+// Six laws (normal: elastic | damped | damped and clamped; friction: none | Haff-Werner) times
+// three integrator families: 18 kernels, the only place where that product is spelled out.
+using AnyKernel = KernelVariant<ContactLaw<HertzElasticNormal, NoFriction>,
+                                ContactLaw<HertzDampedNormal<false>, NoFriction>,
                                 ContactLaw<HertzDampedNormal<true>, NoFriction>,
+                                ContactLaw<HertzElasticNormal, HaffWernerFriction>,
                                 ContactLaw<HertzDampedNormal<false>, HaffWernerFriction>,
                                 ContactLaw<HertzDampedNormal<true>, HaffWernerFriction>>::type;
 
@@ -106,12 +110,12 @@ AnyKernel kernel_for_law(const Law& law, const Scene& s, BedDiscs bed, const For
 
 // The one place where scene switches become types.
 AnyKernel make_kernel(const Scene& s, BedDiscs bed, const ForceSetup& setup) {
-  using Normal = std::variant<HertzDampedNormal<false>, HertzDampedNormal<true>>;
+  using Normal = std::variant<HertzElasticNormal, HertzDampedNormal<false>, HertzDampedNormal<true>>;
   using Friction = std::variant<NoFriction, HaffWernerFriction>;
-  const Normal normal = s.contact.clamp_normal_force
-                            ? Normal{HertzDampedNormal<true>{s.contact.k_N, s.contact.gamma_N}}
-                            : Normal{HertzDampedNormal<false>{s.contact.k_N, s.contact.gamma_N}};
-  const Friction friction = s.contact.friction == FrictionLaw::haff_werner
+  const Normal normal = !s.effects.normal_damping       ? Normal{HertzElasticNormal{s.contact.k_N}}
+                        : s.effects.clamp_normal_force ? Normal{HertzDampedNormal<true>{s.contact.k_N, s.contact.gamma_N}}
+                                                       : Normal{HertzDampedNormal<false>{s.contact.k_N, s.contact.gamma_N}};
+  const Friction friction = s.effects.friction == FrictionLaw::haff_werner
                                 ? Friction{HaffWernerFriction{s.contact.gamma_S, s.contact.mu}}
                                 : Friction{NoFriction{}};
   return std::visit(
@@ -123,11 +127,11 @@ AnyKernel make_kernel(const Scene& s, BedDiscs bed, const ForceSetup& setup) {
 }
 
 std::string describe_effects(const Scene& s) {
-  const bool friction = s.contact.friction == FrictionLaw::haff_werner;
-  std::string e = "normal=hertz+linear-damping";
-  e += s.contact.clamp_normal_force ? ", clamp=on" : ", clamp=off";
+  const bool friction = s.effects.friction == FrictionLaw::haff_werner;
+  std::string e = s.effects.normal_damping ? "normal=hertz+linear-damping" : "normal=hertz";
+  e += s.effects.clamp_normal_force ? ", clamp=on" : ", clamp=off";
   e += friction ? ", friction=haff-werner, rotation=on" : ", friction=none, rotation=off";
-  e += s.chute.gravity > 0 ? ", gravity=on" : ", gravity=off";
+  e += s.effects.gravity ? ", gravity=on" : ", gravity=off";
   e += ", bed=" + to_string(s.bed.type);
   if (s.bed.type != BedType::none)
     e += ", bed_effective_mass=" + to_string(s.bed.effective_mass);
@@ -144,8 +148,9 @@ Engine::Engine(const Scene& s, Chute chute, Discs discs)
     : chute_(std::move(chute)), discs_(std::move(discs)), dt_(s.integration.dt) {
   const double alpha = s.chute.angle_deg * M_PI / 180.0;
   // Eqs. 1-2 with the flow towards -x (MODEL.md): g = -|g| (sin alpha, cos alpha).
-  gravity_x_ = -s.chute.gravity * std::sin(alpha);
-  gravity_y_ = -s.chute.gravity * std::cos(alpha);
+  const double g = s.effects.gravity ? s.chute.gravity : 0.0;
+  gravity_x_ = -g * std::sin(alpha);
+  gravity_y_ = -g * std::cos(alpha);
   double max_radius = 0;
   for (double r : discs_.radius) max_radius = std::max(max_radius, r);
   for (double r : chute_.bed.radius) max_radius = std::max(max_radius, r);
@@ -176,6 +181,11 @@ Engine::Engine(Engine&&) noexcept = default;
 void Engine::advance(long steps) {
   step_ += std::visit([&](auto& k) { return k.advance(discs_, ledger_, dt_, steps, step_, limits_, trip_); },
                       kernel_->kernel);
+}
+
+void Engine::set_threads(int threads) {
+  threads_ = std::max(1, threads);
+  std::visit([&](auto& k) { k.forces.set_threads(threads_); }, kernel_->kernel);
 }
 
 std::string Engine::kernel_name() const {
@@ -278,7 +288,7 @@ RunMetadata metadata_of(const LoadedScene& loaded, const Engine& engine) {
   meta.dt = s.integration.dt;
   meta.chute_length = engine.chute().length;
   meta.angle_deg = s.chute.angle_deg;
-  meta.gravity = s.chute.gravity;
+  meta.gravity = s.effects.gravity ? s.chute.gravity : 0.0;
   meta.created_utc = utc_now();
   return meta;
 }
@@ -305,7 +315,7 @@ std::string describe_trip(const GuardTrip& t, const Scene& s) {
     std::snprintf(buf, sizeof buf, "the state became non-finite (numerical blow-up)");
   return "guard '" + t.guard + "' at step " + std::to_string(t.step) + ": " + buf +
          "; try a smaller integration.dt (gamma_N dt = " + std::to_string(s.contact.gamma_N * s.integration.dt) +
-         "; limits per integrator: docs/accuracy.md), contact.clamp_normal_force: true, or integrator "
+         "; limits per integrator: docs/accuracy.md), effects.clamp_normal_force: true, or integrator "
          "verlet-exact-damping";
 }
 
@@ -398,10 +408,12 @@ std::string advance_to_end(Engine& engine, RunWriter& writer, const Scene& s, co
 
 RunSummary run_scene(const LoadedScene& loaded, const RunOptions& options) {
   Engine engine = make_engine(loaded.scene);  // scene errors surface before the output file exists
+  engine.set_threads(options.threads);
   const auto t0 = std::chrono::steady_clock::now();
   Observers observers(loaded.scene, engine.chute().length, engine.discs().size());
   RunMetadata meta = metadata_of(loaded, engine);
   meta.observables = observers.describe();
+  meta.threads = engine.threads();
   auto writer = RunWriter::create(options.output_path, options.overwrite, meta, static_data(engine, loaded.scene));
   RunSummary summary;
   summary.kernel = engine.kernel_name();

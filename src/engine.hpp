@@ -49,6 +49,9 @@ class Engine {
   const GuardTrip& trip() const { return trip_; }
   void clear_trip() { trip_ = {}; }
   GuardLimits& guard_limits() { return limits_; }
+  // Threads for the pair forces of the Gear and Verlet kernels; results are identical for any count.
+  void set_threads(int threads);
+  int threads() const { return threads_; }
 
   long step() const { return step_; }
   double time() const { return static_cast<double>(step_) * dt_; }
@@ -74,6 +77,7 @@ class Engine {
   double dt_;
   double gravity_x_, gravity_y_;
   long step_ = 0;
+  int threads_ = 1;
   std::string effect_set_;
 };
 
@@ -88,6 +92,7 @@ struct RunOptions {
   // Called when a guard trips with guards.on_trip: warn.
   std::function<void(const std::string&)> warn;
   const std::atomic<bool>* stop_requested = nullptr;  // set by SIGINT/SIGTERM
+  int threads = 1;  // OpenMP threads for the pair forces; the output does not depend on it
 };
 
 struct RunSummary {

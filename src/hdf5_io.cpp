@@ -855,6 +855,7 @@ class Hdf5RunWriter final : public RunWriter {
       attr_string(c, p.get(), "effect_set", meta.effect_set);
       attr_string(c, p.get(), "kernel", meta.kernel);
       attr_string(c, p.get(), "observables", meta.observables);
+      attr_int32(c, p.get(), "threads", meta.threads);
       attr_string(c, p.get(), "scene_path", meta.scene_path);
       attr_string(c, p.get(), "height_origin", meta.height_origin);
       attr_string(c, p.get(), "created_utc", meta.created_utc.empty() ? utc_now() : meta.created_utc);

@@ -18,6 +18,7 @@ struct RunMetadata {
   std::string integrator;   // e.g. "gear-3/16"
   std::string effect_set;   // e.g. "normal=hertz+damping, clamp=off, friction=haff-werner, rotation=on"
   std::string kernel;       // the instantiated kernel's name
+  int threads = 1;  // pair-force threads (results do not depend on it)
   std::string observables = "none";  // observers beyond energies/trajectories, e.g. "profiles, clusters"
   double dt = 0;
   double chute_length = 0;  // fitted L, m

@@ -59,22 +59,37 @@ class GearPredictorCorrector {
   void step(Discs& d, Force& force, double dt, double length) {
     const std::size_t n = d.size();
     const double inv_dt = 1.0 / dt;
-    for (std::size_t i = 0; i < n; ++i) {
-      predict5(d.x[i], x1_[i], x2_[i], x3_[i], x4_[i], x5_[i]);
-      predict5(d.y[i], y1_[i], y2_[i], y3_[i], y4_[i], y5_[i]);
-      d.vx[i] = x1_[i] * inv_dt;
-      d.vy[i] = y1_[i] * inv_dt;
-      if constexpr (Rotation) predict3(d.omega[i], w1_[i], w2_[i], w3_[i]);
-    }
+    // One coordinate at a time through non-aliasing pointers, so the compiler vectorises the
+    // Pascal-triangle updates; the periodic wrap (a branch) gets its own loop.
+    auto predict_axis = [n, inv_dt](double* __restrict r0, double* __restrict r1, double* __restrict r2,
+                                    double* __restrict r3, double* __restrict r4, const double* __restrict r5,
+                                    double* __restrict v) {
+      for (std::size_t i = 0; i < n; ++i) {
+        predict5(r0[i], r1[i], r2[i], r3[i], r4[i], r5[i]);
+        v[i] = r1[i] * inv_dt;
+      }
+    };
+    predict_axis(d.x.data(), x1_.data(), x2_.data(), x3_.data(), x4_.data(), x5_.data(), d.vx.data());
+    predict_axis(d.y.data(), y1_.data(), y2_.data(), y3_.data(), y4_.data(), y5_.data(), d.vy.data());
+    if constexpr (Rotation)
+      for (std::size_t i = 0; i < n; ++i) predict3(d.omega[i], w1_[i], w2_[i], w3_[i]);
     force(d);
     const double h2 = 0.5 * dt * dt;
-    const auto& c = translation_;
+    const std::array<double, 6> c = translation_;
+    auto correct_axis = [n, inv_dt, h2, c](const double* __restrict f, const double* __restrict m,
+                                           double* __restrict r0, double* __restrict r1, double* __restrict r2,
+                                           double* __restrict r3, double* __restrict r4, double* __restrict r5,
+                                           double* __restrict v) {
+      for (std::size_t i = 0; i < n; ++i) {
+        correct5(c, h2 * f[i] * (1.0 / m[i]) - r2[i], r0[i], r1[i], r2[i], r3[i], r4[i], r5[i]);
+        v[i] = r1[i] * inv_dt;
+      }
+    };
+    correct_axis(d.fx.data(), d.mass.data(), d.x.data(), x1_.data(), x2_.data(), x3_.data(), x4_.data(), x5_.data(),
+                 d.vx.data());
+    correct_axis(d.fy.data(), d.mass.data(), d.y.data(), y1_.data(), y2_.data(), y3_.data(), y4_.data(), y5_.data(),
+                 d.vy.data());
     for (std::size_t i = 0; i < n; ++i) {
-      const double inv_m = 1.0 / d.mass[i];
-      correct5(c, h2 * d.fx[i] * inv_m - x2_[i], d.x[i], x1_[i], x2_[i], x3_[i], x4_[i], x5_[i]);
-      correct5(c, h2 * d.fy[i] * inv_m - y2_[i], d.y[i], y1_[i], y2_[i], y3_[i], y4_[i], y5_[i]);
-      d.vx[i] = x1_[i] * inv_dt;
-      d.vy[i] = y1_[i] * inv_dt;
       wrap_periodic(d.x[i], d.image[i], length);
       if constexpr (Rotation) {
         // Gear's 4-value corrector for a first-order equation: 3/8, 1, 3/4, 1/6.

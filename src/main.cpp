@@ -60,12 +60,13 @@ std::string default_output_path(const std::string& scene_path) {
 }
 
 int run_command(const std::string& scene_path, const std::vector<std::string>& overrides,
-                std::string output, bool overwrite, bool quiet) {
+                std::string output, bool overwrite, bool quiet, int threads) {
   const chute::LoadedScene loaded = chute::load_scene_file(scene_path, overrides);
   if (output.empty()) output = default_output_path(scene_path);
   chute::RunOptions options;
   options.output_path = output;
   options.overwrite = overwrite;
+  options.threads = threads;
   options.stop_requested = &g_stop;
   std::signal(SIGINT, request_stop);
   std::signal(SIGTERM, request_stop);
@@ -103,6 +104,7 @@ int main(int argc, char** argv) {
   std::string scene_path, output;
   std::vector<std::string> overrides;
   bool overwrite = false, quiet = false, list_keys = false;
+  int threads = 1;
   double tolerance = 0.01;
 
   CLI::App* run = app.add_subcommand("run", "Integrate a scene and write its HDF5 file");
@@ -114,6 +116,8 @@ int main(int argc, char** argv) {
       ->allow_extra_args(false);
   run->add_flag("--overwrite", overwrite, "Replace an existing output file");
   run->add_flag("-q,--quiet", quiet, "No progress line");
+  run->add_option("--threads", threads, "OpenMP threads for the pair forces (Gear, Verlet); any count gives byte-identical output")
+      ->check(CLI::Range(1, 256));
 
   CLI::App* check = app.add_subcommand(
       "check", "Validate a scene without running it and print its derived quantities");
@@ -134,7 +138,7 @@ int main(int argc, char** argv) {
   }
 
   try {
-    if (run->parsed()) return run_command(scene_path, overrides, output, overwrite, quiet);
+    if (run->parsed()) return run_command(scene_path, overrides, output, overwrite, quiet, threads);
     if (list_keys) {
       std::fputs(chute::describe_schema().c_str(), stdout);
       return chute::kExitOk;

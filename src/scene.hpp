@@ -44,9 +44,18 @@ struct Scene {
     double gamma_N = 1000.0; // 1/s
     double gamma_S = 300.0;  // 1/s
     double mu = 0.5;
-    bool clamp_normal_force = false;  // true: F_N >= 0 (no attraction while separating)
-    FrictionLaw friction = FrictionLaw::haff_werner;
   } contact;
+
+  // Which terms of the model exist (scene key effects.*). The YAML loader's defaults are all
+  // off, so a scene pays only for what it names; these struct defaults are the paper's scene,
+  // for scenes built in C++ (the tests).
+  struct Effects {
+    bool normal_damping = true;        // the gamma_N M_eff dxi/dt term of eq. 4
+    bool clamp_normal_force = false;   // F_N >= 0 (no attraction while separating)
+    FrictionLaw friction = FrictionLaw::haff_werner;  // eq. 5
+    bool rotation = true;              // angular degrees of freedom; exist exactly with friction
+    bool gravity = true;               // eqs. 1-2 with |g| = chute.gravity
+  } effects;
 
   struct Initial {
     InitialKind kind = InitialKind::lattice;
@@ -62,6 +71,7 @@ struct Scene {
     long steps = 0;     // number of steps (from `steps` or `end_time / dt`)
   } integration;
 
+  // Struct defaults as for Effects: the YAML loader's defaults are 0 (off unless asked).
   struct Output {
     long energy_interval = 100;       // steps between energy samples (0: none)
     long trajectory_interval = 1000;  // steps between trajectory frames (0: none)

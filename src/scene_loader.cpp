@@ -585,15 +585,34 @@ const std::vector<KeyDescriptor>& schema() {
        .default_yaml = "0.5",
        .real = at_least(0),
        .access = field<&S::contact, &S::Contact::mu>()},
-      {.path = "contact.clamp_normal_force",
+
+      {.path = "effects.normal_damping",
        .kind = ValueKind::boolean,
        .default_yaml = "false",
-       .access = field<&S::contact, &S::Contact::clamp_normal_force>()},
-      {.path = "contact.friction",
+       .rule = "true: the damping term gamma_N M_eff dxi/dt of eq. 4 (false: elastic Hertz contacts)",
+       .access = field<&S::effects, &S::Effects::normal_damping>()},
+      {.path = "effects.clamp_normal_force",
+       .kind = ValueKind::boolean,
+       .default_yaml = "false",
+       .rule = "true: F_N >= 0, no attraction while discs separate; needs effects.normal_damping (only the "
+               "damping can make F_N negative)",
+       .access = field<&S::effects, &S::Effects::clamp_normal_force>()},
+      {.path = "effects.friction",
        .kind = ValueKind::choice,
-       .default_yaml = "haff_werner",
+       .default_yaml = "none",
        .choices = choice_names<FrictionLaw>(),
-       .access = field<&S::contact, &S::Contact::friction>()},
+       .rule = "haff_werner: eq. 5, F_S = -sign(v_t) min(gamma_S M_eff |v_t|, mu |F_N|)",
+       .access = field<&S::effects, &S::Effects::friction>()},
+      {.path = "effects.rotation",
+       .kind = ValueKind::boolean,
+       .presence = Presence::conditional,
+       .rule = "follows effects.friction when not given: discs rotate exactly when friction can spin them",
+       .access = field<&S::effects, &S::Effects::rotation>()},
+      {.path = "effects.gravity",
+       .kind = ValueKind::boolean,
+       .default_yaml = "false",
+       .rule = "true: gravity of magnitude chute.gravity along eqs. 1-2",
+       .access = field<&S::effects, &S::Effects::gravity>()},
 
       {.path = "initial.kind",
        .kind = ValueKind::choice,
@@ -650,14 +669,14 @@ const std::vector<KeyDescriptor>& schema() {
 
       {.path = "output.energy_interval",
        .kind = ValueKind::integer,
-       .default_yaml = "100",
+       .default_yaml = "0",
        .unit = "steps",
        .integer = integers_from(0),
        .rule = "0 turns energy output off",
        .access = field<&S::output, &S::Output::energy_interval>()},
       {.path = "output.trajectory_interval",
        .kind = ValueKind::integer,
-       .default_yaml = "1000",
+       .default_yaml = "0",
        .unit = "steps",
        .integer = integers_from(0),
        .rule = "0 turns trajectory output off",
@@ -1453,7 +1472,28 @@ void check_observables(const Resolution& r) {
     fail(r.at("regime.stop_at_steady"), "needs steady-state detection; valid: regime.steady_tolerance > 0");
 }
 
+// Rotation exists exactly when friction does: without a tangential force nothing could spin a
+// disc, and a frictional disc that cannot turn is not the paper's model.
+void resolve_effects(Resolution& r) {
+  Scene::Effects& e = r.scene.effects;
+  const bool frictional = e.friction != FrictionLaw::none;
+  if (const Entry* rotation = r.find("effects.rotation"); rotation == nullptr) {
+    e.rotation = frictional;
+  } else if (e.rotation && !frictional) {
+    fail(*rotation, "needs friction: nothing could spin a disc without a tangential force (effects.friction = none, " +
+                        r.at("effects.friction").location() + "); valid: false, or effects.friction: haff_werner");
+  } else if (!e.rotation && frictional) {
+    fail(*rotation, "frictional discs must rotate (effects.friction = haff_werner, " +
+                        r.at("effects.friction").location() + "); valid: true, or leave it out");
+  }
+  if (e.clamp_normal_force && !e.normal_damping)
+    fail(r.at("effects.clamp_normal_force"),
+         "has nothing to clamp: without effects.normal_damping the Hertz force is never attractive; valid: false, or "
+         "effects.normal_damping: true");
+}
+
 void apply_cross_key_rules(const LoadContext& context, Resolution& resolution) {
+  resolve_effects(resolution);
   check_observables(resolution);
   check_rough_bed_fit(resolution);
   check_lattice_disturbance(resolution);

@@ -44,6 +44,10 @@ integration:
 output:
   energy_interval: 200
   trajectory_interval: 2000
+effects:
+  normal_damping: true
+  friction: haff_werner
+  gravity: true
 )";
 
 bool have_h5py() { return shell(std::string(CHUTE_PYTHON) + " -c 'import h5py'").code == 0; }

@@ -51,8 +51,8 @@ Measured simulate_collision(Scene s, double speed, double max_time) {
 Scene collision_scene(IntegratorKind integrator, double gamma_N, bool clamp, double dt) {
   Scene s = testing::free_box_scene();
   s.contact.gamma_N = gamma_N;
-  s.contact.clamp_normal_force = clamp;
-  s.contact.friction = FrictionLaw::none;
+  s.effects.clamp_normal_force = clamp;
+  s.effects.friction = FrictionLaw::none;
   s.integration.integrator = integrator;
   s.integration.dt = dt;
   return s;

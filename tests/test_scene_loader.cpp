@@ -50,8 +50,12 @@ const std::string kFull =
     "  gamma_N: 0\n"
     "  gamma_S: 20\n"
     "  mu: 0.25\n"
+    "effects:\n"
+    "  normal_damping: true\n"
     "  clamp_normal_force: true\n"
     "  friction: none\n"
+    "  rotation: false\n"
+    "  gravity: true\n"
     "initial:\n"
     "  kind: lattice\n"
     "  spacing_R: 2.5\n"
@@ -131,8 +135,8 @@ void check_same_scene(const chute::Scene& a, const chute::Scene& b) {
   CHECK(a.contact.gamma_N == b.contact.gamma_N);
   CHECK(a.contact.gamma_S == b.contact.gamma_S);
   CHECK(a.contact.mu == b.contact.mu);
-  CHECK(a.contact.clamp_normal_force == b.contact.clamp_normal_force);
-  CHECK(a.contact.friction == b.contact.friction);
+  CHECK(a.effects.clamp_normal_force == b.effects.clamp_normal_force);
+  CHECK(a.effects.friction == b.effects.friction);
   CHECK(a.initial.kind == b.initial.kind);
   CHECK(a.initial.spacing_R == b.initial.spacing_R);
   CHECK(a.initial.disturbance_R == b.initial.disturbance_R);
@@ -194,8 +198,8 @@ TEST_CASE("a full scene loads every value as written", "[scene_loader]") {
   CHECK(s.contact.gamma_N == 0.0);
   CHECK(s.contact.gamma_S == 20.0);
   CHECK(s.contact.mu == 0.25);
-  CHECK(s.contact.clamp_normal_force);
-  CHECK(s.contact.friction == chute::FrictionLaw::none);
+  CHECK(s.effects.clamp_normal_force);
+  CHECK(s.effects.friction == chute::FrictionLaw::none);
   CHECK(s.initial.kind == chute::InitialKind::lattice);
   CHECK(s.initial.spacing_R == 2.5);
   CHECK(s.initial.disturbance_R == 0.1);
@@ -233,8 +237,11 @@ TEST_CASE("omitted keys get their documented defaults", "[scene_loader]") {
   CHECK(s.contact.gamma_N == 1000.0);
   CHECK(s.contact.gamma_S == 300.0);
   CHECK(s.contact.mu == 0.5);
-  CHECK_FALSE(s.contact.clamp_normal_force);
-  CHECK(s.contact.friction == chute::FrictionLaw::haff_werner);
+  CHECK_FALSE(s.effects.normal_damping);  // effects are off unless asked
+  CHECK_FALSE(s.effects.clamp_normal_force);
+  CHECK(s.effects.friction == chute::FrictionLaw::none);
+  CHECK_FALSE(s.effects.rotation);
+  CHECK_FALSE(s.effects.gravity);
   CHECK(s.initial.kind == chute::InitialKind::lattice);
   CHECK(s.initial.spacing_R == 2.2);
   CHECK(s.initial.disturbance_R == 0.05);
@@ -242,8 +249,8 @@ TEST_CASE("omitted keys get their documented defaults", "[scene_loader]") {
   CHECK(s.integration.integrator == chute::IntegratorKind::gear_3_16);
   CHECK(s.integration.dt == 0.001);
   CHECK(s.integration.steps == 1000);
-  CHECK(s.output.energy_interval == 100);
-  CHECK(s.output.trajectory_interval == 1000);
+  CHECK(s.output.energy_interval == 0);  // observables are off unless asked
+  CHECK(s.output.trajectory_interval == 0);
   CHECK(s.output.flush_interval == 10000);
   CHECK(s.guards.max_overlap == 1.0);
   CHECK(s.guards.on_trip == chute::GuardAction::stop);
@@ -315,12 +322,12 @@ TEST_CASE("values of the wrong type are rejected", "[scene_loader]") {
     CHECK_THAT(e.what(), Contains("integration.dt = (no value): expected a number, got no value"));
   }
   SECTION("yes is not a boolean") {
-    const SceneError e = error_of(kMinimal + "contact:\n  clamp_normal_force: yes\n");
-    CHECK(e.key() == "contact.clamp_normal_force");
+    const SceneError e = error_of(kMinimal + "effects:\n  clamp_normal_force: yes\n");
+    CHECK(e.key() == "effects.clamp_normal_force");
     CHECK(e.line() == 9);
     CHECK_THAT(
         e.what(),
-        Contains("scene.yaml:9: contact.clamp_normal_force = yes: not a boolean; valid: true or false"));
+        Contains("scene.yaml:9: effects.clamp_normal_force = yes: not a boolean; valid: true or false"));
   }
   SECTION("an unknown choice lists the valid ones") {
     const SceneError e = error_of(minimal_with("type: smooth", "type: bumpy"));
@@ -743,8 +750,12 @@ TEST_CASE("resolved_yaml loads back to the same scene", "[scene_loader]") {
                                             "gamma_N:",
                                             "gamma_S:",
                                             "mu:",
+                                            "effects:",
+                                            "normal_damping:",
                                             "clamp_normal_force:",
                                             "friction:",
+                                            "rotation:",
+                                            "gravity:",
                                             "initial:",
                                             "kind:",
                                             "spacing_R:",
@@ -788,7 +799,7 @@ TEST_CASE("to_string names every enumerator", "[scene_loader]") {
 
 TEST_CASE("describe_schema lists every key once", "[scene_loader]") {
   const std::string schema = chute::describe_schema();
-  CHECK(std::count(schema.begin(), schema.end(), '\n') == 48);  // 48 keys
+  CHECK(std::count(schema.begin(), schema.end(), '\n') == 51);  // 51 keys
   CHECK_THAT(schema, Contains("chute.angle_deg"));
   CHECK_THAT(schema, Contains("-90 < angle_deg < 90"));
   CHECK_THAT(schema, Contains("integration.end_time"));
@@ -828,4 +839,30 @@ TEST_CASE("observer keys are read and their cross-key rules name the key", "[sce
   const SceneError bins = error_of(kMinimal + "profiles:\n  bin_width_R: 0.0001\n");
   CHECK(bins.key() == "profiles.bin_width_R");
   CHECK_THAT(bins.what(), Contains("800000 bins"));
+}
+
+TEST_CASE("effects are off unless asked and rotation follows friction", "[scene_loader]") {
+  const chute::Scene none = load(kMinimal).scene;
+  CHECK_FALSE(none.effects.normal_damping);
+  CHECK_FALSE(none.effects.clamp_normal_force);
+  CHECK(none.effects.friction == chute::FrictionLaw::none);
+  CHECK_FALSE(none.effects.rotation);
+  CHECK_FALSE(none.effects.gravity);
+  const chute::Scene rough = load(kMinimal + "effects:\n  friction: haff_werner\n").scene;
+  CHECK(rough.effects.rotation);  // follows friction
+  CHECK_THAT(load(kMinimal + "effects:\n  friction: haff_werner\n").resolved_yaml, Contains("rotation: true"));
+
+  const SceneError spin = error_of(kMinimal + "effects:\n  rotation: true\n");
+  CHECK(spin.key() == "effects.rotation");
+  CHECK_THAT(spin.what(), Contains("nothing could spin a disc without a tangential force"));
+  const SceneError stuck = error_of(kMinimal + "effects:\n  friction: haff_werner\n  rotation: false\n");
+  CHECK(stuck.key() == "effects.rotation");
+  CHECK_THAT(stuck.what(), Contains("frictional discs must rotate"));
+  const SceneError clamp = error_of(kMinimal + "effects:\n  clamp_normal_force: true\n");
+  CHECK(clamp.key() == "effects.clamp_normal_force");
+  CHECK_THAT(clamp.what(), Contains("without effects.normal_damping"));
+  // The keys' old home is not silently accepted: the error names the new one.
+  const SceneError moved = error_of(kMinimal + "contact:\n  friction: none\n");
+  CHECK(moved.key() == "contact.friction");
+  CHECK_THAT(moved.what(), Contains("effects.friction"));
 }

@@ -21,8 +21,11 @@ contact:
   gamma_N: 1000
   gamma_S: 300
   mu: 0.5
+effects:                        # the terms of the model this scene uses (off unless named)
+  normal_damping: true
   clamp_normal_force: false
   friction: haff_werner
+  gravity: true
 initial:
   kind: lattice
   spacing_R: 2.2

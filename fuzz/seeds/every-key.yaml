@@ -16,8 +16,12 @@ contact:
   gamma_N: 0
   gamma_S: 300
   mu: 0.25
+effects:
+  normal_damping: true
   clamp_normal_force: true
   friction: none
+  rotation: false
+  gravity: true
 initial:
   kind: lattice
   spacing_R: 2.5

@@ -1,0 +1,43 @@
+#pragma once
+// Verlet neighbour list with a skin: the candidate pairs within r_i + r_j + skin, found with the
+// cell list and kept until some disc has moved more than skin/2 since the build. Then no contact
+// can be missed: two discs that touch now were closer than r_i + r_j + skin at the build
+// (each moved less than skin/2). The check runs on the positions every force evaluation sees,
+// so it holds for predicted (Gear) states too.
+
+#include <cstdint>
+#include <vector>
+
+#include "cell_list.hpp"
+#include "discs.hpp"
+
+namespace chute {
+
+struct CandidatePair {
+  std::uint32_t i;  // flow disc
+  std::uint32_t j;  // flow disc if < n, else bed disc j - n
+};
+
+class NeighbourList {
+ public:
+  // contact_reach: the largest r_i + r_j; skin: extra distance kept in the list.
+  NeighbourList(double contact_reach = 0, double skin = 0) : reach_(contact_reach), skin_(skin) {}
+
+  // Rebuilds when needed; true if it did. `length` is the periodic chute length.
+  bool update(const Discs& d, const BedDiscs& bed, double length);
+  const std::vector<CandidatePair>& pairs() const { return pairs_; }
+  long builds() const { return builds_; }
+  double skin() const { return skin_; }
+
+ private:
+  bool moved_too_far(const Discs& d, double length) const;
+  void build(const Discs& d, const BedDiscs& bed, double length);
+
+  double reach_, skin_;
+  CellList cells_;
+  std::vector<CandidatePair> pairs_;
+  std::vector<double> x0_, y0_;
+  long builds_ = 0;
+};
+
+}  // namespace chute

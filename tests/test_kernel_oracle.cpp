@@ -1,0 +1,192 @@
+// Specialisation can never change the physics: every specialised kernel (a law whose missing
+// effects are compiled out) follows the same trajectory as a general kernel that always has
+// rotation and decides each effect at run time, on a short run of a dense frictional flow.
+
+#include <catch2/catch.hpp>
+
+#include <cmath>
+#include <cstring>
+#include <random>
+
+#include "engine.hpp"
+
+#include "bed.hpp"
+#include "chute_forces.hpp"
+#include "contact_law.hpp"
+#include "initial_state.hpp"
+#include "integrators.hpp"
+#include "scene.hpp"
+
+using namespace chute;
+
+namespace {
+
+// The general law: every term present, each switched by a run-time flag, rotation always on.
+struct GeneralNormal {
+  double k_N = 0, gamma_N = 0;
+  bool damping = true, clamp = false;
+  bool damps() const { return damping; }
+  bool clamps() const { return clamp; }
+  static const char* name() { return "general"; }
+  double force(double m_eff, double overlap, double overlap_rate) const {
+    const double f = damping ? damped_hertz_normal_force(k_N, gamma_N, m_eff, overlap, overlap_rate)
+                             : hertz_elastic_force(k_N, overlap);
+    return clamp ? (f > 0 ? f : 0.0) : f;
+  }
+};
+
+struct GeneralFriction {
+  double gamma_S = 0, mu = 0;
+  bool on = true;
+  static constexpr bool has_tangential = true;
+  bool active() const { return on; }
+  static const char* name() { return "general"; }
+  double force(double m_eff, double slip, double normal_force) const {
+    return on ? haff_werner_tangential_force(gamma_S, mu, m_eff, slip, normal_force) : 0.0;
+  }
+};
+
+using GeneralLaw = ContactLaw<GeneralNormal, GeneralFriction>;
+
+struct Effects {
+  bool damping, clamp, friction;
+};
+
+Scene oracle_scene(const Effects& e) {
+  Scene s;
+  s.particles.count = 120;
+  s.chute.length_R = 20;
+  s.bed.type = BedType::rough;
+  s.effects.normal_damping = e.damping;
+  s.effects.clamp_normal_force = e.clamp;
+  s.effects.friction = e.friction ? FrictionLaw::haff_werner : FrictionLaw::none;
+  s.initial.spacing_R = 2.05;  // dense: discs land together and form lasting contacts
+  s.initial.disturbance_R = 0.02;
+  return s;
+}
+
+ForceSetup setup_of(const Scene& s, const Chute& chute) {
+  const double alpha = s.chute.angle_deg * M_PI / 180.0;
+  ForceSetup setup;
+  setup.gravity_x = -s.chute.gravity * std::sin(alpha);
+  setup.gravity_y = -s.chute.gravity * std::cos(alpha);
+  setup.length = chute.length;
+  setup.cell_size = 2.0 * s.particles.radius;
+  setup.bed_mass = s.particles.mass;
+  return setup;
+}
+
+// A state with the discs already moving into each other and spinning, so every term acts from
+// the first step.
+Discs moving_start(const Scene& s, double length) {
+  Discs d = initial_discs(s, length);
+  std::mt19937_64 rng(17);
+  std::uniform_real_distribution<double> u(-1, 1);
+  for (std::size_t i = 0; i < d.size(); ++i) {
+    d.vx[i] = 3 * u(rng);
+    d.vy[i] = -2 + 2 * u(rng);
+    d.omega[i] = 0.3 * u(rng);
+  }
+  return d;
+}
+
+template <class Law, template <bool> class Integrator, class... Args>
+Discs run(const Law& law, const Scene& s, long steps, Args... args) {
+  const Chute chute = build_chute(s);
+  ChuteForces<Law> forces(law, chute.bed, setup_of(s, chute));
+  Integrator<Law::uses_rotation> integrator(args...);
+  Discs d = moving_start(s, chute.length);
+  if constexpr (!Law::uses_rotation)
+    for (double& w : d.omega) w = 0;  // a frictionless kernel has no angular state at all
+  const double dt = s.integration.dt;
+  integrator.start(d, forces, dt);
+  for (long k = 0; k < steps; ++k) integrator.step(d, forces, dt, chute.length);
+  return d;
+}
+
+template <class Normal, class Friction, template <bool> class Integrator, class... Args>
+void compare(const Effects& e, Normal normal, Friction friction, double dt, Args... args) {
+  Scene s = oracle_scene(e);
+  s.integration.dt = dt;
+  const long steps = 400;
+  const Discs special = run<ContactLaw<Normal, Friction>, Integrator>({normal, friction}, s, steps, args...);
+  GeneralLaw general{{s.contact.k_N, s.contact.gamma_N, e.damping, e.clamp}, {s.contact.gamma_S, s.contact.mu, e.friction}};
+  Discs reference = run<GeneralLaw, Integrator>(general, s, steps, args...);
+  if (!e.friction)
+    for (double& w : reference.omega) w = 0;  // the general kernel kept the (untouched) start spin
+  double worst = 0, moved = 0;
+  for (std::size_t i = 0; i < special.size(); ++i) {
+    for (double diff : {special.x[i] - reference.x[i], special.y[i] - reference.y[i], special.vx[i] - reference.vx[i],
+                        special.vy[i] - reference.vy[i], special.omega[i] - reference.omega[i]})
+      worst = std::max(worst, std::abs(diff));
+    CHECK(special.image[i] == reference.image[i]);
+    moved = std::max(moved, std::abs(special.vy[i] - (-2.0)));
+  }
+  INFO("damping " << e.damping << " clamp " << e.clamp << " friction " << e.friction << " dt " << dt);
+  CHECK(worst <= 1e-9);
+  CHECK(moved > 0.1);  // the run did something
+}
+
+template <template <bool> class Integrator, class... Args>
+void compare_all_laws(double dt, Args... args) {
+  const Scene p;
+  const HertzElasticNormal elastic{p.contact.k_N};
+  const HertzDampedNormal<false> damped{p.contact.k_N, p.contact.gamma_N};
+  const HertzDampedNormal<true> clamped{p.contact.k_N, p.contact.gamma_N};
+  const HaffWernerFriction hw{p.contact.gamma_S, p.contact.mu};
+  compare<HertzElasticNormal, NoFriction, Integrator>({false, false, false}, elastic, NoFriction{}, dt, args...);
+  compare<HertzDampedNormal<false>, NoFriction, Integrator>({true, false, false}, damped, NoFriction{}, dt, args...);
+  compare<HertzDampedNormal<true>, NoFriction, Integrator>({true, true, false}, clamped, NoFriction{}, dt, args...);
+  compare<HertzElasticNormal, HaffWernerFriction, Integrator>({false, false, true}, elastic, hw, dt, args...);
+  compare<HertzDampedNormal<false>, HaffWernerFriction, Integrator>({true, false, true}, damped, hw, dt, args...);
+  compare<HertzDampedNormal<true>, HaffWernerFriction, Integrator>({true, true, true}, clamped, hw, dt, args...);
+}
+
+}  // namespace
+
+TEST_CASE("every specialised Gear kernel follows the general kernel", "[oracle]") {
+  compare_all_laws<GearPredictorCorrector>(2e-5, 3.0 / 16.0);
+}
+
+TEST_CASE("every specialised velocity Verlet kernel follows the general kernel", "[oracle]") {
+  compare_all_laws<VelocityVerlet>(2e-4);
+}
+
+TEST_CASE("every specialised split-damping kernel follows the general kernel", "[oracle]") {
+  compare_all_laws<VerletExactDamping>(1e-3);
+}
+
+namespace {
+bool same_bits(const std::vector<double>& a, const std::vector<double>& b) {
+  return a.size() == b.size() && std::memcmp(a.data(), b.data(), a.size() * sizeof(double)) == 0;
+}
+}  // namespace
+
+TEST_CASE("pair-force threads: 1 and 2 threads give byte-identical states and energies", "[threads]") {
+  // Discs thrown into each other over the rough bed, so contacts span many cells from the start.
+  for (IntegratorKind kind : {IntegratorKind::gear_3_16, IntegratorKind::velocity_verlet}) {
+    Scene s = oracle_scene({true, false, true});
+    s.particles.count = 400;
+    s.chute.length_R = 50;
+    s.integration.integrator = kind;
+    s.integration.dt = kind == IntegratorKind::gear_3_16 ? 5e-5 : 2e-4;
+    const Chute chute = build_chute(s);
+    Engine one(s, chute, moving_start(s, chute.length)), two(s, chute, moving_start(s, chute.length));
+    two.set_threads(2);
+    REQUIRE(two.threads() == 2);
+    const long steps = 1500;
+    for (long done = 0; done < steps; done += 300) {
+      one.advance(300);
+      two.advance(300);
+      const Discs &a = one.discs(), &b = two.discs();
+      REQUIRE(same_bits(a.x, b.x));
+      REQUIRE(same_bits(a.y, b.y));
+      REQUIRE(same_bits(a.vx, b.vx));
+      REQUIRE(same_bits(a.vy, b.vy));
+      REQUIRE(same_bits(a.omega, b.omega));
+      const EnergySample ea = one.energy(), eb = two.energy();
+      REQUIRE(std::memcmp(&ea, &eb, sizeof ea) == 0);
+    }
+    CHECK(one.max_overlap_ratio() > 0);  // there were contacts
+  }
+}
