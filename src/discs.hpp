@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
+#include <string>
 #include <vector>
 
 namespace chute {
@@ -21,6 +22,12 @@ struct Discs {
       v->assign(n, 0.0);
     image.assign(n, 0);
   }
+};
+
+// One per-disc array of an integrator's internal state, by name (checkpoints, engine.hpp).
+struct NamedArray {
+  std::string name;
+  std::vector<double> values;
 };
 
 // Fixed bed discs (never integrated).

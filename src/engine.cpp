@@ -11,6 +11,7 @@
 #include "errors.hpp"
 #include "initial_state.hpp"
 #include "integrators.hpp"
+#include "scene_loader.hpp"
 #include "version.hpp"
 
 namespace chute {
@@ -169,6 +170,33 @@ Engine::Engine(const Scene& s, Chute chute, Discs discs)
   std::visit([&](auto& k) { k.start(discs_, ledger_, dt_); }, kernel_->kernel);
 }
 
+EngineState Engine::state() const {
+  EngineState s;
+  s.step = step_;
+  s.discs = discs_;
+  s.integrator = std::visit([](const auto& k) { return k.integrator.state(); }, kernel_->kernel);
+  s.ledger = ledger_;
+  s.limits = limits_;
+  return s;
+}
+
+void Engine::restore(const EngineState& s) {
+  const std::size_t n = discs_.size();
+  const Discs& d = s.discs;
+  for (const auto* v : {&d.x, &d.y, &d.vx, &d.vy, &d.omega, &d.fx, &d.fy, &d.torque})
+    if (v->size() != n) throw std::invalid_argument("Engine::restore: the state holds another number of discs");
+  if (d.image.size() != n) throw std::invalid_argument("Engine::restore: the state holds another number of discs");
+  // Material (radius, mass, inertia) stays as built; only what changes in time is restored.
+  discs_.x = d.x, discs_.y = d.y, discs_.image = d.image;
+  discs_.vx = d.vx, discs_.vy = d.vy, discs_.omega = d.omega;
+  discs_.fx = d.fx, discs_.fy = d.fy, discs_.torque = d.torque;
+  std::visit([&](auto& k) { k.integrator.set_state(s.integrator); }, kernel_->kernel);
+  ledger_ = s.ledger;
+  limits_ = s.limits;
+  step_ = s.step;
+  trip_ = {};
+}
+
 Engine::~Engine() = default;
 Engine::Engine(Engine&&) noexcept = default;
 
@@ -308,40 +336,140 @@ std::string describe_trip(const GuardTrip& t, const Scene& s) {
          "verlet-exact-damping";
 }
 
+// What advance_to_end carries from chunk to chunk besides the engine; a checkpoint holds it
+// too, so a resumed run goes on exactly as the uninterrupted one would.
+struct LoopState {
+  Discs last_good;  // the state that passed the last snapshot check (written to /failure)
+  long last_good_step = 0;
+  double energy_limit = INFINITY;  // guards.max_energy_residual, infinite once warned about
+  double initial_total = NAN;      // E(0) of the energy balance, from the first energy sample
+  std::vector<std::string> warnings;
+};
+
+LoopState fresh_loop_state(const Engine& engine, const Scene& s) {
+  LoopState loop;
+  loop.last_good = engine.discs();
+  loop.last_good_step = engine.step();
+  loop.energy_limit = s.guards.max_energy_residual;
+  return loop;
+}
+
+// ----- checkpoints: the engine's state and the loop's, as named arrays and scalars -------------
+
+template <class T>
+NamedArray as_array(const char* name, const std::vector<T>& v) {
+  return {name, std::vector<double>(v.begin(), v.end())};  // images (int32) are exact in doubles
+}
+
+CheckpointRecord checkpoint_of(const Engine& engine, const LoopState& loop) {
+  const EngineState e = engine.state();
+  CheckpointRecord r;
+  r.step = e.step;
+  const Discs& d = e.discs;
+  r.arrays = {as_array("x", d.x),   as_array("y", d.y),   as_array("image", d.image), as_array("vx", d.vx),
+              as_array("vy", d.vy), as_array("omega", d.omega), as_array("fx", d.fx), as_array("fy", d.fy),
+              as_array("torque", d.torque)};
+  const Discs& g = loop.last_good;
+  for (NamedArray a : {as_array("last_good_x", g.x), as_array("last_good_y", g.y), as_array("last_good_image", g.image),
+                       as_array("last_good_vx", g.vx), as_array("last_good_vy", g.vy),
+                       as_array("last_good_omega", g.omega)})
+    r.arrays.push_back(std::move(a));
+  for (const NamedArray& a : e.integrator) r.arrays.push_back(a);  // after the fixed names, in order
+  r.scalars = {{"dissipated_normal", e.ledger.normal},
+               {"dissipated_tangential", e.ledger.tangential},
+               {"last_power_normal", e.ledger.last_power_normal},
+               {"last_power_tangential", e.ledger.last_power_tangential},
+               {"guard_max_overlap", e.limits.max_overlap},
+               {"guard_max_step_fraction", e.limits.max_step_fraction},
+               {"guard_bed_below", e.limits.bed_below ? 1.0 : 0.0},
+               {"energy_limit", loop.energy_limit},
+               {"initial_total", loop.initial_total},
+               {"last_good_step", static_cast<double>(loop.last_good_step)}};
+  r.warnings = loop.warnings;
+  return r;
+}
+
+// Splits a checkpoint back into the engine's state and the loop's; `material` gives the discs'
+// radius, mass and inertia (from the file's static data). Throws IoError if anything is missing.
+std::pair<EngineState, LoopState> states_of(const CheckpointRecord& r, const Discs& material, const std::string& path) {
+  auto missing = [&](const std::string& name) {
+    return IoError(path + ": checkpoint at step " + std::to_string(r.step) + " lacks " + name);
+  };
+  std::vector<const NamedArray*> rest;
+  auto take = [&](const std::string& name) -> const std::vector<double>& {
+    for (const NamedArray& a : r.arrays)
+      if (a.name == name) return a.values;
+    throw missing("array " + name);
+  };
+  auto images = [&](const std::string& name) {
+    const std::vector<double>& v = take(name);
+    return std::vector<std::int32_t>(v.begin(), v.end());
+  };
+  auto scalar = [&](const std::string& name) {
+    for (const auto& [key, v] : r.scalars)
+      if (key == name) return v;
+    throw missing("scalar " + name);
+  };
+  EngineState e;
+  e.step = r.step;
+  e.discs = material;
+  e.discs.x = take("x"), e.discs.y = take("y"), e.discs.image = images("image");
+  e.discs.vx = take("vx"), e.discs.vy = take("vy"), e.discs.omega = take("omega");
+  e.discs.fx = take("fx"), e.discs.fy = take("fy"), e.discs.torque = take("torque");
+  for (const NamedArray& a : r.arrays)
+    if (a.name.rfind("gear_", 0) == 0) e.integrator.push_back(a);
+  e.ledger = {scalar("dissipated_normal"), scalar("dissipated_tangential"), scalar("last_power_normal"),
+              scalar("last_power_tangential")};
+  e.limits = {scalar("guard_max_overlap"), scalar("guard_max_step_fraction"), scalar("guard_bed_below") != 0};
+  LoopState loop;
+  loop.last_good = material;
+  loop.last_good.x = take("last_good_x"), loop.last_good.y = take("last_good_y");
+  loop.last_good.image = images("last_good_image");
+  loop.last_good.vx = take("last_good_vx"), loop.last_good.vy = take("last_good_vy");
+  loop.last_good.omega = take("last_good_omega");
+  loop.last_good_step = static_cast<long>(scalar("last_good_step"));
+  loop.energy_limit = scalar("energy_limit");
+  loop.initial_total = scalar("initial_total");
+  loop.warnings = r.warnings;
+  for (const Discs* d : {&e.discs, &loop.last_good})
+    for (const auto* v : {&d->x, &d->y, &d->vx, &d->vy, &d->omega, &d->fx, &d->fy, &d->torque})
+      if (v->size() != material.size()) throw missing("arrays of " + std::to_string(material.size()) + " discs");
+  return {std::move(e), std::move(loop)};
+}
+
 // Steps the engine to the scene's end in chunks that stop at every output, flush and check
 // event. Guards are checked by the kernel after every step; the state that passed the last
-// chunk is kept so a failure can be written with it. Returns "completed" or "interrupted";
-// throws NumericalFailure after recording a stopping guard in the file.
+// chunk is kept so a failure can be written with it. Every flush writes a checkpoint, and so
+// does a stop by signal. `fresh`: the run starts here (records step 0); otherwise it resumes a
+// checkpoint whose rows are already in the file. Returns "completed" or "interrupted"; throws
+// NumericalFailure after recording a stopping guard in the file.
 std::string advance_to_end(Engine& engine, RunWriter& writer, const Scene& s, const RunOptions& options,
-                           std::vector<std::string>& warnings) {
+                           LoopState& loop, bool fresh) {
   const long total = s.integration.steps;
   const long energy_every = s.output.energy_interval;
   const long frame_every = s.output.trajectory_interval;
   const long flush_every = s.output.flush_interval;
   constexpr long kCheckChunk = 200;  // steps between snapshots, clock and stop-flag checks
-  Discs last_good = engine.discs();
-  long last_good_step = engine.step();
-  double energy_limit = s.guards.max_energy_residual;
-  double initial_total = NAN;
   // A tripped guard either stops the run (writing /failure) or, with guards.on_trip: warn, is
   // said once and turned off for the rest of the run.
   auto handle = [&](const GuardTrip& trip) {
     const std::string msg = describe_trip(trip, s);
     if (s.guards.on_trip == GuardAction::stop || trip.guard == "non-finite state") {
       FailureRecord failure{trip.step, trip.guard, trip.particles, trip.value, trip.limit, msg,
-                            frame_of_discs(last_good, last_good_step, static_cast<double>(last_good_step) * s.integration.dt)};
+                            frame_of_discs(loop.last_good, loop.last_good_step,
+                                           static_cast<double>(loop.last_good_step) * s.integration.dt)};
       writer.write_failure(failure);
-      writer.write_run_status("numerical_failure", last_good_step, msg);
+      writer.write_run_status("numerical_failure", loop.last_good_step, msg);
       writer.close();
       throw NumericalFailure(trip.step, msg);
     }
-    warnings.push_back(msg);
+    loop.warnings.push_back(msg);
     if (options.warn) options.warn(msg);
     GuardLimits& limits = engine.guard_limits();
     if (trip.guard == "overlap") limits.max_overlap = INFINITY;
     if (trip.guard == "step length") limits.max_step_fraction = INFINITY;
     if (trip.guard == "below the bed") limits.bed_below = false;
-    if (trip.guard == "energy balance") energy_limit = INFINITY;
+    if (trip.guard == "energy balance") loop.energy_limit = INFINITY;
     engine.clear_trip();
   };
   auto record = [&] {
@@ -351,17 +479,23 @@ std::string advance_to_end(Engine& engine, RunWriter& writer, const Scene& s, co
       writer.append_energy(e);
       // MODEL.md's balance: an unstable step creates energy. Against the energy in play, so a
       // run without dissipation (an elastic box) is judged by its kinetic energy instead.
-      if (std::isnan(initial_total)) initial_total = e.total();
+      if (std::isnan(loop.initial_total)) loop.initial_total = e.total();
       const double in_play = e.dissipated_normal + e.dissipated_tangential + e.kinetic_translational +
                              e.kinetic_rotational + e.elastic;
-      const double residual = std::abs(e.total() - initial_total);
-      if (residual > energy_limit * in_play && in_play > 0)
-        handle({step, "energy balance", {}, residual / in_play, energy_limit});
+      const double residual = std::abs(e.total() - loop.initial_total);
+      if (residual > loop.energy_limit * in_play && in_play > 0)
+        handle({step, "energy balance", {}, residual / in_play, loop.energy_limit});
     }
     if (frame_every > 0 && step % frame_every == 0) writer.append_frame(frame_of(engine));
   };
-  record();
-  writer.flush();
+  auto stop_requested = [&] {
+    return (options.stop_requested && options.stop_requested->load()) ||
+           (options.stop_at_step >= 0 && engine.step() >= options.stop_at_step);
+  };
+  if (fresh) {
+    record();
+    writer.write_checkpoint(checkpoint_of(engine, loop));
+  }
   auto last_progress = std::chrono::steady_clock::now();
   while (engine.step() < total) {
     const long now = engine.step();
@@ -373,44 +507,44 @@ std::string advance_to_end(Engine& engine, RunWriter& writer, const Scene& s, co
       continue;  // warned: the chunk stopped early, resume it
     }
     record();
-    if (engine.step() - last_good_step >= kCheckChunk) {  // so the snapshot is < 2 chunks old
-      last_good = engine.discs();
-      last_good_step = engine.step();
+    if (engine.step() - loop.last_good_step >= kCheckChunk) {  // so the snapshot is < 2 chunks old
+      loop.last_good = engine.discs();
+      loop.last_good_step = engine.step();
     }
-    if (engine.step() % flush_every == 0) writer.flush();
+    const bool stopping = stop_requested() && engine.step() < total;
+    if (engine.step() % flush_every == 0 || stopping) writer.write_checkpoint(checkpoint_of(engine, loop));
     const auto wall = std::chrono::steady_clock::now();
     if (options.progress && wall - last_progress > std::chrono::milliseconds(500)) {
       options.progress(engine.step(), total);
       last_progress = wall;
     }
-    if (options.stop_requested && options.stop_requested->load()) return "interrupted";
+    if (stopping) return "interrupted";
   }
   return "completed";
 }
 
-}  // namespace
-
-RunSummary run_scene(const LoadedScene& loaded, const RunOptions& options) {
-  Engine engine = make_engine(loaded.scene);  // scene errors surface before the output file exists
+// Runs the loop and records how it ended (shared by a fresh run and a resumed one).
+RunSummary finish_run(Engine& engine, RunWriter& writer, const Scene& s, const RunOptions& options, LoopState& loop,
+                      bool fresh, const std::string& note) {
   const auto t0 = std::chrono::steady_clock::now();
-  auto writer = RunWriter::create(options.output_path, options.overwrite, metadata_of(loaded, engine),
-                                  static_data(engine, loaded.scene));
   RunSummary summary;
   summary.kernel = engine.kernel_name();
-  summary.output_path = options.output_path;
+  summary.first_step = engine.step();
+  summary.total_steps = s.integration.steps;
+  summary.particles = engine.discs().size();
   try {
-    std::vector<std::string> warnings;
-    summary.status = advance_to_end(engine, *writer, loaded.scene, options, warnings);
+    summary.status = advance_to_end(engine, writer, s, options, loop, fresh);
     std::string message = summary.status == "completed"
-                              ? "ran all " + std::to_string(loaded.scene.integration.steps) + " steps"
+                              ? "ran all " + std::to_string(s.integration.steps) + " steps"
                               : "stopped by a signal after step " + std::to_string(engine.step());
-    for (const std::string& w : warnings) message += "; warning: " + w;
-    writer->write_run_status(summary.status, engine.step(), message);
-    writer->close();
+    message += note;
+    for (const std::string& w : loop.warnings) message += "; warning: " + w;
+    writer.write_run_status(summary.status, engine.step(), message);
+    writer.close();
   } catch (const IoError& e) {
     try {  // best effort: a full disk may still take the few bytes of the status
-      writer->write_run_status("io_failure", engine.step(), e.what());
-      writer->close();
+      writer.write_run_status("io_failure", engine.step(), e.what());
+      writer.close();
     } catch (const IoError&) {
     }
     throw;
@@ -418,6 +552,73 @@ RunSummary run_scene(const LoadedScene& loaded, const RunOptions& options) {
   summary.steps_done = engine.step();
   summary.max_overlap_ratio = engine.max_overlap_ratio();
   summary.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return summary;
+}
+
+// Rows of a series sampled every `interval` steps from step 0 that a checkpoint at `step`
+// needs, or -1 when the file does not hold them all (a kill between the rows and the flush).
+long rows_needed(const std::vector<long>& steps, long interval, long step) {
+  if (interval <= 0) return 0;
+  const long rows = step / interval + 1;
+  if (static_cast<long>(steps.size()) < rows || steps[static_cast<std::size_t>(rows - 1)] != (rows - 1) * interval)
+    return -1;
+  return rows;
+}
+
+}  // namespace
+
+RunSummary run_scene(const LoadedScene& loaded, const RunOptions& options) {
+  Engine engine = make_engine(loaded.scene);  // scene errors surface before the output file exists
+  auto writer = RunWriter::create(options.output_path, options.overwrite, metadata_of(loaded, engine),
+                                  static_data(engine, loaded.scene));
+  LoopState loop = fresh_loop_state(engine, loaded.scene);
+  RunSummary summary = finish_run(engine, *writer, loaded.scene, options, loop, true, "");
+  summary.output_path = options.output_path;
+  return summary;
+}
+
+RunSummary resume_run(const std::string& path, const RunOptions& options) {
+  const StoredRun stored = read_stored_run(path);
+  if (stored.status == "completed")
+    throw UsageError(path + ": the run already completed (" + stored.message + "); nothing to resume");
+  if (stored.status == "numerical_failure")
+    throw UsageError(path + ": the run stopped with a numerical failure, which a resume would repeat: " +
+                     stored.message);
+  const LoadedScene loaded = load_scene_text(stored.scene_yaml_resolved, path + ": /parameters/scene_resolved_yaml");
+  const Scene& s = loaded.scene;
+  // The bed is not stored as state: it is rebuilt from the scene (the rough one from its seed)
+  // and must come out bit for bit as the file has it.
+  Chute chute = build_chute(s);
+  if (chute.length != stored.chute_length || chute.bed.x != stored.bed_x || chute.bed.y != stored.bed_y ||
+      chute.bed.radius != stored.bed_radius)
+    throw IoError(path + ": the bed rebuilt from the stored scene differs from the file's (written by another "
+                         "version of chute-sim?); the run cannot continue bit for bit");
+  const CheckpointRecord* from = nullptr;
+  long energy_rows = 0, frame_rows = 0;
+  for (const CheckpointRecord& c : stored.checkpoints) {
+    energy_rows = rows_needed(stored.energy_steps, s.output.energy_interval, c.step);
+    frame_rows = rows_needed(stored.frame_steps, s.output.trajectory_interval, c.step);
+    if (energy_rows >= 0 && frame_rows >= 0 && c.step <= s.integration.steps) {
+      from = &c;
+      break;
+    }
+  }
+  if (from == nullptr)
+    throw UsageError(path + ": no complete checkpoint to resume from (the run stopped before its first flush, "
+                            "or the file predates checkpoints); run the scene again");
+  Discs material;
+  material.resize(stored.flow_radius.size());
+  material.radius = stored.flow_radius, material.mass = stored.flow_mass, material.inertia = stored.flow_inertia;
+  auto [engine_state, loop] = states_of(*from, material, path);
+  // Built at the checkpoint's positions, so the first force evaluation (and the split method's
+  // contact list) is the one the interrupted run had; then every carried value is restored.
+  Engine engine(s, std::move(chute), engine_state.discs);
+  engine.restore(engine_state);
+  auto writer = RunWriter::reopen(path, static_cast<std::size_t>(energy_rows), static_cast<std::size_t>(frame_rows),
+                                  from->slot);
+  RunSummary summary = finish_run(engine, *writer, s, options, loop, false,
+                                  "; resumed from the checkpoint at step " + std::to_string(from->step));
+  summary.output_path = path;
   return summary;
 }
 

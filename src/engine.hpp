@@ -38,6 +38,16 @@ struct GuardTrip {
   bool tripped() const { return step >= 0; }
 };
 
+// The engine's whole dynamic state after a step: restoring it into an engine built from the
+// same scene continues the run bit for bit (checkpoints, run --resume).
+struct EngineState {
+  long step = 0;
+  Discs discs;                         // positions, images, velocities, spins and the last forces
+  std::vector<NamedArray> integrator;  // what the integrator carries between steps
+  DissipationLedger ledger;
+  GuardLimits limits;                  // as possibly relaxed by guards.on_trip: warn
+};
+
 class Engine {
  public:
   Engine(const Scene& scene, Chute chute, Discs discs);
@@ -49,6 +59,10 @@ class Engine {
   const GuardTrip& trip() const { return trip_; }
   void clear_trip() { trip_ = {}; }
   GuardLimits& guard_limits() { return limits_; }
+
+  EngineState state() const;
+  // Throws std::invalid_argument when the state does not fit this engine's discs or kernel.
+  void restore(const EngineState& state);
 
   long step() const { return step_; }
   double time() const { return static_cast<double>(step_) * dt_; }
@@ -88,10 +102,15 @@ struct RunOptions {
   // Called when a guard trips with guards.on_trip: warn.
   std::function<void(const std::string&)> warn;
   const std::atomic<bool>* stop_requested = nullptr;  // set by SIGINT/SIGTERM
+  // >= 0: stop as a signal would, at the first check at or after this step (tests).
+  long stop_at_step = -1;
 };
 
 struct RunSummary {
-  long steps_done = 0;
+  long first_step = 0;  // > 0 for a resumed run
+  long steps_done = 0;  // the step reached
+  long total_steps = 0;
+  std::size_t particles = 0;
   double wall_seconds = 0;
   std::string status;  // completed | interrupted
   std::string kernel;
@@ -102,5 +121,11 @@ struct RunSummary {
 // Runs a loaded scene to its end, writing the HDF5 file. Throws SceneError (before any output
 // is created), IoError, NumericalFailure (the file then holds everything up to the failure).
 RunSummary run_scene(const LoadedScene& loaded, const RunOptions& options);
+
+// Continues the interrupted run in `path` (options.output_path is ignored) from its newest
+// complete checkpoint; the scene comes from the file's resolved YAML. Throws UsageError when the
+// run already ended (completed or numerical failure) or has no usable checkpoint, IoError,
+// NumericalFailure as run_scene.
+RunSummary resume_run(const std::string& path, const RunOptions& options);
 
 }  // namespace chute

@@ -32,6 +32,12 @@ class SceneError : public std::runtime_error {
   int line_;
 };
 
+// A command that cannot apply to its input (e.g. resuming a run that completed): exit 1.
+class UsageError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
 class IoError : public std::runtime_error {
  public:
   using std::runtime_error::runtime_error;

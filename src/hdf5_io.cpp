@@ -70,6 +70,7 @@
 #include <array>
 #include <ctime>
 #include <filesystem>
+#include <optional>
 #include <sstream>
 #include <stdexcept>
 #include <system_error>
@@ -294,11 +295,94 @@ Handle dataset_doubles(const Ctx& c, hid_t loc, const std::string& name,
                           "creating dataset " + name);
   hsize_t total = 1;
   for (hsize_t d : dims) total *= d;
-  if (total > 0) {
+  if (total > 0 && data != nullptr) {  // null: written later (checkpoint slots)
     c.check(H5Dwrite(ds.get(), H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, data),
             "writing dataset " + name);
   }
   return ds;
+}
+
+// ----- small readers ----------------------------------------------------------------------------
+
+std::string read_attr_string(const Ctx& c, hid_t loc, const std::string& name) {
+  Handle attr = own_attr(c, H5Aopen(loc, name.c_str(), H5P_DEFAULT), "opening attribute " + name);
+  Handle type = vl_string_type(c);
+  char* p = nullptr;
+  c.check(H5Aread(attr.get(), type.get(), &p), "reading attribute " + name);
+  std::string out = p ? p : "";
+  H5free_memory(p);
+  return out;
+}
+
+std::vector<std::string> read_attr_strings(const Ctx& c, hid_t loc, const std::string& name) {
+  Handle attr = own_attr(c, H5Aopen(loc, name.c_str(), H5P_DEFAULT), "opening attribute " + name);
+  Handle space = own_space(c, H5Aget_space(attr.get()), "getting the dataspace of attribute " + name);
+  const hssize_t n = H5Sget_simple_extent_npoints(space.get());
+  c.check(static_cast<herr_t>(n < 0 ? -1 : 0), "sizing attribute " + name);
+  std::vector<char*> ptrs(static_cast<std::size_t>(n), nullptr);
+  Handle type = vl_string_type(c);
+  if (n > 0) c.check(H5Aread(attr.get(), type.get(), ptrs.data()), "reading attribute " + name);
+  std::vector<std::string> out;
+  for (char* p : ptrs) {
+    out.emplace_back(p ? p : "");
+    H5free_memory(p);
+  }
+  return out;
+}
+
+std::int64_t read_attr_int64(const Ctx& c, hid_t loc, const std::string& name) {
+  Handle attr = own_attr(c, H5Aopen(loc, name.c_str(), H5P_DEFAULT), "opening attribute " + name);
+  std::int64_t v = 0;
+  c.check(H5Aread(attr.get(), H5T_NATIVE_INT64, &v), "reading attribute " + name);
+  return v;
+}
+
+std::string read_dataset_string(const Ctx& c, hid_t loc, const std::string& name) {
+  Handle ds = own_dataset(c, H5Dopen2(loc, name.c_str(), H5P_DEFAULT), "opening dataset " + name);
+  Handle type = vl_string_type(c);
+  char* p = nullptr;
+  c.check(H5Dread(ds.get(), type.get(), H5S_ALL, H5S_ALL, H5P_DEFAULT, &p), "reading dataset " + name);
+  std::string out = p ? p : "";
+  H5free_memory(p);
+  return out;
+}
+
+// An attribute whose shape may change between writes (a growing list): deleted, then written.
+void replace_attr_strings(const Ctx& c, hid_t loc, const std::string& name, const std::vector<std::string>& values) {
+  const htri_t exists = H5Aexists(loc, name.c_str());
+  c.check(exists, "checking for attribute " + name);
+  if (exists > 0) c.check(H5Adelete(loc, name.c_str()), "deleting attribute " + name);
+  attr_strings(c, loc, name, values);
+}
+
+// FNV-1a over a checkpoint's content: a slot half overwritten when a run was killed fails it.
+class Checksum {
+ public:
+  void add(const void* data, std::size_t bytes) {
+    const auto* p = static_cast<const unsigned char*>(data);
+    for (std::size_t i = 0; i < bytes; ++i) hash_ = (hash_ ^ p[i]) * 1099511628211ULL;
+  }
+  void add(const std::string& text) { add(text.data(), text.size() + 1); }
+  std::int64_t value() const { return static_cast<std::int64_t>(hash_); }
+
+ private:
+  std::uint64_t hash_ = 14695981039346656037ULL;
+};
+
+std::int64_t checksum_of(const CheckpointRecord& r) {
+  Checksum sum;
+  const std::int64_t step = r.step;
+  sum.add(&step, sizeof step);
+  for (const NamedArray& a : r.arrays) {
+    sum.add(a.name);
+    sum.add(a.values.data(), a.values.size() * sizeof(double));
+  }
+  for (const auto& [name, v] : r.scalars) {
+    sum.add(name);
+    sum.add(&v, sizeof v);
+  }
+  for (const std::string& w : r.warnings) sum.add(w);
+  return sum.value();
 }
 
 // ----- extendible time series -------------------------------------------------------------------
@@ -343,6 +427,34 @@ class Series {
                                     dcpl.get(), dapl.get()),
                       "creating dataset " + name);
   }
+
+  // Opens an existing series (a run being resumed); its chunking and filters stay as created.
+  static Series open(const Ctx& c, hid_t loc, const std::string& name, hid_t mem_type) {
+    Series s;
+    s.name_ = name;
+    s.mem_type_ = mem_type;
+    Handle dapl = own_plist(c, H5Pcreate(H5P_DATASET_ACCESS), "creating a dataset access property list");
+    c.check(H5Pset_chunk_cache(dapl.get(), 1009, 4 * 1024 * 1024, 1.0), "setting the chunk cache of " + name);
+    s.ds_ = own_dataset(c, H5Dopen2(loc, name.c_str(), dapl.get()), "opening dataset " + name);
+    Handle space = own_space(c, H5Dget_space(s.ds_.get()), "getting the dataspace of " + name);
+    const int rank = H5Sget_simple_extent_ndims(space.get());
+    c.check(rank, "getting the rank of " + name);
+    if (rank < 1) c.fail("dataset " + name + " is not a time series");
+    s.dims_.resize(static_cast<std::size_t>(rank));
+    c.check(H5Sget_simple_extent_dims(space.get(), s.dims_.data(), nullptr), "getting the shape of " + name);
+    return s;
+  }
+
+  // Drops every frame from index `frames` on (frames written after the checkpoint resumed from).
+  void truncate(const Ctx& c, hsize_t frames) {
+    if (frames >= dims_[0]) return;
+    std::vector<hsize_t> shrunk = dims_;
+    shrunk[0] = frames;
+    c.check(H5Dset_extent(ds_.get(), shrunk.data()), "truncating dataset " + name_);
+    dims_ = shrunk;
+  }
+  hsize_t frames() const { return dims_.empty() ? 0 : dims_[0]; }
+  std::size_t inner_size(std::size_t k) const { return k + 1 < dims_.size() ? dims_[k + 1] : 0; }
 
   // Extends by one frame and writes `data` (product of inner dims elements of mem_type).
   void append(const Ctx& c, const void* data) {
@@ -465,6 +577,43 @@ class Hdf5RunWriter final : public RunWriter {
     }
   }
 
+  // Reopens an interrupted run's file (RunWriter::reopen).
+  Hdf5RunWriter(const std::string& path, std::size_t energy_rows, std::size_t frame_rows, int kept_slot)
+      : ctx_(path), next_slot_(kept_slot == 0 ? 1 : 0) {
+    file_ = Handle(H5Fopen(path.c_str(), H5F_ACC_RDWR, H5P_DEFAULT), H5Fclose);
+    if (!file_.valid())
+      ctx_.fail("cannot open it for writing (is another chute-sim still writing it? After a crash "
+                "that left HDF5's status flag set, `h5clear -s " + path + "` clears it)");
+    try {
+      const hid_t f = file_.get();
+      const std::string flow = "/particles/flow/";
+      frame_step_ = Series::open(ctx_, f, flow + "position/step", H5T_NATIVE_INT64);
+      frame_time_ = Series::open(ctx_, f, flow + "position/time", H5T_NATIVE_DOUBLE);
+      position_ = Series::open(ctx_, f, flow + "position/value", H5T_NATIVE_DOUBLE);
+      image_series_ = Series::open(ctx_, f, flow + "image/value", H5T_NATIVE_INT32);
+      velocity_ = Series::open(ctx_, f, flow + "velocity/value", H5T_NATIVE_DOUBLE);
+      angular_velocity_ = Series::open(ctx_, f, flow + "angular_velocity/value", H5T_NATIVE_DOUBLE);
+      const std::string energy = std::string("/observables/energy/") + kEnergies[0].name;
+      energy_step_ = Series::open(ctx_, f, energy + "/step", H5T_NATIVE_INT64);
+      energy_time_ = Series::open(ctx_, f, energy + "/time", H5T_NATIVE_DOUBLE);
+      for (std::size_t k = 0; k < kEnergies.size(); ++k)
+        energy_value_[k] = Series::open(ctx_, f, std::string("/observables/energy/") + kEnergies[k].name + "/value",
+                                        H5T_NATIVE_DOUBLE);
+      n_ = position_.inner_size(0);
+      for (Series* series : {&frame_step_, &frame_time_, &position_, &image_series_, &velocity_, &angular_velocity_})
+        series->truncate(ctx_, frame_rows);
+      energy_step_.truncate(ctx_, energy_rows);
+      energy_time_.truncate(ctx_, energy_rows);
+      for (auto& series : energy_value_) series.truncate(ctx_, energy_rows);
+      run_status_ = own_group(ctx_, H5Gopen2(f, "/parameters/run_status", H5P_DEFAULT), "opening /parameters/run_status");
+      attr_string(ctx_, run_status_.get(), "status", "running");
+      flush();
+    } catch (...) {
+      close_all_noexcept();
+      throw;
+    }
+  }
+
   ~Hdf5RunWriter() override {
     try {
       close();
@@ -549,6 +698,54 @@ class Hdf5RunWriter final : public RunWriter {
     flush();
   }
 
+  void write_checkpoint(const CheckpointRecord& r) override {
+    require_open("write_checkpoint");
+    const Ctx& c = ctx_;
+    const hsize_t rows = r.arrays.size(), n = r.arrays.empty() ? 0 : r.arrays[0].values.size();
+    for (const NamedArray& a : r.arrays)
+      if (a.values.size() != n) throw std::invalid_argument("write_checkpoint: arrays differ in length");
+    const htri_t has_group = H5Lexists(file_.get(), "/checkpoint", H5P_DEFAULT);
+    c.check(has_group, "checking for /checkpoint");
+    if (has_group == 0) {
+      Handle g = make_group(c, file_.get(), "checkpoint");
+      attr_string(c, g.get(), "note",
+                  "the state run --resume continues from, in two slots written in turn; a slot counts "
+                  "only if its checksum (FNV-1a over step, arrays, scalars, warnings) holds");
+    }
+    const std::string slot_name = "/checkpoint/slot" + std::to_string(next_slot_);
+    const htri_t has_slot = H5Lexists(file_.get(), slot_name.c_str(), H5P_DEFAULT);
+    c.check(has_slot, "checking for " + slot_name);
+    Handle slot;
+    if (has_slot == 0) {  // created once; later checkpoints overwrite it in place (no growth)
+      slot = make_group(c, file_.get(), slot_name);
+      std::vector<std::string> names, scalar_names;
+      for (const NamedArray& a : r.arrays) names.push_back(a.name);
+      for (const auto& [name, v] : r.scalars) scalar_names.push_back(name);
+      attr_strings(c, slot.get(), "array_names", names);
+      attr_strings(c, slot.get(), "scalar_names", scalar_names);
+      dataset_doubles(c, slot.get(), "arrays", {rows, n}, nullptr);
+      dataset_doubles(c, slot.get(), "scalars", {r.scalars.size()}, nullptr);
+    } else {
+      slot = own_group(c, H5Gopen2(file_.get(), slot_name.c_str(), H5P_DEFAULT), "opening " + slot_name);
+    }
+    std::vector<double> flat;
+    flat.reserve(rows * n);
+    for (const NamedArray& a : r.arrays) flat.insert(flat.end(), a.values.begin(), a.values.end());
+    std::vector<double> scalars;
+    for (const auto& [name, v] : r.scalars) scalars.push_back(v);
+    attr_int64(c, slot.get(), "step", -1);  // invalid until the checksum below matches again
+    overwrite_doubles(slot.get(), "arrays", flat);
+    overwrite_doubles(slot.get(), "scalars", scalars);
+    if (r.warnings != written_warnings_[next_slot_]) {  // rarely changes: no heap churn per flush
+      replace_attr_strings(c, slot.get(), "warnings", r.warnings);
+      written_warnings_[next_slot_] = r.warnings;
+    }
+    attr_int64(c, slot.get(), "checksum", checksum_of(r));
+    attr_int64(c, slot.get(), "step", r.step);
+    next_slot_ = 1 - next_slot_;
+    flush();
+  }
+
   void flush() override {
     require_open("flush");
     ctx_.check(H5Fflush(file_.get(), H5F_SCOPE_GLOBAL), "flushing");
@@ -587,6 +784,19 @@ class Hdf5RunWriter final : public RunWriter {
     close_objects();
     file_.reset();
     H5Eclear2(H5E_DEFAULT);
+  }
+
+  // Rewrites a fixed-shape dataset of the checkpoint in place.
+  void overwrite_doubles(hid_t loc, const std::string& name, const std::vector<double>& values) {
+    Handle ds = own_dataset(ctx_, H5Dopen2(loc, name.c_str(), H5P_DEFAULT), "opening dataset " + name);
+    Handle space = own_space(ctx_, H5Dget_space(ds.get()), "getting the dataspace of " + name);
+    const hssize_t points = H5Sget_simple_extent_npoints(space.get());
+    if (points != static_cast<hssize_t>(values.size()))
+      ctx_.fail("checkpoint dataset " + name + " holds " + std::to_string(points) + " values, the run " +
+                std::to_string(values.size()));
+    if (!values.empty())
+      ctx_.check(H5Dwrite(ds.get(), H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, values.data()),
+                 "writing dataset " + name);
   }
 
   void link(const std::string& target, const std::string& link_name) {
@@ -711,6 +921,8 @@ class Hdf5RunWriter final : public RunWriter {
   }
 
   Ctx ctx_;
+  int next_slot_ = 0;
+  std::array<std::optional<std::vector<std::string>>, 2> written_warnings_;  // nullopt: not known
   std::size_t n_ = 0;
   Handle file_;
   Series frame_step_, frame_time_, position_, image_series_, velocity_, angular_velocity_;
@@ -913,6 +1125,121 @@ std::unique_ptr<RunWriter> RunWriter::create(const std::string& path, bool overw
     throw IoError("output file " + path + " exists; pass --overwrite to replace it");
   }
   return std::make_unique<Hdf5RunWriter>(path, overwrite, meta, fixed);
+}
+
+std::unique_ptr<RunWriter> RunWriter::reopen(const std::string& path, std::size_t energy_rows, std::size_t frame_rows,
+                                             int kept_slot) {
+  prepare_hdf5();
+  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+  return std::make_unique<Hdf5RunWriter>(path, energy_rows, frame_rows, kept_slot);
+}
+
+namespace {
+
+Handle open_for_reading(const Ctx& c, const std::string& path) {
+  prepare_hdf5();
+  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(path, ec)) {
+    throw IoError("HDF5 file '" + path + "': " +
+                  (std::filesystem::exists(path, ec) ? "is not a regular file" : "does not exist"));
+  }
+  const htri_t is_hdf5 = H5Fis_hdf5(path.c_str());
+  if (is_hdf5 <= 0) {
+    H5Eclear2(H5E_DEFAULT);
+    throw IoError("HDF5 file '" + path + "': not an HDF5 file (or unreadable)");
+  }
+  Handle file(H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), H5Fclose);
+  if (!file.valid())
+    c.fail("cannot open it for reading (after a crash that left HDF5's status flag set, `h5clear -s " + path +
+           "` clears it)");
+  return file;
+}
+
+std::vector<long> read_steps(const Ctx& c, hid_t file, const std::string& name) {
+  OpenDataset d = open_numeric(c, file, name);
+  if (d.dims.size() != 1) bad_shape(c, name, d.dims, "(frames,)");
+  std::vector<long> out;
+  for (double v : read_all(c, d, name)) out.push_back(static_cast<long>(v));
+  return out;
+}
+
+// One checkpoint slot, or nullopt when it is missing, unfinished or fails its checksum.
+std::optional<CheckpointRecord> read_checkpoint_slot(const Ctx& c, hid_t file, int slot) {
+  const std::string name = "/checkpoint/slot" + std::to_string(slot);
+  if (!object_exists(c, file, name)) return std::nullopt;
+  Handle g = own_group(c, H5Gopen2(file, name.c_str(), H5P_DEFAULT), "opening " + name);
+  for (const char* attr : {"step", "checksum", "array_names", "scalar_names", "warnings"}) {
+    const htri_t has = H5Aexists(g.get(), attr);
+    c.check(has, "checking for attribute " + std::string(attr));
+    if (has == 0) return std::nullopt;
+  }
+  CheckpointRecord r;
+  r.slot = slot;
+  r.step = read_attr_int64(c, g.get(), "step");
+  if (r.step < 0) return std::nullopt;
+  const std::vector<std::string> names = read_attr_strings(c, g.get(), "array_names");
+  const std::vector<std::string> scalar_names = read_attr_strings(c, g.get(), "scalar_names");
+  r.warnings = read_attr_strings(c, g.get(), "warnings");
+  OpenDataset arrays = open_numeric(c, file, name + "/arrays");
+  if (arrays.dims.size() != 2 || arrays.dims[0] != names.size()) bad_shape(c, name + "/arrays", arrays.dims, "(arrays, N)");
+  const std::vector<double> flat = read_all(c, arrays, name + "/arrays");
+  const std::size_t n = arrays.dims[1];
+  for (std::size_t k = 0; k < names.size(); ++k)
+    r.arrays.push_back({names[k], std::vector<double>(flat.begin() + static_cast<std::ptrdiff_t>(k * n),
+                                                      flat.begin() + static_cast<std::ptrdiff_t>((k + 1) * n))});
+  const std::vector<double> scalars = read_vector(c, file, name + "/scalars", scalar_names.size());
+  for (std::size_t k = 0; k < scalar_names.size(); ++k) r.scalars.emplace_back(scalar_names[k], scalars[k]);
+  if (read_attr_int64(c, g.get(), "checksum") != checksum_of(r)) return std::nullopt;
+  return r;
+}
+
+}  // namespace
+
+StoredRun read_stored_run(const std::string& path) {
+  const Ctx c(path);
+  Handle file = open_for_reading(c, path);
+  const hid_t f = file.get();
+  if (!object_exists(c, f, "/parameters/run_status") || !object_exists(c, f, "/particles/flow/position/value"))
+    c.fail("is not a chute-sim output (no /parameters/run_status or /particles/flow)");
+  StoredRun run;
+  {
+    Handle status = own_group(c, H5Gopen2(f, "/parameters/run_status", H5P_DEFAULT), "opening /parameters/run_status");
+    run.status = read_attr_string(c, status.get(), "status");
+    run.message = read_attr_string(c, status.get(), "message");
+    run.last_step = static_cast<long>(read_attr_int64(c, status.get(), "last_step"));
+  }
+  {
+    Handle p = own_group(c, H5Gopen2(f, "/parameters", H5P_DEFAULT), "opening /parameters");
+    run.scene_path = read_attr_string(c, p.get(), "scene_path");
+    Handle length = own_attr(c, H5Aopen(p.get(), "chute_length_m", H5P_DEFAULT), "opening attribute chute_length_m");
+    c.check(H5Aread(length.get(), H5T_NATIVE_DOUBLE, &run.chute_length), "reading attribute chute_length_m");
+    run.scene_yaml_resolved = read_dataset_string(c, p.get(), "scene_resolved_yaml");
+  }
+  OpenDataset radius = open_numeric(c, f, "/particles/flow/radius");
+  if (radius.dims.size() != 1) bad_shape(c, "/particles/flow/radius", radius.dims, "(N,)");
+  const hsize_t n = radius.dims[0];
+  run.flow_radius = read_all(c, radius, "/particles/flow/radius");
+  run.flow_mass = read_vector(c, f, "/particles/flow/mass", n);
+  run.flow_inertia = read_vector(c, f, "/particles/flow/moment_of_inertia", n);
+  OpenDataset bed = open_numeric(c, f, "/particles/bed/position");
+  if (bed.dims.size() != 2 || bed.dims[1] != 2) bad_shape(c, "/particles/bed/position", bed.dims, "(Nbed, 2)");
+  split_pairs(read_all(c, bed, "/particles/bed/position"), run.bed_x, run.bed_y);
+  run.bed_radius = read_vector(c, f, "/particles/bed/radius", bed.dims[0]);
+  run.energy_steps = read_steps(c, f, std::string("/observables/energy/") + kEnergies[0].name + "/step");
+  run.frame_steps = read_steps(c, f, "/particles/flow/position/step");
+  for (int slot : {0, 1})
+    if (auto r = read_checkpoint_slot(c, f, slot)) run.checkpoints.push_back(std::move(*r));
+  std::sort(run.checkpoints.begin(), run.checkpoints.end(),
+            [](const CheckpointRecord& a, const CheckpointRecord& b) { return a.step > b.step; });
+  return run;
+}
+
+std::vector<double> read_dataset_doubles(const std::string& path, const std::string& dataset) {
+  const Ctx c(path);
+  Handle file = open_for_reading(c, path);
+  if (!object_exists(c, file.get(), dataset)) c.fail("has no dataset " + dataset);
+  return read_all(c, open_numeric(c, file.get(), dataset), dataset);
 }
 
 DiscTable read_discs_hdf5(const std::string& path) {

@@ -7,6 +7,8 @@
 #include <string>
 #include <vector>
 
+#include "discs.hpp"
+
 namespace chute {
 
 struct RunMetadata {
@@ -71,11 +73,27 @@ struct FailureRecord {
   FrameView last_good;                 // step/time of the state that passed the last check
 };
 
+// Everything a run needs to continue bit for bit from a flush (engine.cpp decides what goes
+// in): per-disc arrays of one length, named scalars, and the warnings said so far.
+struct CheckpointRecord {
+  long step = -1;
+  std::vector<NamedArray> arrays;
+  std::vector<std::pair<std::string, double>> scalars;
+  std::vector<std::string> warnings;
+  int slot = -1;  // which of the file's two slots it was read from
+};
+
 class RunWriter {
  public:
   // Creates `path`. Throws IoError if it exists and !overwrite, or cannot be created.
   static std::unique_ptr<RunWriter> create(const std::string& path, bool overwrite,
                                            const RunMetadata& meta, const StaticData& fixed);
+  // Opens an interrupted run's file to continue it: truncates the energy series to
+  // `energy_rows` and the trajectory to `frame_rows` (the rows up to the checkpoint resumed
+  // from), sets the status back to "running". The next checkpoint goes to the slot other
+  // than `kept_slot`, so the one resumed from survives until a newer one is complete.
+  static std::unique_ptr<RunWriter> reopen(const std::string& path, std::size_t energy_rows,
+                                           std::size_t frame_rows, int kept_slot);
   virtual ~RunWriter() = default;
   virtual void append_energy(const EnergySample& sample) = 0;
   virtual void append_frame(const FrameView& frame) = 0;
@@ -83,6 +101,9 @@ class RunWriter {
   virtual void write_run_status(const std::string& status, long last_step, const std::string& message) = 0;
   // Writes /failure (attributes and the last good state); flushes.
   virtual void write_failure(const FailureRecord& failure) = 0;
+  // Writes `c` into the older of /checkpoint's two slots, with a checksum, then flushes. A
+  // kill while it is written leaves the other slot intact.
+  virtual void write_checkpoint(const CheckpointRecord& c) = 0;
   virtual void flush() = 0;  // throws IoError on failure
   virtual void close() = 0;  // idempotent
 };
@@ -94,5 +115,20 @@ struct DiscTable {
   std::vector<double> x, y, vx, vy, omega, radius, mass;
 };
 DiscTable read_discs_hdf5(const std::string& path);
+
+// What `run --resume` needs from a run's file. Throws IoError when it cannot be read.
+struct StoredRun {
+  std::string status, message;  // /parameters/run_status
+  long last_step = 0;
+  std::string scene_path, scene_yaml_resolved;
+  double chute_length = 0;
+  std::vector<double> flow_radius, flow_mass, flow_inertia, bed_x, bed_y, bed_radius;
+  std::vector<long> energy_steps, frame_steps;  // as stored (may run past the checkpoints)
+  std::vector<CheckpointRecord> checkpoints;    // slots whose checksum holds, newest first
+};
+StoredRun read_stored_run(const std::string& path);
+
+// A whole numeric dataset of any file, converted to double (tests compare runs bit for bit).
+std::vector<double> read_dataset_doubles(const std::string& path, const std::string& dataset);
 
 }  // namespace chute

@@ -4,6 +4,7 @@
 // fx, fy (and torque when Rotation) from the current x, y, vx, vy, omega.
 
 #include <array>
+#include <stdexcept>
 #include <vector>
 
 #include "discs.hpp"
@@ -55,6 +56,23 @@ class GearPredictorCorrector {
     if constexpr (Rotation) w2_[i] = 0.5 * dt * dt * w_d[0], w3_[i] = h3 * w_d[1];
   }
 
+  // The scaled derivatives the method carries from step to step (a checkpoint must hold them
+  // exactly: x1 = dt v is not recoverable bit for bit from v = x1 / dt).
+  std::vector<NamedArray> state() const {
+    std::vector<NamedArray> out;
+    for (const auto& [name, v] : carried(*this)) out.push_back({name, *v});
+    return out;
+  }
+  void set_state(const std::vector<NamedArray>& arrays) {
+    const auto slots = carried(*this);
+    if (arrays.size() != slots.size()) throw std::invalid_argument("gear-pc state: wrong number of arrays");
+    for (std::size_t k = 0; k < slots.size(); ++k) {
+      if (arrays[k].name != slots[k].first || arrays[k].values.size() != slots[k].second->size())
+        throw std::invalid_argument("gear-pc state: array " + arrays[k].name + " does not fit");
+      *slots[k].second = arrays[k].values;
+    }
+  }
+
   template <class Force>
   void step(Discs& d, Force& force, double dt, double length) {
     const std::size_t n = d.size();
@@ -88,6 +106,18 @@ class GearPredictorCorrector {
   }
 
  private:
+  // The carried arrays by name, const or not as `self` is.
+  template <class Self>
+  static auto carried(Self& self) {
+    using Ptr = decltype(&self.x1_);
+    std::vector<std::pair<const char*, Ptr>> out = {
+        {"gear_x1", &self.x1_}, {"gear_x2", &self.x2_}, {"gear_x3", &self.x3_}, {"gear_x4", &self.x4_},
+        {"gear_x5", &self.x5_}, {"gear_y1", &self.y1_}, {"gear_y2", &self.y2_}, {"gear_y3", &self.y3_},
+        {"gear_y4", &self.y4_}, {"gear_y5", &self.y5_}};
+    if constexpr (Rotation) out.insert(out.end(), {{"gear_w1", &self.w1_}, {"gear_w2", &self.w2_}, {"gear_w3", &self.w3_}});
+    return out;
+  }
+
   // Taylor predictor: the Pascal-triangle update of the Nordsieck vector.
   static void predict5(double& r0, double& r1, double& r2, double& r3, double& r4, double r5) {
     r0 += r1 + r2 + r3 + r4 + r5;
@@ -149,6 +179,10 @@ template <bool Rotation>
 class VelocityVerlet {
  public:
   static const char* name() { return "velocity-verlet"; }
+  // Nothing beyond the discs: the forces of the last evaluation (made with the half-step
+  // velocities, so not recomputable from the state) stay in Discs::fx, fy, torque.
+  std::vector<NamedArray> state() const { return {}; }
+  void set_state(const std::vector<NamedArray>&) {}
 
   template <class Force>
   void start(Discs& d, Force& force, double) {
@@ -179,6 +213,10 @@ class VerletExactDamping {
  public:
   static const char* name() { return "verlet-exact-damping"; }
   static constexpr bool relaxes_contacts = true;
+  // Nothing beyond the discs: the conservative forces and the contact list depend on the
+  // positions only, so start() recomputes them bit for bit (and Discs::fx, fy keep them too).
+  std::vector<NamedArray> state() const { return {}; }
+  void set_state(const std::vector<NamedArray>&) {}
 
   template <class Force>
   void start(Discs& d, Force& force, double) {

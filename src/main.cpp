@@ -35,12 +35,14 @@ class ProgressLine {
   ProgressLine(double dt, bool enabled) : dt_(dt), enabled_(enabled), start_(clock::now()) {}
   void update(long step, long total) {
     if (!enabled_) return;
+    if (first_step_ < 0) first_step_ = step;  // a resumed run starts past 0
     const double wall = std::chrono::duration<double>(clock::now() - start_).count();
-    const double rate = wall > 0 ? static_cast<double>(step) / wall : 0;
+    const double rate = wall > 0 ? static_cast<double>(step - first_step_) / wall : 0;
     const double eta = rate > 0 ? static_cast<double>(total - step) / rate : 0;
-    std::fprintf(stderr, "\rstep %ld/%ld (%.1f%%)  t = %.4g s  %.0f steps/s  ETA %s   ", step, total,
-                 100.0 * static_cast<double>(step) / static_cast<double>(std::max(total, 1L)),
-                 static_cast<double>(step) * dt_, rate, format_seconds(eta).c_str());
+    std::fprintf(stderr, "\rstep %ld/%ld (%.1f%%)  %.0f steps/s  ETA %s   ", step, total,
+                 100.0 * static_cast<double>(step) / static_cast<double>(std::max(total, 1L)), rate,
+                 format_seconds(eta).c_str());
+    if (dt_ > 0) std::fprintf(stderr, "t = %.4g s   ", static_cast<double>(step) * dt_);
     shown_ = true;
   }
   ~ProgressLine() {
@@ -53,31 +55,43 @@ class ProgressLine {
   bool enabled_;
   clock::time_point start_;
   bool shown_ = false;
+  long first_step_ = -1;
 };
 
 std::string default_output_path(const std::string& scene_path) {
   return std::filesystem::path(scene_path).stem().string() + ".h5";
 }
 
+// `resume`: the file of an interrupted run to continue (then there is no scene argument).
 int run_command(const std::string& scene_path, const std::vector<std::string>& overrides,
-                std::string output, bool overwrite, bool quiet) {
-  const chute::LoadedScene loaded = chute::load_scene_file(scene_path, overrides);
-  if (output.empty()) output = default_output_path(scene_path);
+                std::string output, bool overwrite, bool quiet, const std::string& resume) {
   chute::RunOptions options;
-  options.output_path = output;
-  options.overwrite = overwrite;
   options.stop_requested = &g_stop;
   std::signal(SIGINT, request_stop);
   std::signal(SIGTERM, request_stop);
-  ProgressLine progress(loaded.scene.integration.dt, !quiet && isatty(STDERR_FILENO));
+  ProgressLine progress(0, !quiet && isatty(STDERR_FILENO));  // dt unknown before a resume reads it
   options.progress = [&](long step, long total) { progress.update(step, total); };
   options.warn = [](const std::string& message) { std::fprintf(stderr, "\nchute-sim: warning: %s\n", message.c_str()); };
-  const chute::RunSummary summary = chute::run_scene(loaded, options);
-  progress.update(summary.steps_done, loaded.scene.integration.steps);
-  const double rate = summary.wall_seconds > 0 ? static_cast<double>(summary.steps_done) / summary.wall_seconds : 0;
-  std::printf("%s: %ld steps in %.2f s (%.0f steps/s, %.3g particle-steps/s), kernel %s\n",
-              summary.status.c_str(), summary.steps_done, summary.wall_seconds, rate,
-              rate * static_cast<double>(loaded.scene.particles.count), summary.kernel.c_str());
+  chute::RunSummary summary;
+  long particles = 0;
+  if (!resume.empty()) {
+    summary = chute::resume_run(resume, options);
+    particles = static_cast<long>(summary.particles);
+  } else {
+    const chute::LoadedScene loaded = chute::load_scene_file(scene_path, overrides);
+    if (output.empty()) output = default_output_path(scene_path);
+    options.output_path = output;
+    options.overwrite = overwrite;
+    progress = ProgressLine(loaded.scene.integration.dt, !quiet && isatty(STDERR_FILENO));
+    summary = chute::run_scene(loaded, options);
+    particles = loaded.scene.particles.count;
+  }
+  progress.update(summary.steps_done, summary.total_steps);
+  const long done = summary.steps_done - summary.first_step;
+  const double rate = summary.wall_seconds > 0 ? static_cast<double>(done) / summary.wall_seconds : 0;
+  std::printf("%s: %ld steps in %.2f s (%.0f steps/s, %.3g particle-steps/s), kernel %s\n", summary.status.c_str(),
+              done, summary.wall_seconds, rate, rate * static_cast<double>(particles), summary.kernel.c_str());
+  if (summary.first_step > 0) std::printf("resumed at step %ld, now at step %ld\n", summary.first_step, summary.steps_done);
   std::printf("output: %s\n", summary.output_path.c_str());
   return summary.status == "completed" ? chute::kExitOk : chute::kExitInterrupted;
 }
@@ -106,14 +120,22 @@ int main(int argc, char** argv) {
   double tolerance = 0.01;
 
   CLI::App* run = app.add_subcommand("run", "Integrate a scene and write its HDF5 file");
-  run->add_option("scene", scene_path, "Scene file (YAML)")->required();
-  run->add_option("-o,--output", output, "Output HDF5 file (default: <scene stem>.h5 here)");
+  std::string resume;
+  CLI::Option* scene_option = run->add_option("scene", scene_path, "Scene file (YAML)");
+  CLI::Option* output_option = run->add_option("-o,--output", output, "Output HDF5 file (default: <scene stem>.h5 here)");
   run->add_option("--set", overrides,
                   "Override a scene key, e.g. --set chute.angle_deg=25 (repeatable)")
       ->type_name("KEY=VALUE")
       ->allow_extra_args(false);
-  run->add_flag("--overwrite", overwrite, "Replace an existing output file");
+  CLI::Option* overwrite_option = run->add_flag("--overwrite", overwrite, "Replace an existing output file");
   run->add_flag("-q,--quiet", quiet, "No progress line");
+  run->add_option("--resume", resume,
+                  "Continue the interrupted run in this output file from its last checkpoint (the scene is the "
+                  "one stored in the file; byte-identical to an uninterrupted run)")
+      ->type_name("OUT.h5")
+      ->excludes(scene_option)
+      ->excludes(output_option)
+      ->excludes(overwrite_option);
 
   CLI::App* check = app.add_subcommand(
       "check", "Validate a scene without running it and print its derived quantities");
@@ -134,7 +156,17 @@ int main(int argc, char** argv) {
   }
 
   try {
-    if (run->parsed()) return run_command(scene_path, overrides, output, overwrite, quiet);
+    if (run->parsed()) {
+      if (resume.empty() && scene_path.empty()) {
+        std::fprintf(stderr, "chute-sim run: a scene file is required (or --resume OUT.h5)\n");
+        return chute::kExitUsage;
+      }
+      if (!resume.empty() && !overrides.empty()) {
+        std::fprintf(stderr, "chute-sim run: --set cannot change a resumed run (its scene is stored in the file)\n");
+        return chute::kExitUsage;
+      }
+      return run_command(scene_path, overrides, output, overwrite, quiet, resume);
+    }
     if (list_keys) {
       std::fputs(chute::describe_schema().c_str(), stdout);
       return chute::kExitOk;
@@ -144,6 +176,9 @@ int main(int argc, char** argv) {
       return chute::kExitUsage;
     }
     return check_command(scene_path, overrides, tolerance);
+  } catch (const chute::UsageError& e) {
+    std::fprintf(stderr, "chute-sim: %s\n", e.what());
+    return chute::kExitUsage;
   } catch (const chute::SceneError& e) {
     std::fprintf(stderr, "chute-sim: bad scene: %s\n", e.what());
     return chute::kExitBadScene;
