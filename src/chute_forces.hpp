@@ -59,6 +59,7 @@ class ChuteForces {
   const Law& law() const { return law_; }
   const ForceTally& tally() const { return tally_; }
   const ForceSetup& setup() const { return setup_; }
+  const CellList& cells() const { return cells_; }
 
   void operator()(Discs& d) {
     const std::size_t n = d.size();

@@ -13,6 +13,26 @@ double hertz_collision_time(double m_eff, double k_N, double speed) {
   return 3.218 * std::pow(m_eff / k_N, 0.4) * std::pow(speed, -0.2);
 }
 
+namespace {
+double normal_gravity(const Scene& s) { return s.chute.gravity * std::cos(s.chute.angle_deg * M_PI / 180.0); }
+}  // namespace
+
+double weight_overlap_ratio(double discs, double length, const Scene& s) {
+  const double R = s.particles.radius;
+  const double rows = discs * 2.0 * R / length;
+  const double bottom_force = rows * s.particles.mass * normal_gravity(s) / std::sqrt(3.0);
+  return std::pow(bottom_force / s.contact.k_N, 2.0 / 3.0) / R;
+}
+
+double discs_within_weight_overlap(double limit, double length, const Scene& s) {
+  const double g_n = normal_gravity(s);
+  if (!(g_n > 0) || s.bed.type == BedType::none) return INFINITY;
+  const double R = s.particles.radius;
+  const double bottom_force = s.contact.k_N * std::pow(limit * R, 1.5);
+  const double rows = bottom_force * std::sqrt(3.0) / (s.particles.mass * g_n);
+  return rows * length / (2.0 * R);
+}
+
 DerivedQuantities derive_quantities(const Scene& s) {
   DerivedQuantities q;
   const Chute chute = build_chute(s);
@@ -23,9 +43,7 @@ DerivedQuantities derive_quantities(const Scene& s) {
   q.bed_discs = static_cast<long>(chute.bed.size());
   q.chute_length = chute.length;
   q.column_rows = static_cast<double>(q.flow_discs) * 2.0 * R / chute.length;
-  // Close-packed column: each disc rests on two below at +-30 degrees from the normal.
-  const double bottom_force = q.column_rows * M * g_normal / std::sqrt(3.0);
-  q.weight_overlap_ratio = std::pow(bottom_force / s.contact.k_N, 2.0 / 3.0) / R;
+  q.weight_overlap_ratio = weight_overlap_ratio(static_cast<double>(q.flow_discs), chute.length, s);
   const double drop = std::max(0.0, (s.initial.first_row_height_R - 1.0 - s.bed.radius_ratio) * R);
   q.first_impact_speed = std::sqrt(2.0 * g_normal * drop);
   const double m_eff = M / 2;

@@ -215,6 +215,10 @@ double Engine::max_overlap_ratio() const {
   return std::visit([](const auto& k) { return k.forces.tally().max_overlap_ratio; }, kernel_->kernel);
 }
 
+std::size_t Engine::occupied_cells() const {
+  return std::visit([](const auto& k) { return k.forces.cells().occupied_cells(); }, kernel_->kernel);
+}
+
 bool Engine::state_is_finite() const {
   double sum = 0;
   for (std::size_t i = 0; i < discs_.size(); ++i)
@@ -584,6 +588,9 @@ RunSummary resume_run(const std::string& path, const RunOptions& options) {
   if (stored.status == "numerical_failure")
     throw UsageError(path + ": the run stopped with a numerical failure, which a resume would repeat: " +
                      stored.message);
+  const std::string no_checkpoint = path + ": no complete checkpoint to resume from (the run stopped before its "
+                                           "first flush, or the file predates checkpoints); run the scene again";
+  if (stored.checkpoints.empty()) throw UsageError(no_checkpoint);
   const LoadedScene loaded = load_scene_text(stored.scene_yaml_resolved, path + ": /parameters/scene_resolved_yaml");
   const Scene& s = loaded.scene;
   // The bed is not stored as state: it is rebuilt from the scene (the rough one from its seed)
@@ -603,9 +610,7 @@ RunSummary resume_run(const std::string& path, const RunOptions& options) {
       break;
     }
   }
-  if (from == nullptr)
-    throw UsageError(path + ": no complete checkpoint to resume from (the run stopped before its first flush, "
-                            "or the file predates checkpoints); run the scene again");
+  if (from == nullptr) throw UsageError(no_checkpoint);
   Discs material;
   material.resize(stored.flow_radius.size());
   material.radius = stored.flow_radius, material.mass = stored.flow_mass, material.inertia = stored.flow_inertia;

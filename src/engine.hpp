@@ -72,6 +72,7 @@ class Engine {
   EnergySample energy();
   const DissipationLedger& ledger() const { return ledger_; }
   double max_overlap_ratio() const;  // at the last force evaluation
+  std::size_t occupied_cells() const;  // of the cell list at the last force evaluation
   bool state_is_finite() const;
 
   std::string kernel_name() const;  // e.g. "gear-pc(3/16) x hertz-damped+haff-werner"

@@ -1,10 +1,14 @@
 #include "initial_state.hpp"
 
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <fstream>
 #include <map>
 #include <sstream>
 
+#include "cell_list.hpp"
+#include "derived.hpp"
 #include "errors.hpp"
 #include "hdf5_io.hpp"
 #include "random.hpp"
@@ -75,6 +79,52 @@ Discs from_table(const DiscTable& t, const Scene& s, double L, const std::string
   return d;
 }
 
+std::string brief(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.4g", v);
+  return buf;
+}
+
+// A pile so deep that its own weight presses the bottom discs into each other beyond the overlap
+// guard cannot rest on this chute: the discs cannot be placed without that overlap, and the run
+// would stop at the guard once they settle. `key` names what set the count.
+void check_pile_fits(const Scene& s, double L, std::size_t n, const std::string& key, const std::string& count_text) {
+  const double fit = discs_within_weight_overlap(s.guards.max_overlap, L, s);
+  if (static_cast<double>(n) <= fit) return;
+  const double R = s.particles.radius;
+  throw SceneError(key, 0,
+                   count_text + ": too many discs for the chute: settled close-packed on L = " + brief(L / R) +
+                       " R they would stand " + brief(static_cast<double>(n) * 2.0 * R / L) +
+                       " rows deep, and their weight would press the bottom discs " +
+                       brief(weight_overlap_ratio(static_cast<double>(n), L, s)) +
+                       " R into each other, beyond guards.max_overlap = " + brief(s.guards.max_overlap) +
+                       "; at most " + std::to_string(static_cast<long>(std::floor(fit))) +
+                       " discs fit (or lengthen chute.length_R, raise contact.k_N or particles.radius)");
+}
+
+// Discs from a file that overlap beyond the overlap guard (or share a centre, where the contact
+// has no direction and exerts no force) are rejected by name, before any work.
+void check_file_discs_apart(const Discs& d, double L, double limit, const std::string& path) {
+  double max_radius = 0;
+  for (double r : d.radius) max_radius = std::max(max_radius, r);
+  CellList cells;
+  cells.build(d, BedDiscs{}, L, 2.0 * max_radius);
+  cells.for_each_candidate_pair([&](std::uint32_t i, std::uint32_t j) {
+    if (i > j) std::swap(i, j);
+    const double dx = minimum_image(d.x[i] - d.x[j], L), dy = d.y[i] - d.y[j];
+    const double dist = std::sqrt(dx * dx + dy * dy);
+    const double ratio = (d.radius[i] + d.radius[j] - dist) / std::min(d.radius[i], d.radius[j]);
+    if (dist == 0)
+      throw SceneError("initial.file", 0,
+                       path + ": discs " + std::to_string(i) + " and " + std::to_string(j) + " have the same centre");
+    if (ratio > limit)
+      throw SceneError("initial.file", 0,
+                       path + ": discs " + std::to_string(i) + " and " + std::to_string(j) + " overlap by " +
+                           brief(ratio) + " of the smaller radius, beyond guards.max_overlap = " + brief(limit) +
+                           "; the discs cannot start like that");
+  });
+}
+
 }  // namespace
 
 DiscTable read_discs_csv(const std::string& path, const Scene& s) {
@@ -132,10 +182,18 @@ DiscTable read_discs_csv(const std::string& path, const Scene& s) {
 }
 
 Discs initial_discs(const Scene& s, double L) {
-  if (s.initial.kind == InitialKind::lattice) return lattice(s, L);
+  if (s.initial.kind == InitialKind::lattice) {
+    // Before placing them: a count near 10^8 must fail at once, not after allocating.
+    check_pile_fits(s, L, static_cast<std::size_t>(s.particles.count), "particles.count",
+                    "particles.count = " + std::to_string(s.particles.count));
+    return lattice(s, L);
+  }
   const std::string& path = s.initial.file;
   const bool is_csv = path.size() >= 4 && path.compare(path.size() - 4, 4, ".csv") == 0;
-  return from_table(is_csv ? read_discs_csv(path, s) : read_discs_hdf5(path), s, L, path);
+  Discs d = from_table(is_csv ? read_discs_csv(path, s) : read_discs_hdf5(path), s, L, path);
+  check_pile_fits(s, L, d.size(), "initial.file", path + " (" + std::to_string(d.size()) + " discs)");
+  check_file_discs_apart(d, L, s.guards.max_overlap, path);
+  return d;
 }
 
 }  // namespace chute
