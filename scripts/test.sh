@@ -1,8 +1,13 @@
 #!/usr/bin/env bash
 # One command from a fresh Debian 12 machine to a tested build: installs what is missing,
-# builds, and runs the whole test suite with ctest (a few minutes on 2 cores).
+# builds, and runs the test suite with ctest (a few minutes on 2 cores). The long hard cases
+# (ctest label `slow`, about 10 minutes) run only with --slow:
+#   bash scripts/test.sh           # everything but the slow label
+#   bash scripts/test.sh --slow    # the slow label only
 set -euo pipefail
 cd "$(dirname "$0")/.."
+label=(-LE slow)
+if [ "${1:-}" = "--slow" ]; then label=(-L slow); fi
 bash scripts/install-deps.sh
 bash scripts/build.sh
-ctest --test-dir build --output-on-failure -j "$(nproc)"
+ctest --test-dir build --output-on-failure -j "$(nproc)" "${label[@]}"

@@ -12,7 +12,11 @@ target_compile_definitions(chute_tests PRIVATE
   CHUTE_BINARY="$<TARGET_FILE:chute-sim>"
   CHUTE_PYTHON="/usr/bin/python3")
 add_dependencies(chute_tests chute-sim)
-catch_discover_tests(chute_tests WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+catch_discover_tests(chute_tests WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR} TEST_SPEC "~[slow]")
+# The long hard cases (tests/test_slow_hard_cases.cpp, Catch tag [slow], hidden from a plain
+# chute_tests run): ctest label `slow`, left out by scripts/test.sh unless --slow is given.
+catch_discover_tests(chute_tests WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR} TEST_SPEC "[slow]"
+                     PROPERTIES LABELS slow TIMEOUT 600)
 
 # The work-precision pipeline end to end on a tiny grid (a smoke test: it checks that every
 # output is produced and that the split method is stable at the paper's dt; no timing is
