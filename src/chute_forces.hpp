@@ -62,10 +62,17 @@ class ChuteForces {
       : law_(law), bed_(std::move(bed)), setup_(setup), list_(setup.cell_size, kSkinFraction * setup.cell_size) {}
 
   long neighbour_builds() const { return list_.builds(); }
+  const std::vector<double>& neighbour_origin_x() const { return list_.origin_x(); }
+  const std::vector<double>& neighbour_origin_y() const { return list_.origin_y(); }
+  void restore_neighbours(const Discs& d, const std::vector<double>& x0, const std::vector<double>& y0) {
+    list_.rebuild_at(d, x0, y0, bed_, setup_.length);
+    refresh_pair_masses(d);
+  }
 
   const Law& law() const { return law_; }
   const ForceTally& tally() const { return tally_; }
   const ForceSetup& setup() const { return setup_; }
+  const CellList& cells() const { return list_.cells(); }  // as at the last neighbour-list build
 
   // Threads for the pair forces (1: none). Any count gives the same bits: see threaded_pairs().
   void set_threads(int threads) { threads_ = threads < 1 ? 1 : threads; }
@@ -257,7 +264,9 @@ class ChuteForces {
   // Rebuilds the neighbour list when a disc moved too far, with each pair's eq. 7 mass (the
   // masses never change, so the division is done once per build, not once per step).
   void refresh_list(const Discs& d) {
-    if (!list_.update(d, bed_, setup_.length)) return;
+    if (list_.update(d, bed_, setup_.length)) refresh_pair_masses(d);
+  }
+  void refresh_pair_masses(const Discs& d) {
     const std::size_t n = d.size();
     const std::vector<CandidatePair>& pairs = list_.pairs();
     pair_m_eff_.resize(pairs.size());

@@ -41,6 +41,14 @@ void NeighbourList::build(const Discs& d, const BedDiscs& bed, double length) {
   ++builds_;
 }
 
+void NeighbourList::rebuild_at(const Discs& d, const std::vector<double>& x0, const std::vector<double>& y0,
+                               const BedDiscs& bed, double length) {
+  Discs at = d;
+  at.x = x0;
+  at.y = y0;
+  build(at, bed, length);
+}
+
 bool NeighbourList::update(const Discs& d, const BedDiscs& bed, double length) {
   if (!moved_too_far(d, length)) return false;
   build(d, bed, length);

@@ -26,7 +26,13 @@ class NeighbourList {
   // Rebuilds when needed; true if it did. `length` is the periodic chute length.
   bool update(const Discs& d, const BedDiscs& bed, double length);
   const std::vector<CandidatePair>& pairs() const { return pairs_; }
+  const std::vector<double>& origin_x() const { return x0_; }
+  const std::vector<double>& origin_y() const { return y0_; }
+  // Rebuilds the list as it was built at positions (x0, y0) of discs like `d` (a resume).
+  void rebuild_at(const Discs& d, const std::vector<double>& x0, const std::vector<double>& y0, const BedDiscs& bed,
+                  double length);
   long builds() const { return builds_; }
+  const CellList& cells() const { return cells_; }
   double skin() const { return skin_; }
 
  private:

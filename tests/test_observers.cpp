@@ -353,6 +353,7 @@ struct CapturingWriter final : RunWriter {
     cluster_sizes.push_back(f.sizes);
   }
   void write_regime(const RegimeRecord&) override {}
+  void write_checkpoint(const CheckpointRecord&) override {}
   void flush() override {}
   void close() override {}
 };
