@@ -14,7 +14,9 @@ double hertz_collision_time(double m_eff, double k_N, double speed) {
 }
 
 namespace {
-double normal_gravity(const Scene& s) { return s.chute.gravity * std::cos(s.chute.angle_deg * M_PI / 180.0); }
+double normal_gravity(const Scene& s) {
+  return (s.effects.gravity ? s.chute.gravity : 0.0) * std::cos(s.chute.angle_deg * M_PI / 180.0);
+}
 }  // namespace
 
 double weight_overlap_ratio(double discs, double length, const Scene& s) {
@@ -38,7 +40,7 @@ DerivedQuantities derive_quantities(const Scene& s) {
   const Chute chute = build_chute(s);
   const Discs discs = initial_discs(s, chute.length);
   const double R = s.particles.radius, M = s.particles.mass;
-  const double g_normal = (s.effects.gravity ? s.chute.gravity : 0.0) * std::cos(s.chute.angle_deg * M_PI / 180.0);
+  const double g_normal = normal_gravity(s);
   q.flow_discs = static_cast<long>(discs.size());
   q.bed_discs = static_cast<long>(chute.bed.size());
   q.chute_length = chute.length;
