@@ -1,0 +1,651 @@
+#!/usr/bin/python3
+"""chute-sim vs LAMMPS on the paper's smooth-bed chute (issue 6). Entry point: scripts/benchmark.sh.
+
+What it does (every number it prints is measured in this run):
+  1. settle: chute-sim runs the paper's scene (configs/paper-smooth-20.yaml: 400 discs, smooth
+     bed, 20 deg) from its lattice with velocity Verlet, dt = 5e-4 s, for --settle seconds; the
+     last frame is a dense, flowing packing.
+  2. starts: that frame tiled K times along x (bench/make_start.py) gives N = 400 K discs on a
+     chute K times as long (same height, same discs per length). chute-sim writes the state it
+     starts from (0-step run), and bench/lammps/make_data.py turns that file into the LAMMPS data
+     file, so both codes start from the identical state.
+  3. LAMMPS neighbour skin: a few values tried at N = 4000, the fastest kept (fair to the peer).
+  4. comparison per N (400, 4000, 40000): same start, same N, same dt, same number of steps,
+     runs alternating within each repetition:
+       dt = 5e-4 s: LAMMPS 1 rank, LAMMPS 2 ranks, chute-sim velocity-verlet
+       dt = 5e-5 s: LAMMPS 1 rank, LAMMPS 2 ranks, chute-sim gear-3/16 (Gear is unstable at 5e-4)
+     particle-steps/s = N_flow x steps / loop wall time (LAMMPS: its "Loop time"; chute-sim: its
+     own run timer, which starts after the initial state is built). Bed discs are not counted.
+  5. energy check: kinetic energy (translational + rotational) sampled at the same steps in both
+     codes; run means compared against the seed-to-seed scatter (the scene settled from lattices
+     with other seeds, same run; N = 400).
+  6. chute-sim alone: N = 10^6, cost per particle-step vs N, peak RSS per disc (getrusage of the
+     child), per-effect costs, and a profile by phase (perf, when it works here).
+Outputs: report.md and results.csv in --out (default /tmp/chute-bench), plus every log/file.
+"""
+import argparse
+import csv
+import datetime
+import os
+import platform
+import re
+import shutil
+import statistics
+import subprocess
+import sys
+import time
+
+import h5py
+import numpy as np
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+SCENE = os.path.join(ROOT, "configs", "paper-smooth-20.yaml")
+DECK = os.path.join(ROOT, "bench", "lammps", "in.chute")
+MAKE_DATA = os.path.join(ROOT, "bench", "lammps", "make_data.py")
+MAKE_START = os.path.join(ROOT, "bench", "make_start.py")
+PY = "/usr/bin/python3"
+DT_VERLET = 5e-4
+DT_GEAR = 5e-5
+
+
+def log(msg):
+    print(msg, file=sys.stderr, flush=True)
+
+
+def run_child(cmd, stdout_path=None, cwd=None):
+    """Runs cmd; returns (returncode, wall s, cpu s, peak RSS bytes).
+
+    Peak RSS is the child's VmHWM from /proc, polled every 20 ms (the last reading before it
+    exits). getrusage's ru_maxrss is not used: on Linux a child starts from its parent's
+    high-water mark (here a Python process with numpy and h5py, ~50 MB).
+    """
+    out = open(stdout_path, "w") if stdout_path else subprocess.DEVNULL
+    t0 = time.perf_counter()
+    p = subprocess.Popen(cmd, stdout=out, stderr=subprocess.STDOUT, cwd=cwd)
+    hwm = 0
+    while True:
+        pid, status, ru = os.wait4(p.pid, os.WNOHANG)
+        if pid != 0:
+            break
+        try:
+            with open(f"/proc/{p.pid}/status") as st:
+                for line in st:
+                    if line.startswith("VmHWM:"):
+                        hwm = max(hwm, int(line.split()[1]) * 1024)
+        except OSError:
+            pass
+        time.sleep(0.02)
+    wall = time.perf_counter() - t0
+    p.returncode = os.waitstatus_to_exitcode(status)
+    if stdout_path:
+        out.close()
+    return p.returncode, wall, ru.ru_utime + ru.ru_stime, hwm
+
+
+class Bench:
+    def __init__(self, a):
+        self.a = a
+        self.out = a.out
+        os.makedirs(self.out, exist_ok=True)
+        self.rows = []  # every timed run
+        self.chute = a.chute_sim
+        self.lmp = a.lmp
+        self.mpirun = shutil.which("mpirun")
+        self.starts = {}  # N -> (start h5, length_R)
+        self.lammps_in = {}  # N -> (data, pair)
+        self.skin = None
+        self.notes = []
+
+    # ---------------------------------------------------------------- chute-sim
+    def chute_cmd(self, n, integrator, dt, steps, out_h5, energy_interval=0, trajectory_interval=0, extra=()):
+        start, length_r = self.starts[n]
+        cmd = [self.chute, "run", SCENE, "-q", "--overwrite", "-o", out_h5,
+               "--set", "initial.kind=file", "--set", f"initial.file={start}",
+               "--set", f"chute.length_R={length_r!r}",
+               "--set", f"integration.integrator={integrator}", "--set", f"integration.dt={dt!r}",
+               "--set", f"integration.steps={steps}",
+               "--set", f"output.energy_interval={energy_interval}",
+               "--set", f"output.trajectory_interval={trajectory_interval}",
+               "--set", f"output.flush_interval={max(steps, 1)}"]
+        for e in extra:
+            cmd += ["--set", e]
+        return cmd
+
+    def run_chute(self, n, integrator, dt, steps, tag, energy_interval=0, trajectory_interval=0, extra=(), keep=False):
+        out_h5 = os.path.join(self.out, "runs", f"{tag}.h5")
+        logf = os.path.join(self.out, "runs", f"{tag}.log")
+        cmd = self.chute_cmd(n, integrator, dt, steps, out_h5, energy_interval, trajectory_interval, extra)
+        rc, wall, cpu, rss = run_child(cmd, logf)
+        text = open(logf).read()
+        m = re.search(r"completed: (\d+) steps in ([0-9.]+) s", text)
+        if rc != 0 or not m:
+            raise SystemExit(f"chute-sim run {tag} failed (exit {rc}):\n{' '.join(cmd)}\n{text}")
+        loop = float(m.group(2))
+        row = dict(code="chute-sim", variant=integrator, ranks=1, N=n, dt=dt, steps=steps, tag=tag,
+                   loop_s=loop, wall_s=wall, cpu_s=cpu, rss_bytes=rss, pss=n * steps / loop,
+                   energy_interval=energy_interval, trajectory_interval=trajectory_interval,
+                   extra=" ".join(extra))
+        if not keep and trajectory_interval == 0 and energy_interval == 0:
+            os.remove(out_h5)
+        return row, out_h5
+
+    # ---------------------------------------------------------------- LAMMPS
+    def run_lammps(self, n, dt, steps, ranks, tag, skin=None, thermo=0):
+        data, pair = self.lammps_in[n]
+        logf = os.path.join(self.out, "runs", f"{tag}.lmp.log")
+        angle = 20
+        cmd = [self.lmp, "-in", DECK, "-log", "none", "-screen", "none", "-nocite",
+               "-var", "data", data, "-var", "pair", pair, "-var", "dt", repr(dt), "-var", "steps", str(steps),
+               "-var", "angle", str(angle), "-var", "g", "9.81", "-var", "skin", repr(skin if skin else self.skin),
+               "-var", "thermo", str(thermo)]
+        cmd[cmd.index("-log") + 1] = logf
+        if ranks > 1:
+            cmd = [self.mpirun, "-np", str(ranks), "--oversubscribe", "--bind-to", "none"] + \
+                  (["--allow-run-as-root"] if os.geteuid() == 0 else []) + cmd
+        rc, wall, cpu, rss = run_child(cmd, logf + ".out")
+        text = open(logf).read() if os.path.exists(logf) else ""
+        m = re.search(r"Loop time of ([0-9.eE+-]+) on (\d+) procs for (\d+) steps with (\d+) atoms", text)
+        if rc != 0 or not m:
+            raise SystemExit(f"LAMMPS run {tag} failed (exit {rc}):\n{' '.join(cmd)}\n{text[-3000:]}\n"
+                             f"{open(logf + '.out').read()[-2000:]}")
+        loop = float(m.group(1))
+        phases = {}
+        for name in ("Pair", "Neigh", "Comm", "Output", "Modify", "Other"):
+            mm = re.search(rf"^{name}\s+\|.*?\|\s*([0-9.]+)\s*$", text, re.M)
+            if mm:
+                phases[name] = float(mm.group(1))
+        builds = re.search(r"Neighbor list builds = (\d+)", text)
+        row = dict(code="lammps", variant="nve/sphere", ranks=ranks, N=n, dt=dt, steps=steps, tag=tag,
+                   loop_s=loop, wall_s=wall, cpu_s=cpu, rss_bytes=rss, pss=n * steps / loop,
+                   energy_interval=thermo, trajectory_interval=0, extra=f"skin={skin if skin else self.skin}",
+                   neigh_builds=int(builds.group(1)) if builds else -1,
+                   phases=";".join(f"{k}={v:.1f}%" for k, v in phases.items()))
+        return row, logf
+
+    @staticmethod
+    def lammps_ke(logf):
+        steps, ke = [], []
+        on = False
+        for line in open(logf):
+            if line.startswith("Step Time c_ke v_kerot"):
+                on = True
+                continue
+            if on:
+                parts = line.split()
+                if len(parts) == 4 and parts[0].isdigit():
+                    steps.append(int(parts[0]))
+                    ke.append(float(parts[2]) + float(parts[3]))
+                else:
+                    on = False
+        return np.array(steps), np.array(ke)
+
+    @staticmethod
+    def chute_ke(h5):
+        with h5py.File(h5, "r") as f:
+            e = f["observables/energy"]
+            return (e["kinetic_translational/step"][:],
+                    e["kinetic_translational/value"][:] + e["kinetic_rotational/value"][:])
+
+    # ---------------------------------------------------------------- set-up
+    def settle(self, seed=1):
+        settle_h5 = os.path.join(self.out, "settle.h5" if seed == 1 else f"settle-seed{seed}.h5")
+        steps = int(round(self.a.settle / DT_VERLET))
+        cmd = [self.chute, "run", SCENE, "-q", "--overwrite", "-o", settle_h5, "--set", f"seed={seed}",
+               "--set", "integration.integrator=velocity-verlet", "--set", f"integration.dt={DT_VERLET!r}",
+               "--set", f"integration.steps={steps}", "--set", f"output.trajectory_interval={steps}",
+               "--set", "output.energy_interval=1000"]
+        rc, wall, _, _ = run_child(cmd, settle_h5 + ".log")
+        if rc != 0:
+            raise SystemExit("settling run failed: " + open(settle_h5 + ".log").read())
+        log(f"settle (seed {seed}): {self.a.settle} s of the paper's scene in {wall:.1f} s wall")
+        return settle_h5
+
+    def make_start(self, settle_h5, n):
+        k = n // 400
+        start = os.path.join(self.out, "starts", f"start-{n}.h5")
+        res = subprocess.run([PY, MAKE_START, settle_h5, str(k), start], check=True, capture_output=True, text=True)
+        length_r = float(res.stdout.split()[1])
+        self.starts[n] = (start, length_r)
+        # chute-sim's own initial state (frame 0 and bed) -> LAMMPS data file.
+        init_h5 = os.path.join(self.out, "starts", f"init-{n}.h5")
+        cmd = self.chute_cmd(n, "velocity-verlet", DT_VERLET, 0, init_h5, trajectory_interval=1)
+        rc, _, _, _ = run_child(cmd, init_h5 + ".log")
+        if rc != 0:
+            raise SystemExit(open(init_h5 + ".log").read())
+        if n <= self.a.max_lammps_n:
+            data = os.path.join(self.out, "starts", f"data-{n}.lmp")
+            pair = os.path.join(self.out, "starts", f"pair-{n}.in")
+            subprocess.run([PY, MAKE_DATA, init_h5, data, pair], check=True, capture_output=True)
+            self.lammps_in[n] = (data, pair)
+        with h5py.File(init_h5, "r") as f:
+            nbed = f["particles/bed/position"].shape[0]
+            length = float(f["parameters"].attrs["chute_length_m"])
+        os.remove(init_h5) if n > self.a.max_lammps_n else None
+        return nbed, length
+
+    def tune_skin(self):
+        n = 4000 if 4000 in self.lammps_in else min(self.lammps_in)
+        steps = max(200, int(self.a.work / 4 / n))
+        best = None
+        results = []
+        for skin in self.a.skins:
+            rates = []
+            for r in range(self.a.skin_reps):
+                row, _ = self.run_lammps(n, DT_VERLET, steps, 1, f"skin-{skin}-{r}", skin=skin)
+                row["variant"] = "skin-tuning"
+                self.rows.append(row)
+                rates.append(row["pss"])
+            rate = max(rates)
+            results.append((skin, rate, row["neigh_builds"]))
+            if best is None or rate > best[1]:
+                best = (skin, rate)
+        self.skin = best[0]
+        self.skin_table = results
+        self.skin_n, self.skin_steps = n, steps
+        log(f"LAMMPS skin: {results} -> {self.skin} m")
+
+    # ---------------------------------------------------------------- measurements
+    def compare(self):
+        self.energy_files = {}
+        for n in self.a.sizes:
+            steps = max(100, int(self.a.work / n))
+            thermo = max(1, steps // 20)
+            for dt, chute_integrator in ((DT_VERLET, "velocity-verlet"), (DT_GEAR, "gear-3/16")):
+                runs = [("lammps", 1), ("chute", 1), ("lammps", 2)]
+                for rep in range(self.a.reps):
+                    order = runs[rep % 3:] + runs[:rep % 3]
+                    for code, ranks in order:
+                        tag = f"N{n}-dt{dt:g}-{code}{ranks}-r{rep}"
+                        if code == "lammps":
+                            if ranks > 1 and not self.mpirun:
+                                continue
+                            row, logf = self.run_lammps(n, dt, steps, ranks, tag, thermo=thermo)
+                            if ranks == 1 and rep == 0:
+                                self.energy_files[(n, dt, "lammps")] = self.lammps_ke(logf)
+                        else:
+                            row, h5 = self.run_chute(n, chute_integrator, dt, steps, tag, energy_interval=thermo)
+                            if rep == 0:
+                                self.energy_files[(n, dt, "chute")] = self.chute_ke(h5)
+                            os.remove(h5)
+                        row["group"] = "compare"
+                        self.rows.append(row)
+                        log(f"  {tag}: {row['pss']:.3g} particle-steps/s ({row['loop_s']:.1f} s)")
+        # seed-to-seed scatter (N = 400): the same scene settled from lattices with other seeds,
+        # then the same run; the spread of the run means is the natural scatter of the level.
+        self.replicas = {DT_VERLET: [], DT_GEAR: []}
+        n = min(self.a.sizes)
+        saved = self.starts[n]
+        for r in range(self.a.replicas):
+            seed = r + 2
+            settle_h5 = self.settle(seed)
+            start = os.path.join(self.out, "starts", f"seed{seed}-400.h5")
+            subprocess.run([PY, MAKE_START, settle_h5, "1", start], check=True, capture_output=True)
+            self.starts[n] = (start, saved[1])
+            for dt, integ in ((DT_VERLET, "velocity-verlet"), (DT_GEAR, "gear-3/16")):
+                steps = max(100, int(self.a.work / n))
+                thermo = max(1, steps // 20)
+                row, h5 = self.run_chute(n, integ, dt, steps, f"seed{seed}-{integ.replace('/', '')}",
+                                         energy_interval=thermo)
+                s, ke = self.chute_ke(h5)
+                os.remove(h5)
+                self.replicas[dt].append(float(ke.mean()))
+        self.starts[n] = saved
+
+    def chute_alone(self):
+        # N = 10^6 (and cost per particle-step vs N from the comparison runs)
+        n = self.a.big_n
+        for integ, dt in (("velocity-verlet", DT_VERLET), ("gear-3/16", DT_GEAR)):
+            for rep in range(self.a.big_reps):
+                row, _ = self.run_chute(n, integ, dt, self.a.big_steps, f"N{n}-{integ.replace('/', '')}-r{rep}")
+                row["group"] = "big"
+                self.rows.append(row)
+                log(f"  N={n} {integ}: {row['pss']:.3g} particle-steps/s, peak RSS {row['rss_bytes'] / n:.0f} B/disc")
+        # baseline RSS: the smallest run of the same binary
+        row, _ = self.run_chute(400, "velocity-verlet", DT_VERLET, 10, "rss-baseline-400")
+        self.rss_baseline = row["rss_bytes"]
+
+    def effects(self):
+        n = self.a.effect_n
+        steps = max(100, int(self.a.work / 2 / n))
+        variants = [
+            ("frictionless", ["contact.friction=none"], 0, 0),
+            ("frictional (Haff-Werner + rotation)", [], 0, 0),
+            ("frictional, clamped normal force", ["contact.clamp_normal_force=true"], 0, 0),
+            ("frictional + energies every 100 steps", [], 100, 0),
+            ("frictional + trajectories every 100 steps", [], 0, 100),
+            ("frictional + trajectories + energies every 100 steps", [], 100, 100),
+        ]
+        self.effect_rows = {name: [] for name, *_ in variants}
+        for rep in range(self.a.reps):
+            for name, extra, ei, ti in (variants if rep % 2 == 0 else variants[::-1]):
+                for integ, dt in (("velocity-verlet", DT_VERLET),):
+                    tag = f"effect-{len(self.effect_rows[name])}-{abs(hash(name)) % 10000}-r{rep}"
+                    row, h5 = self.run_chute(n, integ, dt, steps, tag, energy_interval=ei, trajectory_interval=ti,
+                                             extra=extra)
+                    if os.path.exists(h5):
+                        row["output_bytes"] = os.path.getsize(h5)
+                        os.remove(h5)
+                    row["group"] = "effect"
+                    row["variant"] = name
+                    self.rows.append(row)
+                    self.effect_rows[name].append(row)
+        self.effect_steps = steps
+
+    def profile(self):
+        self.profiles = {}
+        if not shutil.which("perf"):
+            self.notes.append("perf not installed: no profile by phase")
+            return
+        for n, integ, dt, steps in self.a.profile_runs:
+            data = os.path.join(self.out, "runs", f"perf-{n}-{integ.replace('/', '')}.data")
+            out_h5 = os.path.join(self.out, "runs", f"perf-{n}.h5")
+            if n not in self.starts:
+                continue
+            cmd = ["perf", "record", "-F", "2000", "-o", data, "--"] + \
+                self.chute_cmd(n, integ, dt, steps, out_h5, energy_interval=self.a.profile_energy_interval)
+            rc, wall, _, _ = run_child(cmd, data + ".log")
+            if rc != 0:
+                self.notes.append(f"perf record failed (exit {rc}): {open(data + '.log').read()[-300:]}")
+                return
+            rep = subprocess.run(["perf", "report", "-i", data, "--no-children", "--stdio", "--sort", "dso,symbol"],
+                                 capture_output=True, text=True).stdout
+            os.remove(out_h5) if os.path.exists(out_h5) else None
+            self.profiles[(n, integ)] = (classify(rep), steps)
+
+
+def strip_templates(s):
+    out, depth = [], 0
+    for ch in s:
+        if ch == "<":
+            depth += 1
+        elif ch == ">":
+            depth = max(0, depth - 1)
+        elif depth == 0:
+            out.append(ch)
+    return "".join(out)
+
+
+PHASES = [
+    "neighbour search (cell list build + sort + cell lookup + candidate pairs)",
+    "pair test + contact kinematics (distance, minimum image, loads)",
+    "contact force law + force/torque accumulation",
+    "force reset, gravity, per-disc guard sampling",
+    "integration (predictor/corrector or kicks/drift) + per-step guard checks",
+    "observables (energies: extra neighbour pass for the elastic energy)",
+    "output (HDF5 writing, compression)",
+    "memory traffic: memset/memmove (start-up, state snapshots every 200 steps)",
+    "start-up and other",
+]
+
+
+def classify(report):
+    shares = dict.fromkeys(PHASES, 0.0)
+    top = []
+    for line in report.splitlines():
+        m = re.match(r"\s+([0-9.]+)%\s+(\S+)\s+\[(.)\]\s+(.*)$", line)
+        if not m:
+            continue
+        pct, dso, _, sym = float(m.group(1)), m.group(2), m.group(3), m.group(4).strip()
+        name = strip_templates(sym)
+        if "CellList" in name or ("sort" in name and "CellList" in sym) or name.startswith("__fmod") \
+                or name.startswith("floor"):
+            ph = PHASES[0]
+        elif "elastic_energy" in name or "Engine::energy" in name:
+            ph = PHASES[5]
+        elif name.startswith("chute::ChuteForces::for_each_contact") or name.startswith("__nearbyint"):
+            ph = PHASES[1]
+        elif name.startswith("chute::ChuteForces::operator()(chute::Discs&)::{lambda") or \
+                name.startswith("chute::ChuteForces::conservative(chute::Discs&)::{lambda"):
+            ph = PHASES[2]
+        elif name.startswith("chute::ChuteForces::operator()") or name.startswith("chute::ChuteForces::conservative"):
+            ph = PHASES[3]
+        elif "verlet_kick" in name or "GearPredictorCorrector" in name or "VelocityVerlet" in name \
+                or "Kernel::advance" in name or "Engine::advance" in name or "relax" in name:
+            ph = PHASES[4]
+        elif "hdf5" in dso or "libz" in dso or "libsz" in dso or "RunWriter" in name or name.startswith("H5"):
+            ph = PHASES[6]
+        elif "memset" in name or "memmove" in name or "memcpy" in name:
+            ph = PHASES[7]
+        else:
+            ph = PHASES[8]
+        shares[ph] += pct
+        if len(top) < 8:
+            top.append((pct, name[:110]))
+    return shares, top
+
+
+def fmt(x):
+    return f"{x:.3g}"
+
+
+def median(xs):
+    return statistics.median(xs) if xs else float("nan")
+
+
+def write_report(b, meta):
+    a = b.a
+    rows = b.rows
+    L = []
+    L.append("# chute-sim vs LAMMPS: smooth-bed chute benchmark\n")
+    L.append(f"- date: {meta['date']}; command: `{meta['command']}`")
+    L.append(f"- machine: {meta['machine']}")
+    L.append(f"- chute-sim {meta['chute_version']} ({b.chute}); LAMMPS {meta['lammps_version']} ({b.lmp}), MPI: "
+             f"{'mpirun' if b.mpirun else 'none'}")
+    L.append(f"- load average at start / end: {meta['load_start']} / {os.getloadavg()}")
+    L.append("- scene: configs/paper-smooth-20.yaml (R = 10 m, smooth bed R_S = 0.66 R, 20 deg, k_N = 100, "
+             "gamma_N = 1000, gamma_S = 300, mu = 0.5, M_eff = M/2 for every contact, attractive damping kept), "
+             f"settled {a.settle} s with velocity Verlet from its lattice, then tiled along x to N = 400 K "
+             "(L = K x 501.6 m, 38 K bed discs).")
+    L.append(f"- every number below: the median of {a.reps} alternating repetitions unless said otherwise; "
+             "particle-steps/s counts flowing discs only; timing = the codes' own loop timers (wall clock).")
+    L.append(f"- LAMMPS neighbour settings: `neighbor {b.skin} bin`, `neigh_modify delay 0 every 1 check yes "
+             "exclude group bed bed`; skin tuned at N = "
+             f"{b.skin_n} ({b.skin_steps} steps, dt = 5e-4, best of {a.skin_reps}): " +
+             ", ".join(f"{s} m: {fmt(r)} p-steps/s ({nb} builds)" for s, r, nb in b.skin_table) + ".\n")
+
+    def med(**kw):
+        sel = [r["pss"] for r in rows if all(r.get(k) == v for k, v in kw.items())]
+        return median(sel), sel
+
+    L.append("## 1. Throughput per N (particle-steps per second), single thread unless said\n")
+    L.append("| N | steps | dt / s | LAMMPS 1 rank | LAMMPS 2 ranks | chute-sim | chute-sim integrator | "
+             "chute-sim / LAMMPS-1 | chute-sim / LAMMPS-2 | target | met |")
+    L.append("|---|---|---|---|---|---|---|---|---|---|---|")
+    csv_ratio = []
+    for n in a.sizes:
+        for dt, integ, target in ((DT_VERLET, "velocity-verlet", 4.0), (DT_GEAR, "gear-3/16", 3.0)):
+            l1, l1s = med(group="compare", N=n, dt=dt, code="lammps", ranks=1)
+            l2, _ = med(group="compare", N=n, dt=dt, code="lammps", ranks=2)
+            c, cs = med(group="compare", N=n, dt=dt, code="chute-sim")
+            steps = next(r["steps"] for r in rows if r.get("group") == "compare" and r["N"] == n and r["dt"] == dt)
+            # ratio: median of the per-repetition ratios (runs adjacent in time)
+            pr = [x / y for x, y in zip(cs, l1s)]
+            ratio = median(pr)
+            L.append(f"| {n} | {steps} | {dt:g} | {fmt(l1)} | {fmt(l2)} | {fmt(c)} | {integ} | {ratio:.2f} "
+                     f"(per rep: {', '.join(f'{x:.2f}' for x in pr)}) | {c / l2:.2f} | >= {target:g}x | "
+                     f"{'yes' if ratio >= target else 'NO'} |")
+            csv_ratio.append((n, dt, integ, l1, l2, c, ratio))
+    L.append("\nLAMMPS time by section (its own timer, 1 rank, rep 0): " + "; ".join(
+        f"N={r['N']} dt={r['dt']:g}: {r['phases']}, {r['neigh_builds']} neighbour builds"
+        for r in rows if r.get("group") == "compare" and r["code"] == "lammps" and r["ranks"] == 1
+        and r["tag"].endswith("-r0")) + ".\n")
+
+    L.append("## 2. Energy check: do both runs stay in the same physical state?\n")
+    L.append("Kinetic energy T + T_r (J) sampled every steps/20 steps in both codes from the identical start "
+             "(LAMMPS rotational energy from erotate/sphere x 1.25 for the disc inertia), averaged over the run. "
+             f"'seed scatter': standard deviation of the run mean over chute-sim runs of the same length from "
+             f"the scene settled from lattices with seeds 1..{a.replicas + 1} (N = 400). 'max dev.': largest "
+             "|KE_LAMMPS(t) - KE_chute(t)| / KE_chute(t) over the samples. Agreement: |difference| <= 2 seed "
+             "scatters (for N > 400 the N = 400 relative scatter, an upper bound since the tiles start as "
+             "copies).\n")
+    L.append("| N | dt / s | KE start | LAMMPS mean | chute-sim mean | difference | max dev. | "
+             "seed means (N=400) | seed scatter | LAMMPS KE end | chute-sim KE end | verdict |")
+    L.append("|---|---|---|---|---|---|---|---|---|---|---|---|")
+    for n in a.sizes:
+        for dt in (DT_VERLET, DT_GEAR):
+            ls, lk = b.energy_files[(n, dt, "lammps")]
+            cs_, ck = b.energy_files[(n, dt, "chute")]
+            common = np.intersect1d(ls, cs_)
+            lk_ = lk[np.isin(ls, common)]
+            ck_ = ck[np.isin(cs_, common)]
+            diff = (lk_.mean() - ck_.mean()) / ck_.mean()
+            maxdev = float(np.max(np.abs(lk_ - ck_) / ck_))
+            if n == min(a.sizes):
+                reps = b.replicas[dt] + [float(ck_.mean())]
+                sd = statistics.stdev(reps) if len(reps) > 1 else float("nan")
+                verdict = "agree" if abs(lk_.mean() - ck_.mean()) <= 2 * sd else "DIFFER (> 2 sd)"
+                rtxt, stxt = ", ".join(f"{x:.4g}" for x in b.replicas[dt]), f"{sd:.3g} ({sd / ck_.mean() * 100:.2f}%)"
+                rel_sd = sd / ck_.mean()
+            else:
+                # the tiles start as copies of the N = 400 state, so the N = 400 replica scatter
+                # (relative) bounds the scatter of the longer chutes' run means from above
+                verdict = "agree" if abs(diff) <= 2 * rel_sd else "DIFFER (> 2 sd of N=400)"
+                rtxt, stxt = "-", f"<= {rel_sd * 100:.2f}% (N=400's)"
+            L.append(f"| {n} | {dt:g} | {ck_[0]:.4g} | {lk_.mean():.5g} | {ck_.mean():.5g} | {diff * 100:+.2f}% | "
+                     f"{maxdev * 100:.2f}% | "
+                     f"{rtxt} | {stxt} | {lk_[-1]:.4g} | {ck_[-1]:.4g} | {verdict} |")
+    L.append("")
+
+    L.append("## 3. chute-sim cost per particle-step vs N (single thread)\n")
+    L.append("| N | integrator | dt / s | steps | particle-steps/s | ns per particle-step | vs N = 4000 |")
+    L.append("|---|---|---|---|---|---|---|")
+    flat = {}
+    for integ, dt in (("velocity-verlet", DT_VERLET), ("gear-3/16", DT_GEAR)):
+        ref, _ = med(group="compare", N=4000, dt=dt, code="chute-sim")
+        for n in list(a.sizes) + [a.big_n]:
+            grp = "big" if n == a.big_n else "compare"
+            v, _ = med(group=grp, N=n, dt=dt, code="chute-sim")
+            steps = next((r["steps"] for r in rows if r.get("group") == grp and r["N"] == n and r["dt"] == dt
+                          and r["code"] == "chute-sim"), 0)
+            L.append(f"| {n} | {integ} | {dt:g} | {steps} | {fmt(v)} | {1e9 / v:.0f} | {ref / v:.2f}x |")
+            if n == a.big_n:
+                flat[integ] = ref / v
+    L.append("\nTarget: cost flat within 1.5x from N = 4000 to N = 10^6: " + "; ".join(
+        f"{k}: {v:.2f}x ({'met' if v <= 1.5 else 'NOT met'})" for k, v in flat.items()) + ".\n")
+
+    L.append("## 4. Peak memory at N = 10^6 (VmHWM of the chute-sim process, polled every 20 ms)\n")
+    L.append("| integrator | peak RSS (VmHWM) / MB | bytes per disc | target < 300 B | same binary at N = 400 / MB |")
+    L.append("|---|---|---|---|---|")
+    for integ in ("velocity-verlet", "gear-3/16"):
+        rs = [r["rss_bytes"] for r in rows if r.get("group") == "big" and r["variant"] == integ]
+        rss = max(rs)
+        per = rss / a.big_n
+        L.append(f"| {integ} | {rss / 1e6:.0f} | {per:.0f} | {'met' if per < 300 else 'NOT met'} | "
+                 f"{b.rss_baseline / 1e6:.1f} |")
+    L.append(f"\n(the 10^6 runs: {a.big_steps} steps from the tiled start, no energies, no trajectories; the "
+             "peak includes reading the start file.)\n")
+
+    L.append(f"## 5. What each effect costs (chute-sim, N = {a.effect_n}, velocity Verlet, dt = 5e-4 s, "
+             f"{b.effect_steps} steps)\n")
+    L.append("| variant | particle-steps/s | vs frictional | output file |")
+    L.append("|---|---|---|---|")
+    base = median([r["pss"] for r in b.effect_rows["frictional (Haff-Werner + rotation)"]])
+    for name, rs in b.effect_rows.items():
+        v = median([r["pss"] for r in rs])
+        size = rs[0].get("output_bytes")
+        L.append(f"| {name} | {fmt(v)} | {v / base:.2f} | {f'{size / 1e6:.1f} MB' if size else '-'} |")
+    L.append("\nClusters and height profiles are not computed by chute-sim yet (no such option), so they have "
+             "no row.\n")
+
+    L.append("## 6. Where chute-sim's time goes (perf, self time by symbol, grouped)\n")
+    if b.profiles:
+        keys = list(b.profiles)
+        L.append("| phase | " + " | ".join(f"N = {n}, {i} ({b.profiles[(n, i)][1]} steps)" for n, i in keys) + " |")
+        L.append("|---|" + "---|" * len(keys))
+        for ph in PHASES:
+            L.append(f"| {ph} | " + " | ".join(f"{b.profiles[k][0][0][ph]:.1f}%" for k in keys) + " |")
+        for k in keys:
+            L.append(f"\nTop symbols, N = {k[0]}, {k[1]}: " + "; ".join(f"{p:.1f}% {s}" for p, s in b.profiles[k][0][1]))
+        L.append("\nThe grouping is by symbol; inlining blurs it: the candidate-pair lambda holds the distance "
+                 "test and the loads of both discs, the force lambda the law itself.\n")
+    else:
+        L.append("no profile: " + "; ".join(b.notes) + "\n")
+    for note in b.notes:
+        L.append(f"- note: {note}")
+    text = "\n".join(L) + "\n"
+    with open(os.path.join(b.out, "report.md"), "w") as f:
+        f.write(text)
+    with open(os.path.join(b.out, "results.csv"), "w", newline="") as f:
+        keys = ["group", "code", "variant", "ranks", "N", "dt", "steps", "loop_s", "wall_s", "cpu_s", "pss",
+                "rss_bytes", "energy_interval", "trajectory_interval", "extra", "neigh_builds", "phases", "tag",
+                "output_bytes"]
+        w = csv.DictWriter(f, fieldnames=keys, extrasaction="ignore")
+        w.writeheader()
+        for r in rows:
+            w.writerow(r)
+    return text
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--quick", action="store_true", help="small workloads, one repetition (about 2 minutes)")
+    ap.add_argument("--out", default="/tmp/chute-bench")
+    ap.add_argument("--chute-sim", default=os.path.join(ROOT, "build", "chute-sim"))
+    ap.add_argument("--lmp", default=shutil.which("lmp") or "lmp")
+    a = ap.parse_args()
+    a.settle = 10.0
+    a.sizes = [400, 4000, 40000]
+    a.max_lammps_n = 40000
+    a.big_n = 1000000
+    a.effect_n = 4000
+    a.skins = [0.5, 1.0, 2.0, 4.0]
+    if a.quick:
+        a.work, a.reps, a.replicas, a.skin_reps = 3e6, 1, 2, 1
+        a.big_steps, a.big_reps = 3, 1
+        a.skins = [1.0, 2.0]
+        a.profile_runs = [(4000, "velocity-verlet", DT_VERLET, 1000)]
+    else:
+        a.work, a.reps, a.replicas, a.skin_reps = 4e7, 3, 3, 2
+        a.big_steps, a.big_reps = 20, 1
+        a.profile_runs = [(4000, "velocity-verlet", DT_VERLET, 10000), (4000, "gear-3/16", DT_GEAR, 10000),
+                          (1000000, "velocity-verlet", DT_VERLET, 20)]
+    a.profile_energy_interval = 0
+    t0 = time.time()
+    meta = dict(date=datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:%M UTC"),
+                command=" ".join(["scripts/benchmark.sh"] + sys.argv[1:]),
+                machine=f"{platform.node()}, {os.cpu_count()} cores, {platform.processor() or platform.machine()}, "
+                        f"{cpu_model()}, shared with other jobs (see load average)",
+                chute_version=subprocess.run([a.chute_sim, "--version"], capture_output=True, text=True).stdout.strip(),
+                lammps_version=lammps_version(a.lmp), load_start=os.getloadavg())
+    for d in ("runs", "starts"):
+        os.makedirs(os.path.join(a.out, d), exist_ok=True)
+    b = Bench(a)
+    settle_h5 = b.settle()
+    for n in a.sizes + [a.big_n]:
+        nbed, length = b.make_start(settle_h5, n)
+        log(f"start N={n}: {nbed} bed discs, L = {length:.6g} m")
+    b.tune_skin()
+    log("comparison runs ...")
+    b.compare()
+    log("chute-sim alone at N = 10^6 ...")
+    b.chute_alone()
+    log("per-effect costs ...")
+    b.effects()
+    log("profile ...")
+    b.profile()
+    text = write_report(b, meta)
+    print(text)
+    log(f"benchmark done in {time.time() - t0:.0f} s; report: {os.path.join(a.out, 'report.md')}")
+
+
+def cpu_model():
+    try:
+        for line in open("/proc/cpuinfo"):
+            if line.startswith("model name"):
+                return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return "unknown CPU"
+
+
+def lammps_version(lmp):
+    try:
+        out = subprocess.run([lmp, "-h"], capture_output=True, text=True, timeout=30).stdout
+        m = re.search(r"Large-scale Atomic/Molecular Massively Parallel Simulator - (.*)", out)
+        return m.group(1).strip() if m else "unknown"
+    except (OSError, subprocess.TimeoutExpired):
+        return "unknown"
+
+
+if __name__ == "__main__":
+    main()
