@@ -140,7 +140,10 @@ class Bench:
                "-var", "thermo", str(thermo)]
         cmd[cmd.index("-log") + 1] = logf
         if ranks > 1:
-            cmd = [self.mpirun, "-np", str(ranks), "--oversubscribe", "--bind-to", "none"] + \
+            # yield_when_idle: a waiting rank gives its core away instead of spinning, which is what
+            # a shared 2-core machine needs (spinning ranks starve their partner when other jobs run)
+            cmd = [self.mpirun, "-np", str(ranks), "--oversubscribe", "--bind-to", "none",
+                   "--mca", "mpi_yield_when_idle", "1"] + \
                   (["--allow-run-as-root"] if os.geteuid() == 0 else []) + cmd
         rc, wall, cpu, rss = run_child(cmd, logf + ".out")
         text = open(logf).read() if os.path.exists(logf) else ""
@@ -259,7 +262,10 @@ class Bench:
                         if code == "lammps":
                             if ranks > 1 and not self.mpirun:
                                 continue
-                            row, logf = self.run_lammps(n, dt, steps, ranks, tag, thermo=thermo)
+                            # 2 ranks: a quarter of the steps (same start; the rate is what counts),
+                            # so that a contended 2-rank run cannot eat the time budget
+                            row, logf = self.run_lammps(n, dt, steps if ranks == 1 else max(100, steps // 4),
+                                                        ranks, tag, thermo=thermo)
                             if ranks == 1 and rep == 0:
                                 self.energy_files[(n, dt, "lammps")] = self.lammps_ke(logf)
                         else:
@@ -457,7 +463,8 @@ def write_report(b, meta):
             l1, l1s = med(group="compare", N=n, dt=dt, code="lammps", ranks=1)
             l2, _ = med(group="compare", N=n, dt=dt, code="lammps", ranks=2)
             c, cs = med(group="compare", N=n, dt=dt, code="chute-sim")
-            steps = next(r["steps"] for r in rows if r.get("group") == "compare" and r["N"] == n and r["dt"] == dt)
+            steps = next(r["steps"] for r in rows if r.get("group") == "compare" and r["N"] == n and r["dt"] == dt
+                         and r["ranks"] == 1)
             # ratio: median of the per-repetition ratios (runs adjacent in time)
             pr = [x / y for x, y in zip(cs, l1s)]
             ratio = median(pr)
@@ -465,6 +472,8 @@ def write_report(b, meta):
                      f"(per rep: {', '.join(f'{x:.2f}' for x in pr)}) | {c / l2:.2f} | >= {target:g}x | "
                      f"{'yes' if ratio >= target else 'NO'} |")
             csv_ratio.append((n, dt, integ, l1, l2, c, ratio))
+    L.append("\nLAMMPS 2-rank runs: `mpirun -np 2 --mca mpi_yield_when_idle 1`, a quarter of the steps from the "
+             "same start; on this shared machine they are the noisiest numbers here.")
     L.append("\nLAMMPS time by section (its own timer, 1 rank, rep 0): " + "; ".join(
         f"N={r['N']} dt={r['dt']:g}: {r['phases']}, {r['neigh_builds']} neighbour builds"
         for r in rows if r.get("group") == "compare" and r["code"] == "lammps" and r["ranks"] == 1
@@ -595,7 +604,7 @@ def main():
         a.skins = [1.0, 2.0]
         a.profile_runs = [(4000, "velocity-verlet", DT_VERLET, 1000)]
     else:
-        a.work, a.reps, a.replicas, a.skin_reps = 4e7, 3, 3, 2
+        a.work, a.reps, a.replicas, a.skin_reps = 3e7, 2, 3, 2
         a.big_steps, a.big_reps = 20, 1
         a.profile_runs = [(4000, "velocity-verlet", DT_VERLET, 10000), (4000, "gear-3/16", DT_GEAR, 10000),
                           (1000000, "velocity-verlet", DT_VERLET, 20)]
