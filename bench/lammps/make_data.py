@@ -17,6 +17,9 @@ Constant mapping (chute-sim F = k_N xi^1.5, no radius dependence):
   damping mass_velocity: F_nd = -eta_n0 m_eff v_n   => eta_n0 = gamma_N.
   tangential linear_nohistory x_gamma_t mu: damping_t = x_gamma_t eta_n0 m_eff, capped at
       mu |F_n,total|                                 => x_gamma_t = gamma_S / gamma_N, mu = mu.
+  contact.clamp_normal_force: true                   => limit_damping (F_n,total >= 0).
+  Not mapped: the slip velocity. LAMMPS uses v_t - (r_i w_i + r_j w_j) x n with the full radii,
+  chute-sim the lever arms r - xi/2 (MODEL.md); torques use r - xi/2 in both.
 usage: make_data.py chute.h5 data.lmp pair.in [--frame F] [--kN 100 --gammaN 1000 --gammaS 300 --mu 0.5]
 """
 import argparse
@@ -67,8 +70,8 @@ def main():
     mu = a.mu if a.mu is not None else float(consts["contact.mu"])
     if consts.get("bed.effective_mass", "same_as_flow") != "same_as_flow":
         raise SystemExit("make_data.py: only bed.effective_mass: same_as_flow is mapped")
-    if consts.get("contact.clamp_normal_force", "false") != "false":
-        raise SystemExit("make_data.py: LAMMPS 29Sep2021 pair granular has no clamp (limit_damping)")
+    # contact.clamp_normal_force: true (F_N >= 0) is pair granular's limit_damping keyword.
+    clamp = " limit_damping" if consts.get("contact.clamp_normal_force", "false") == "true" else ""
     if consts.get("particles.inertia_factor", "0.5") not in ("0.5",):
         raise SystemExit("make_data.py: fix nve/sphere disc needs inertia_factor 0.5")
 
@@ -106,10 +109,10 @@ def main():
         out.write(f"# chute-sim: F_N = {kN} xi^1.5 + {gN} m_eff xi_dot, F_S = min({gS} m_eff |v_t|, {mu} |F_N|)\n")
         out.write(f"# LAMMPS hertz k = k_N / sqrt(R_eff): flow-flow R_eff = {reff_ff!r} m, flow-bed R_eff = {reff_fb!r} m\n")
         out.write(f"variable flow_mass equal {float(mass[0])!r}\n")
-        out.write(f"pair_coeff 1 1 hertz {k_ff!r} {gN!r} damping mass_velocity tangential linear_nohistory {xg!r} {mu!r}\n")
-        out.write(f"pair_coeff 1 2 hertz {k_fb!r} {gN!r} damping mass_velocity tangential linear_nohistory {xg!r} {mu!r}\n")
+        out.write(f"pair_coeff 1 1 hertz {k_ff!r} {gN!r} damping mass_velocity tangential linear_nohistory {xg!r} {mu!r}{clamp}\n")
+        out.write(f"pair_coeff 1 2 hertz {k_fb!r} {gN!r} damping mass_velocity tangential linear_nohistory {xg!r} {mu!r}{clamp}\n")
         out.write(f"# bed-bed pairs are excluded from the neighbour list (neigh_modify exclude); coefficients only to satisfy pair_coeff\n")
-        out.write(f"pair_coeff 2 2 hertz {kN / math.sqrt(RS / 2)!r} {gN!r} damping mass_velocity tangential linear_nohistory {xg!r} {mu!r}\n")
+        out.write(f"pair_coeff 2 2 hertz {kN / math.sqrt(RS / 2)!r} {gN!r} damping mass_velocity tangential linear_nohistory {xg!r} {mu!r}{clamp}\n")
     if len(set(mass)) != 1:
         raise SystemExit("make_data.py: one flow mass expected")
     print(f"make_data: {n} flow + {nb} bed discs, L = {length!r} m, k_ff = {k_ff:.6g}, k_fb = {k_fb:.6g}")
