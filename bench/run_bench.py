@@ -97,9 +97,10 @@ class Bench:
         self.notes = []
 
     # ---------------------------------------------------------------- chute-sim
-    def chute_cmd(self, n, integrator, dt, steps, out_h5, energy_interval=0, trajectory_interval=0, extra=()):
+    def chute_cmd(self, n, integrator, dt, steps, out_h5, energy_interval=0, trajectory_interval=0, extra=(),
+                  threads=1):
         start, length_r = self.starts[n]
-        cmd = [self.chute, "run", SCENE, "-q", "--overwrite", "-o", out_h5,
+        cmd = [self.chute, "run", SCENE, "-q", "--overwrite", "-o", out_h5, "--threads", str(threads),
                "--set", "initial.kind=file", "--set", f"initial.file={start}",
                "--set", f"chute.length_R={length_r!r}",
                "--set", f"integration.integrator={integrator}", "--set", f"integration.dt={dt!r}",
@@ -111,10 +112,11 @@ class Bench:
             cmd += ["--set", e]
         return cmd
 
-    def run_chute(self, n, integrator, dt, steps, tag, energy_interval=0, trajectory_interval=0, extra=(), keep=False):
+    def run_chute(self, n, integrator, dt, steps, tag, energy_interval=0, trajectory_interval=0, extra=(), keep=False,
+                  threads=1):
         out_h5 = os.path.join(self.out, "runs", f"{tag}.h5")
         logf = os.path.join(self.out, "runs", f"{tag}.log")
-        cmd = self.chute_cmd(n, integrator, dt, steps, out_h5, energy_interval, trajectory_interval, extra)
+        cmd = self.chute_cmd(n, integrator, dt, steps, out_h5, energy_interval, trajectory_interval, extra, threads)
         rc, wall, cpu, rss = run_child(cmd, logf)
         text = open(logf).read()
         m = re.search(r"completed: (\d+) steps in ([0-9.]+) s", text)
@@ -314,12 +316,19 @@ class Bench:
         n = self.a.effect_n
         steps = max(100, int(self.a.work / 2 / n))
         variants = [
-            ("frictionless", ["contact.friction=none"], 0, 0),
+            ("frictionless", ["effects.friction=none"], 0, 0),
             ("frictional (Haff-Werner + rotation)", [], 0, 0),
-            ("frictional, clamped normal force", ["contact.clamp_normal_force=true"], 0, 0),
+            ("frictional, clamped normal force", ["effects.clamp_normal_force=true"], 0, 0),
             ("frictional + energies every 100 steps", [], 100, 0),
             ("frictional + trajectories every 100 steps", [], 0, 100),
             ("frictional + trajectories + energies every 100 steps", [], 100, 100),
+            # the paper's observables as configs/reproduce/ has them at dt 1e-3 s, in steps of this dt
+            ("frictional + profiles every 100 steps", ["profiles.interval=100", "profiles.average=50"], 0, 0),
+            ("frictional + clusters (pairs checked every step)",
+             ["clusters.interval=1000", "clusters.min_steps=10000", "clusters.check_interval=1"], 0, 0),
+            ("frictional + clusters + profiles + trajectories + energies",
+             ["clusters.interval=1000", "clusters.min_steps=10000", "clusters.check_interval=1",
+              "profiles.interval=100", "profiles.average=50"], 100, 100),
         ]
         self.effect_rows = {name: [] for name, *_ in variants}
         for rep in range(self.a.reps):
@@ -336,6 +345,29 @@ class Bench:
                     self.rows.append(row)
                     self.effect_rows[name].append(row)
         self.effect_steps = steps
+
+    def threads(self):
+        # --threads 1 vs 2 on the largest compared size, alternating; outputs must not differ.
+        n = max(self.a.sizes)
+        self.thread_rows = {}
+        for integ, dt in (("velocity-verlet", DT_VERLET), ("gear-3/16", DT_GEAR)):
+            steps = max(100, int(self.a.work / n))
+            for rep in range(self.a.reps):
+                for t in ((1, 2) if rep % 2 == 0 else (2, 1)):
+                    row, h5 = self.run_chute(n, integ, dt, steps, f"threads-{integ.replace('/', '')}-t{t}-r{rep}",
+                                             energy_interval=max(1, steps // 10), keep=True, threads=t)
+                    row["group"] = "threads"
+                    row["threads"] = t
+                    self.rows.append(row)
+                    self.thread_rows.setdefault((integ, t), []).append((row, h5))
+            a, b = self.thread_rows[(integ, 1)][0][1], self.thread_rows[(integ, 2)][0][1]
+            same = subprocess.run(["h5diff", a, b, "/observables/energy/total/value"], capture_output=True).returncode == 0
+            self.notes.append(f"threads, {integ}: energy series of --threads 1 and 2 {'identical' if same else 'DIFFER'}")
+            for (i, t), rs in self.thread_rows.items():
+                if i == integ:
+                    for _, h in rs:
+                        if os.path.exists(h):
+                            os.remove(h)
 
     def profile(self):
         self.profiles = {}
@@ -553,8 +585,15 @@ def write_report(b, meta):
         v = median([r["pss"] for r in rs])
         size = rs[0].get("output_bytes")
         L.append(f"| {name} | {fmt(v)} | {v / base:.2f} | {f'{size / 1e6:.1f} MB' if size else '-'} |")
-    L.append("\nClusters and height profiles are not computed by chute-sim yet (no such option), so they have "
-             "no row.\n")
+    L.append("")
+    L.append(f"## 5b. Threads (chute-sim --threads, N = {max(a.sizes)}, pair forces only)\n")
+    L.append("| integrator | 1 thread | 2 threads | speed-up |")
+    L.append("|---|---|---|---|")
+    for integ in ("velocity-verlet", "gear-3/16"):
+        one = median([r["pss"] for r, _ in b.thread_rows.get((integ, 1), [])] or [float("nan")])
+        two = median([r["pss"] for r, _ in b.thread_rows.get((integ, 2), [])] or [float("nan")])
+        L.append(f"| {integ} | {fmt(one)} | {fmt(two)} | {two / one:.2f} |")
+    L.append("")
 
     L.append("## 6. Where chute-sim's time goes (perf, self time by symbol, grouped)\n")
     if b.profiles:
@@ -630,6 +669,8 @@ def main():
     b.chute_alone()
     log("per-effect costs ...")
     b.effects()
+    log("threads ...")
+    b.threads()
     log("profile ...")
     b.profile()
     text = write_report(b, meta)

@@ -66,13 +66,12 @@ class ChuteForces {
   const std::vector<double>& neighbour_origin_y() const { return list_.origin_y(); }
   void restore_neighbours(const Discs& d, const std::vector<double>& x0, const std::vector<double>& y0) {
     list_.rebuild_at(d, x0, y0, bed_, setup_.length);
-    refresh_pair_masses(d);
   }
 
   const Law& law() const { return law_; }
   const ForceTally& tally() const { return tally_; }
   const ForceSetup& setup() const { return setup_; }
-  const CellList& cells() const { return list_.cells(); }  // as at the last neighbour-list build
+  std::size_t occupied_cells() const { return list_.occupied_cells(); }  // at the last neighbour-list build
 
   // Threads for the pair forces (1: none). Any count gives the same bits: see threaded_pairs().
   void set_threads(int threads) { threads_ = threads < 1 ? 1 : threads; }
@@ -197,12 +196,9 @@ class ChuteForces {
   [[gnu::always_inline]] bool pair_contact(const Discs& d, std::size_t pair, FoundContact& out) const {
     const std::size_t n = d.size();
     const std::size_t i = list_.pairs()[pair].i, j = list_.pairs()[pair].j;
-    const double m_eff = pair_m_eff_[pair];
     double xj, yj, rj, vxj = 0, vyj = 0, wj = 0;
     if (j < n) {
       xj = d.x[j], yj = d.y[j], rj = d.radius[j];
-      vxj = d.vx[j], vyj = d.vy[j];
-      if constexpr (Law::uses_rotation) wj = d.omega[j];
     } else {
       const std::size_t k = j - n;
       xj = bed_.x[k], yj = bed_.y[k], rj = bed_.radius[k];
@@ -214,6 +210,15 @@ class ChuteForces {
     const double reach = d.radius[i] + rj;
     const double dist2 = dx * dx + dy * dy;
     if (dist2 >= reach * reach || dist2 == 0) return false;
+    // Touching: only now the velocities and the eq. 7 mass (most candidates do not touch).
+    double m_eff;
+    if (j < n) {
+      vxj = d.vx[j], vyj = d.vy[j];
+      if constexpr (Law::uses_rotation) wj = d.omega[j];
+      m_eff = effective_mass(d.mass[i], d.mass[j]);
+    } else {
+      m_eff = bed_effective_mass(d.mass[i]);
+    }
     const double dist = std::sqrt(dist2);
     const double inv_dist = 1.0 / dist;
     const double overlap = reach - dist;
@@ -261,19 +266,7 @@ class ChuteForces {
       }
   }
 
-  // Rebuilds the neighbour list when a disc moved too far, with each pair's eq. 7 mass (the
-  // masses never change, so the division is done once per build, not once per step).
-  void refresh_list(const Discs& d) {
-    if (list_.update(d, bed_, setup_.length)) refresh_pair_masses(d);
-  }
-  void refresh_pair_masses(const Discs& d) {
-    const std::size_t n = d.size();
-    const std::vector<CandidatePair>& pairs = list_.pairs();
-    pair_m_eff_.resize(pairs.size());
-    for (std::size_t q = 0; q < pairs.size(); ++q)
-      pair_m_eff_[q] = pairs[q].j < n ? effective_mass(d.mass[pairs[q].i], d.mass[pairs[q].j])
-                                      : bed_effective_mass(d.mass[pairs[q].i]);
-  }
+  void refresh_list(const Discs& d) { list_.update(d, bed_, setup_.length); }
 
   double bed_effective_mass(double m_i) const {
     return setup_.bed_infinite_mass ? m_i : effective_mass(m_i, setup_.bed_mass);
@@ -348,7 +341,6 @@ class ChuteForces {
   ForceTally tally_;
   std::vector<ContactRecord> contacts_;
   std::vector<std::vector<PairRecord>> records_;
-  std::vector<double> pair_m_eff_;     // per neighbour-list pair
   std::vector<double> inv_radius_sq_;  // per flow disc, for the step-length guard
   int threads_ = 1;
   RelaxationLosses losses_;

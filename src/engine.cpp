@@ -233,7 +233,7 @@ double Engine::max_overlap_ratio() const {
 }
 
 std::size_t Engine::occupied_cells() const {
-  return std::visit([](const auto& k) { return k.forces.cells().occupied_cells(); }, kernel_->kernel);
+  return std::visit([](const auto& k) { return k.forces.occupied_cells(); }, kernel_->kernel);
 }
 
 bool Engine::state_is_finite() const {
@@ -359,8 +359,16 @@ std::string describe_trip(const GuardTrip& t, const Scene& s) {
 
 // What advance_to_end carries from chunk to chunk besides the engine; a checkpoint holds it
 // too, so a resumed run goes on exactly as the uninterrupted one would.
+// The motion part of a state (x, y, image, vx, vy, omega): what /failure shows of the last good
+// step. Material and forces stay out, so the snapshot costs 44 of a disc's 92 bytes.
+Discs motion_of(const Discs& d) {
+  Discs m;
+  m.x = d.x, m.y = d.y, m.image = d.image, m.vx = d.vx, m.vy = d.vy, m.omega = d.omega;
+  return m;
+}
+
 struct LoopState {
-  Discs last_good;  // the state that passed the last snapshot check (written to /failure)
+  Discs last_good;  // motion_of the state that passed the last snapshot check (written to /failure)
   long last_good_step = 0;
   double energy_limit = INFINITY;  // guards.max_energy_residual, infinite once warned about
   double initial_total = NAN;      // E(0) of the energy balance, from the first energy sample
@@ -369,7 +377,7 @@ struct LoopState {
 
 LoopState fresh_loop_state(const Engine& engine, const Scene& s) {
   LoopState loop;
-  loop.last_good = engine.discs();
+  loop.last_good = motion_of(engine.discs());
   loop.last_good_step = engine.step();
   loop.energy_limit = s.guards.max_energy_residual;
   return loop;
@@ -445,7 +453,6 @@ std::pair<EngineState, LoopState> states_of(const CheckpointRecord& r, const Dis
               scalar("last_power_tangential")};
   e.limits = {scalar("guard_max_overlap"), scalar("guard_max_step_fraction"), scalar("guard_bed_below") != 0};
   LoopState loop;
-  loop.last_good = material;
   loop.last_good.x = take("last_good_x"), loop.last_good.y = take("last_good_y");
   loop.last_good.image = images("last_good_image");
   loop.last_good.vx = take("last_good_vx"), loop.last_good.vy = take("last_good_vy");
@@ -454,9 +461,10 @@ std::pair<EngineState, LoopState> states_of(const CheckpointRecord& r, const Dis
   loop.energy_limit = scalar("energy_limit");
   loop.initial_total = scalar("initial_total");
   loop.warnings = r.warnings;
-  for (const Discs* d : {&e.discs, &loop.last_good})
-    for (const auto* v : {&d->x, &d->y, &d->vx, &d->vy, &d->omega, &d->fx, &d->fy, &d->torque})
-      if (v->size() != material.size()) throw missing("arrays of " + std::to_string(material.size()) + " discs");
+  for (const auto* v : {&e.discs.x, &e.discs.y, &e.discs.vx, &e.discs.vy, &e.discs.omega, &e.discs.fx, &e.discs.fy,
+                        &e.discs.torque, &loop.last_good.x, &loop.last_good.y, &loop.last_good.vx, &loop.last_good.vy,
+                        &loop.last_good.omega})
+    if (v->size() != material.size()) throw missing("arrays of " + std::to_string(material.size()) + " discs");
   return {std::move(e), std::move(loop)};
 }
 
@@ -535,7 +543,7 @@ std::string advance_to_end(Engine& engine, RunWriter& writer, const Scene& s, co
     }
     record();
     if (engine.step() - loop.last_good_step >= kCheckChunk) {  // so the snapshot is < 2 chunks old
-      loop.last_good = engine.discs();
+      loop.last_good = motion_of(engine.discs());
       loop.last_good_step = engine.step();
     }
     const bool stopping = stop_requested() && engine.step() < total;

@@ -39,6 +39,8 @@ void NeighbourList::build(const Discs& d, const BedDiscs& bed, double length) {
   x0_ = d.x;
   y0_ = d.y;
   ++builds_;
+  occupied_cells_ = cells_.occupied_cells();
+  cells_ = CellList{};  // its 16 B per disc and 24 B per cell are not needed until the next build
 }
 
 void NeighbourList::rebuild_at(const Discs& d, const std::vector<double>& x0, const std::vector<double>& y0,

@@ -32,7 +32,7 @@ class NeighbourList {
   void rebuild_at(const Discs& d, const std::vector<double>& x0, const std::vector<double>& y0, const BedDiscs& bed,
                   double length);
   long builds() const { return builds_; }
-  const CellList& cells() const { return cells_; }
+  std::size_t occupied_cells() const { return occupied_cells_; }  // at the last build
   double skin() const { return skin_; }
 
  private:
@@ -44,6 +44,7 @@ class NeighbourList {
   std::vector<CandidatePair> pairs_;
   std::vector<double> x0_, y0_;
   long builds_ = 0;
+  std::size_t occupied_cells_ = 0;
 };
 
 }  // namespace chute

@@ -17,7 +17,7 @@ Constant mapping (chute-sim F = k_N xi^1.5, no radius dependence):
   damping mass_velocity: F_nd = -eta_n0 m_eff v_n   => eta_n0 = gamma_N.
   tangential linear_nohistory x_gamma_t mu: damping_t = x_gamma_t eta_n0 m_eff, capped at
       mu |F_n,total|                                 => x_gamma_t = gamma_S / gamma_N, mu = mu.
-  contact.clamp_normal_force: true                   => limit_damping (F_n,total >= 0).
+  effects.clamp_normal_force: true                   => limit_damping (F_n,total >= 0).
   Not mapped: the slip velocity. LAMMPS uses v_t - (r_i w_i + r_j w_j) x n with the full radii,
   chute-sim the lever arms r - xi/2 (MODEL.md); torques use r - xi/2 in both.
 usage: make_data.py chute.h5 data.lmp pair.in [--frame F] [--kN 100 --gammaN 1000 --gammaS 300 --mu 0.5]
@@ -70,8 +70,8 @@ def main():
     mu = a.mu if a.mu is not None else float(consts["contact.mu"])
     if consts.get("bed.effective_mass", "same_as_flow") != "same_as_flow":
         raise SystemExit("make_data.py: only bed.effective_mass: same_as_flow is mapped")
-    # contact.clamp_normal_force: true (F_N >= 0) is pair granular's limit_damping keyword.
-    clamp = " limit_damping" if consts.get("contact.clamp_normal_force", "false") == "true" else ""
+    # effects.clamp_normal_force: true (F_N >= 0) is pair granular's limit_damping keyword.
+    clamp = " limit_damping" if consts.get("effects.clamp_normal_force", "false") == "true" else ""
     if consts.get("particles.inertia_factor", "0.5") not in ("0.5",):
         raise SystemExit("make_data.py: fix nve/sphere disc needs inertia_factor 0.5")
 
