@@ -129,7 +129,9 @@ sort "$tasks.tmp" | cut -f2 > "$tasks"; rm -f "$tasks.tmp"
 ntask=$(wc -l < "$tasks")
 echo "reproduce-paper: $ntask runs to do, $nskip already done, $jobs parallel jobs, output $out"
 if [ "$ntask" -gt 0 ]; then
-  xargs -P "$jobs" -L 1 bash scripts/run-one.sh < "$tasks" | tee "$out/batch.log"
+  # a failing run never stops the batch: the figures and claims still run on what is there
+  { xargs -P "$jobs" -L 1 bash scripts/run-one.sh < "$tasks" ||
+      echo "reproduce-paper: xargs exit $? (a run script failed; see $out/logs)"; } | tee "$out/batch.log"
 fi
 t_runs=$(date +%s)
 

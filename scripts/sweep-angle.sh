@@ -53,6 +53,7 @@ for bed in $beds; do for a in $angles; do for k in $seeds; do
   fi
   echo "$h5 $out/logs/$name $scene --set bed.type=$bed --set chute.angle_deg=$a --set seed=$k --set integration.end_time=$end_time ${extra[*]}" >> "$tasks"
 done; done; done
+sed -i 's/[[:space:]]*$//' "$tasks"   # xargs -L joins a line ending in a blank with the next
 echo "sweep-angle: $(wc -l < "$tasks") runs to do, $nskip already done, $jobs parallel jobs, output $out"
 [ -s "$tasks" ] && xargs -P "$jobs" -L 1 bash scripts/run-one.sh < "$tasks"
 t1=$(date +%s)
