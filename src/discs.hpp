@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -25,9 +26,13 @@ struct Discs {
 };
 
 // One per-disc array of an integrator's internal state, by name (checkpoints, engine.hpp).
+// A named per-disc array: owned `values`, or (for writing a checkpoint without copying the
+// state) a `view` of an array that outlives it. data() is whichever is set.
 struct NamedArray {
   std::string name;
   std::vector<double> values;
+  std::span<const double> view = {};
+  std::span<const double> data() const { return values.empty() ? view : std::span<const double>(values); }
 };
 
 // Fixed bed discs (never integrated).

@@ -190,6 +190,24 @@ EngineState Engine::state() const {
   return s;
 }
 
+EngineState Engine::state_views() const {
+  EngineState s;
+  s.step = step_;
+  s.integrator = std::visit([](const auto& k) { return k.integrator.state_views(); }, kernel_->kernel);
+  s.ledger = ledger_;
+  s.limits = limits_;
+  return s;  // no discs and no neighbour origin: read them from discs() and neighbour_origin_*()
+}
+
+const std::vector<double>& Engine::neighbour_origin_x() const {
+  return std::visit([](const auto& k) -> const std::vector<double>& { return k.forces.neighbour_origin_x(); },
+                    kernel_->kernel);
+}
+const std::vector<double>& Engine::neighbour_origin_y() const {
+  return std::visit([](const auto& k) -> const std::vector<double>& { return k.forces.neighbour_origin_y(); },
+                    kernel_->kernel);
+}
+
 void Engine::restore(const EngineState& s) {
   const std::size_t n = discs_.size();
   const Discs& d = s.discs;
@@ -390,19 +408,23 @@ NamedArray as_array(const char* name, const std::vector<T>& v) {
   return {name, std::vector<double>(v.begin(), v.end())};  // images (int32) are exact in doubles
 }
 
+NamedArray view_of(const char* name, const std::vector<double>& v) { return {name, {}, std::span<const double>(v)}; }
+
+// Views of the engine's and the loop's arrays (only the int32 images are copied): valid until
+// the engine steps again, which is all write_checkpoint needs.
 CheckpointRecord checkpoint_of(const Engine& engine, const LoopState& loop) {
-  const EngineState e = engine.state();
+  const EngineState e = engine.state_views();
   CheckpointRecord r;
   r.step = e.step;
-  const Discs& d = e.discs;
-  r.arrays = {as_array("x", d.x),   as_array("y", d.y),   as_array("image", d.image), as_array("vx", d.vx),
-              as_array("vy", d.vy), as_array("omega", d.omega), as_array("fx", d.fx), as_array("fy", d.fy),
-              as_array("torque", d.torque), as_array("neighbour_x0", e.neighbour_x0),
-              as_array("neighbour_y0", e.neighbour_y0)};
+  const Discs& d = engine.discs();
+  r.arrays = {view_of("x", d.x),   view_of("y", d.y),   as_array("image", d.image), view_of("vx", d.vx),
+              view_of("vy", d.vy), view_of("omega", d.omega), view_of("fx", d.fx), view_of("fy", d.fy),
+              view_of("torque", d.torque), view_of("neighbour_x0", engine.neighbour_origin_x()),
+              view_of("neighbour_y0", engine.neighbour_origin_y())};
   const Discs& g = loop.last_good;
-  for (NamedArray a : {as_array("last_good_x", g.x), as_array("last_good_y", g.y), as_array("last_good_image", g.image),
-                       as_array("last_good_vx", g.vx), as_array("last_good_vy", g.vy),
-                       as_array("last_good_omega", g.omega)})
+  for (NamedArray a : {view_of("last_good_x", g.x), view_of("last_good_y", g.y), as_array("last_good_image", g.image),
+                       view_of("last_good_vx", g.vx), view_of("last_good_vy", g.vy),
+                       view_of("last_good_omega", g.omega)})
     r.arrays.push_back(std::move(a));
   for (const NamedArray& a : e.integrator) r.arrays.push_back(a);  // after the fixed names, in order
   r.scalars = {{"dissipated_normal", e.ledger.normal},

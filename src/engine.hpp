@@ -67,6 +67,11 @@ class Engine {
   int threads() const { return threads_; }
 
   EngineState state() const;
+  // As state(), but the integrator's arrays are views and the discs are left out (a checkpoint
+  // writes them straight from discs()): no copy of a large state.
+  EngineState state_views() const;
+  const std::vector<double>& neighbour_origin_x() const;
+  const std::vector<double>& neighbour_origin_y() const;
   // Throws std::invalid_argument when the state does not fit this engine's discs or kernel.
   void restore(const EngineState& state);
 

@@ -375,7 +375,7 @@ std::int64_t checksum_of(const CheckpointRecord& r) {
   sum.add(&step, sizeof step);
   for (const NamedArray& a : r.arrays) {
     sum.add(a.name);
-    sum.add(a.values.data(), a.values.size() * sizeof(double));
+    sum.add(a.data().data(), a.data().size() * sizeof(double));
   }
   for (const auto& [name, v] : r.scalars) {
     sum.add(name);
@@ -857,9 +857,9 @@ class Hdf5RunWriter final : public RunWriter {
   void write_checkpoint(const CheckpointRecord& r) override {
     require_open("write_checkpoint");
     const Ctx& c = ctx_;
-    const hsize_t rows = r.arrays.size(), n = r.arrays.empty() ? 0 : r.arrays[0].values.size();
+    const hsize_t rows = r.arrays.size(), n = r.arrays.empty() ? 0 : r.arrays[0].data().size();
     for (const NamedArray& a : r.arrays)
-      if (a.values.size() != n) throw std::invalid_argument("write_checkpoint: arrays differ in length");
+      if (a.data().size() != n) throw std::invalid_argument("write_checkpoint: arrays differ in length");
     const htri_t has_group = H5Lexists(file_.get(), "/checkpoint", H5P_DEFAULT);
     c.check(has_group, "checking for /checkpoint");
     if (has_group == 0) {
@@ -884,13 +884,10 @@ class Hdf5RunWriter final : public RunWriter {
     } else {
       slot = own_group(c, H5Gopen2(file_.get(), slot_name.c_str(), H5P_DEFAULT), "opening " + slot_name);
     }
-    std::vector<double> flat;
-    flat.reserve(rows * n);
-    for (const NamedArray& a : r.arrays) flat.insert(flat.end(), a.values.begin(), a.values.end());
     std::vector<double> scalars;
     for (const auto& [name, v] : r.scalars) scalars.push_back(v);
     attr_int64(c, slot.get(), "step", -1);  // invalid until the checksum below matches again
-    overwrite_doubles(slot.get(), "arrays", flat);
+    overwrite_rows(slot.get(), "arrays", r.arrays, n);
     overwrite_doubles(slot.get(), "scalars", scalars);
     if (r.warnings != written_warnings_[next_slot_]) {  // rarely changes: no heap churn per flush
       replace_attr_strings(c, slot.get(), "warnings", r.warnings);
@@ -948,6 +945,27 @@ class Hdf5RunWriter final : public RunWriter {
   }
 
   // Rewrites a fixed-shape dataset of the checkpoint in place.
+  // Rewrites the (arrays, n) checkpoint dataset row by row from each array's own storage, so a
+  // checkpoint of a million discs needs no second copy of the state.
+  void overwrite_rows(hid_t loc, const std::string& name, const std::vector<NamedArray>& arrays, hsize_t n) {
+    Handle ds = own_dataset(ctx_, H5Dopen2(loc, name.c_str(), H5P_DEFAULT), "opening dataset " + name);
+    Handle space = own_space(ctx_, H5Dget_space(ds.get()), "getting the dataspace of " + name);
+    hsize_t dims[2] = {0, 0};
+    if (H5Sget_simple_extent_ndims(space.get()) != 2 || H5Sget_simple_extent_dims(space.get(), dims, nullptr) < 0 ||
+        dims[0] != arrays.size() || dims[1] != n)
+      ctx_.fail("checkpoint dataset " + name + " does not have the run's shape");
+    if (n == 0) return;
+    Handle row_space = own_space(ctx_, H5Screate_simple(1, &n, nullptr), "creating a row dataspace");
+    for (hsize_t k = 0; k < arrays.size(); ++k) {
+      const hsize_t start[2] = {k, 0}, count[2] = {1, n};
+      ctx_.check(H5Sselect_hyperslab(space.get(), H5S_SELECT_SET, start, nullptr, count, nullptr),
+                 "selecting row " + std::to_string(k) + " of " + name);
+      ctx_.check(H5Dwrite(ds.get(), H5T_NATIVE_DOUBLE, row_space.get(), space.get(), H5P_DEFAULT,
+                          arrays[k].data().data()),
+                 "writing row " + std::to_string(k) + " of " + name);
+    }
+  }
+
   void overwrite_doubles(hid_t loc, const std::string& name, const std::vector<double>& values) {
     Handle ds = own_dataset(ctx_, H5Dopen2(loc, name.c_str(), H5P_DEFAULT), "opening dataset " + name);
     Handle space = own_space(ctx_, H5Dget_space(ds.get()), "getting the dataspace of " + name);

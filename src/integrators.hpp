@@ -63,6 +63,12 @@ class GearPredictorCorrector {
     for (const auto& [name, v] : carried(*this)) out.push_back({name, *v});
     return out;
   }
+  // The same arrays as views, valid until the next step.
+  std::vector<NamedArray> state_views() const {
+    std::vector<NamedArray> out;
+    for (const auto& [name, v] : carried(*this)) out.push_back({name, {}, std::span<const double>(*v)});
+    return out;
+  }
   void set_state(const std::vector<NamedArray>& arrays) {
     const auto slots = carried(*this);
     if (arrays.size() != slots.size()) throw std::invalid_argument("gear-pc state: wrong number of arrays");
@@ -197,6 +203,7 @@ class VelocityVerlet {
   // Nothing beyond the discs: the forces of the last evaluation (made with the half-step
   // velocities, so not recomputable from the state) stay in Discs::fx, fy, torque.
   std::vector<NamedArray> state() const { return {}; }
+  std::vector<NamedArray> state_views() const { return {}; }
   void set_state(const std::vector<NamedArray>&) {}
 
   template <class Force>
@@ -231,6 +238,7 @@ class VerletExactDamping {
   // Nothing beyond the discs: the conservative forces and the contact list depend on the
   // positions only, so start() recomputes them bit for bit (and Discs::fx, fy keep them too).
   std::vector<NamedArray> state() const { return {}; }
+  std::vector<NamedArray> state_views() const { return {}; }
   void set_state(const std::vector<NamedArray>&) {}
 
   template <class Force>
