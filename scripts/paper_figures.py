@@ -247,6 +247,9 @@ def main(argv):
         return 1
     out = argv[1]
     os.makedirs(os.path.join(out, "figures"), exist_ok=True)
+    import glob
+    for old in glob.glob(os.path.join(out, "figures", "fig*.png")):
+        os.remove(old)   # every figure is redrawn; a figure not drawn now must not linger
     cases = cd.load_cases(out)
     if not cases:
         print(f"no runs under {out}/runs")
