@@ -117,7 +117,13 @@ class Run:
 
     @property
     def kink_detected(self):
-        return bool(self.regime.get("kink_detected", False))
+        # The paper's kink joins two rising parts. The simulator's detector requires that; files
+        # written before it did also flag a decay turning into a rise, which is not counted here.
+        if not bool(self.regime.get("kink_detected", False)):
+            return False
+        a = float(self.regime.get("slope_before_J_per_s", np.nan))
+        b = float(self.regime.get("slope_after_J_per_s", np.nan))
+        return bool(a > 0 and b >= float(self.regime.get("kink_min_slope_ratio", 1.0)) * a)
 
     @property
     def kink_time(self):

@@ -136,7 +136,10 @@ def paper_like_kink(run):
         return False
     a = float(run.regime.get("slope_before_J_per_s", np.nan))
     b = float(run.regime.get("slope_after_J_per_s", np.nan))
-    return bool(a > 0 and b > a)
+    ratio = float(run.regime.get("kink_min_slope_ratio", 1.0))
+    # the simulator's own criterion since it requires a rise on both sides; files written before
+    # that also count a decay turning into a rise, which is filtered out here
+    return bool(a > 0 and b >= ratio * a)
 
 
 def max_daf(run, j1, j2):
@@ -285,11 +288,11 @@ def main(argv):
     # (e)
     if Rb:
         rs, rm = miqr([parabola_r2(r) for r in Rb], "{:.4f}")
-        ns, nf = frac(not r.kink_detected for r in Rb)
+        ns, nf = frac(not paper_like_kink(r) for r in Rb)
         sm_s, _ = miqr([parabola_r2(r) for r in S], "{:.4f}") if S else ("n/a", np.nan)
         a_ok = np.isfinite(rm) and rm >= 0.98
         add("e", "Rough bed, 20°: the energy has roughly a parabolic shape, no kink",
-            "R² of a parabola fit to T(t), t in [10,100] s; fraction of seeds without a detected kink",
+            "R² of a parabola fit to T(t), t in [10,100] s; fraction of seeds without a paper-like kink",
             f"R² {rs} (smooth-20 for contrast: {sm_s}); no kink {ns}",
             "reproduced: median R² >= 0.98 and no-kink fraction >= 0.75; partly: one of the two",
             verdict(a_ok and nf >= 0.75, a_ok or nf >= 0.75))
@@ -341,7 +344,7 @@ def main(argv):
             verdict(f >= 0.75 and cm < 0.05 and rf >= 0.75, f >= 0.5 or (np.isfinite(cm) and cm < 0.05)))
     # (i)
     if S:
-        bf = np.mean([r.kink_detected for r in S])
+        bf = np.mean([paper_like_kink(r) for r in S])
         times = (50.0, 100.0, 150.0)
         base_T = [T_per_disc(S, t) for t in times]
         for c, claim in (("smooth-20-N250", "N = 250 gives the same qualitative results as N = 400 (paper: N >= 250)"),
@@ -354,17 +357,17 @@ def main(argv):
             runs = cases.get(c)
             if not runs:
                 continue
-            vf = np.mean([r.kink_detected for r in runs])
+            vf = np.mean([paper_like_kink(r) for r in runs])
             ratios = [T_per_disc(runs, t) / b if b > 0 else np.nan for t, b in zip(times, base_T)]
             rtxt = ", ".join(f"{t:g} s: {x:.2f}" for t, x in zip(times, ratios))
             fin = [x for x in ratios if np.isfinite(x)]
             r_ok = bool(fin) and all(0.67 <= x <= 1.5 for x in fin)
             k_ok = abs(vf - bf) <= 0.25
             bad = sum(not r.ok for r in runs)
-            kt, _ = miqr([r.kink_time for r in runs if r.kink_detected], "{:.1f}")
+            kt, _ = miqr([r.kink_time for r in runs if paper_like_kink(r)], "{:.1f}")
             add("i", claim,
-                "kink fraction (variant vs base); median T per disc, variant / base, at 50/100/150 s",
-                f"kinks {sum(r.kink_detected for r in runs)}/{len(runs)} vs {sum(r.kink_detected for r in S)}/{len(S)} (kink time {kt}); T ratio {rtxt}"
+                "paper-like kink fraction (variant vs base); median T per disc, variant / base, at 50/100/150 s",
+                f"kinks {sum(paper_like_kink(r) for r in runs)}/{len(runs)} vs {sum(paper_like_kink(r) for r in S)}/{len(S)} (kink time {kt}); T ratio {rtxt}"
                 + (f"; {bad} runs did not complete" if bad else ""),
                 "reproduced: |kink fraction difference| <= 0.25 and all ratios in [0.67,1.5] (ratios at times a run reached); partly: one of the two",
                 verdict(k_ok and r_ok, k_ok or r_ok), bool(fin))

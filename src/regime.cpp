@@ -105,8 +105,9 @@ KinkResult detect_kink(const std::vector<double>& time, const std::vector<double
   out.slope_before = best_before.slope * sy / sx;
   out.slope_after = best_after.slope * sy / sx;
   out.sharpness = best > 0 ? parabola / best : std::numeric_limits<double>::infinity();
-  const bool steepens = out.slope_after > 0 &&
-                        (out.slope_before <= 0 || out.slope_after >= c.min_slope_ratio * out.slope_before);
+  // The paper's kink joins two rising parts (fig. 3); a decay turning into a rise (the end of
+  // the landing) is not one.
+  const bool steepens = out.slope_before > 0 && out.slope_after >= c.min_slope_ratio * out.slope_before;
   out.detected = steepens && out.sharpness >= c.min_sharpness;
   return out;
 }
@@ -128,7 +129,14 @@ bool SteadyStateDetector::add(double time, double energy) {
   if (n1 == 0 || n2 == 0) return false;
   const double m1 = sum1 / static_cast<double>(n1), m2 = sum2 / static_cast<double>(n2);
   last_change_ = m2 != 0 ? std::abs(m2 - m1) / std::abs(m2) : (m1 == 0 ? 0.0 : INFINITY);
-  if (last_change_ <= tolerance_) {
+  // Steady only once the criterion has held at every sample for one more window: a decaying
+  // flow can pass it once by chance on its way to rest.
+  if (last_change_ > tolerance_) {
+    holding_since_ = NAN;
+    return false;
+  }
+  if (std::isnan(holding_since_)) holding_since_ = time;
+  if (time - holding_since_ >= window_ * (1 - 1e-12)) {
     reached_ = true;
     reached_time_ = time;
   }

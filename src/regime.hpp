@@ -3,6 +3,7 @@
 // fig. 17): the kink that separates the block-gliding (low energy) from the high-energy regime
 // on the smooth bed, and saturation into a steady state. Pure functions of the series.
 
+#include <cmath>
 #include <cstddef>
 #include <deque>
 #include <vector>
@@ -31,7 +32,8 @@ struct KinkCriteria {
 KinkResult detect_kink(const std::vector<double>& time, const std::vector<double>& energy, const KinkCriteria& c);
 
 // Steady state: the mean of the last `window` seconds differs from the mean of the window
-// before it by at most `tolerance` times the latest mean. Fed one sample at a time.
+// before it by at most `tolerance` times the latest mean, at every sample for one further
+// window (so reached at the earliest 3 windows after the start). Fed one sample at a time.
 class SteadyStateDetector {
  public:
   SteadyStateDetector(double window, double tolerance) : window_(window), tolerance_(tolerance) {}
@@ -47,6 +49,7 @@ class SteadyStateDetector {
   bool reached_ = false;
   double reached_time_ = 0;
   double last_change_ = 0;
+  double holding_since_ = NAN;  // time the criterion started to hold without a break
 };
 
 }  // namespace chute

@@ -259,7 +259,7 @@ TEST_CASE("the kink of a piecewise-linear series is found where it is", "[regime
   CHECK(k.slope_after == Approx(200).epsilon(0.05));
 }
 
-TEST_CASE("a parabolic or a straight series has no kink", "[regime]") {
+TEST_CASE("a parabolic, straight or decay-then-rise series has no kink", "[regime]") {
   std::mt19937_64 rng(5);
   std::normal_distribution<double> noise(0, 20.0);
   std::vector<double> t, parabola, line;
@@ -270,6 +270,10 @@ TEST_CASE("a parabolic or a straight series has no kink", "[regime]") {
     line.push_back(50.0 * time + noise(rng));
   }
   const KinkResult p = detect_kink(t, parabola, {.after_time = 10});
+  // The end of a decay turning into a rise (a landing, then acceleration) is no kink either.
+  std::vector<double> landing;
+  for (double time : t) landing.push_back((time < 50 ? 3000 - 40 * time : 1000 + 40 * (time - 50)) + noise(rng));
+  CHECK_FALSE(detect_kink(t, landing, {.after_time = 10}).detected);
   CHECK_FALSE(p.detected);
   CHECK(p.sharpness < 2);
   CHECK_FALSE(detect_kink(t, line, {.after_time = 10}).detected);
@@ -286,8 +290,9 @@ TEST_CASE("steady state: a saturating series is found, a growing one is not", "[
     if (saturating.add(time, 1000 * (1 - std::exp(-time / tau))) && reached < 0) reached = time;
     growing.add(time, 10 * time);
   }
-  // The criterion: exp(-(t - 1.5 W)/tau) (1 - exp(-W/tau)) / (1 - ...) <= 0.01 to first order.
-  const double predicted = 1.5 * window + tau * std::log((1 - std::exp(-window / tau)) / 0.01);
+  // The criterion: exp(-(t - 1.5 W)/tau) (1 - exp(-W/tau)) <= 0.01 to first order, first met at
+  // t1; it then keeps holding (the change only shrinks), and steady is declared one window later.
+  const double predicted = 2.5 * window + tau * std::log((1 - std::exp(-window / tau)) / 0.01);
   CHECK(saturating.reached());
   CHECK(reached == Approx(predicted).margin(2.0));
   CHECK_FALSE(growing.reached());
@@ -329,8 +334,8 @@ TEST_CASE("a run with constant kinetic energy stops at its steady state", "[regi
   std::filesystem::remove(options.output_path);
   std::filesystem::remove(csv);
   CHECK(summary.status == "steady_state");
-  CHECK(summary.steps_done >= 4000);
-  CHECK(summary.steps_done <= 4200);
+  CHECK(summary.steps_done >= 6000);  // two full windows, then one more with the criterion holding
+  CHECK(summary.steps_done <= 6200);
 }
 
 namespace {
