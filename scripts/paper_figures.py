@@ -17,6 +17,9 @@ Usage: /usr/bin/python3 scripts/paper_figures.py OUT
       seeds (bold) with the interquartile band; h (height above the bed centre line) on x.
   fig06b_smooth_profiles_kink.png: the three profiles in the window ending before each seed's
       own kink and the window starting after it (seeds with a detected kink only).
+  figC03/C04/C08/C05: the clamped-force variant (smooth-20-clamp), whose energy has a kink: its
+      energy, snapshots 5 s before and after the first kinked seed's kink, and the profiles
+      before/after each seed's kink.
   figV1..V6: variants of smooth-20 (N per disc, R, clamp, bed mass, dt, gear): medians and IQR
       bands of the translational kinetic energy.
 A requested time beyond a run's end uses the nearest available record; the title then shows the
@@ -274,6 +277,19 @@ def main(argv):
                 profile_figure(out, "smooth-20", S, t, q, f"fig{n:02d}_smooth_{q}_{t}s.png",
                                f"Fig. {n}: smooth bed, {reg}, {PROFILE_LABEL[q].split(' [')[0]}")
         kink_profiles_figure(out, "smooth-20", S, "fig06b_smooth_profiles_kink.png")
+    # The clamped normal force (no attraction) is the variant whose energy rises with a kink as
+    # in the paper: the same figure set for it, around each seed's own kink.
+    C = cases.get("smooth-20-clamp")
+    if C:
+        energy_figure(out, "smooth-20-clamp", C, "figC03_clamp_energy.png", "Fig. 3, clamped F_N >= 0: smooth bed, 20°")
+        c1 = next((r for r in C if r.kink_detected), C[0])
+        if c1.kink_detected:
+            kt = c1.kink_time
+            snapshot_figure(out, "smooth-20-clamp", c1, kt - 5, "figC04_clamp_snapshot_kink-5s.png",
+                            f"Fig. 4, clamped: 5 s before seed {c1.seed}'s kink ({kt:.1f} s)")
+            snapshot_figure(out, "smooth-20-clamp", c1, kt + 5, "figC08_clamp_snapshot_kink+5s.png",
+                            f"Fig. 8, clamped: 5 s after seed {c1.seed}'s kink ({kt:.1f} s)")
+        kink_profiles_figure(out, "smooth-20-clamp", C, "figC05_clamp_profiles_kink.png")
     if Rb:
         energy_figure(out, "rough-20", Rb, "fig12_rough_energy.png", "Fig. 12: rough bed, 20°")
         snapshot_figure(out, "rough-20", Rb[0], 80, "fig13_rough_snapshot_80s.png", "Fig. 13: rough bed")
