@@ -124,7 +124,7 @@ class Bench:
             raise SystemExit(f"chute-sim run {tag} failed (exit {rc}):\n{' '.join(cmd)}\n{text}")
         loop = float(m.group(2))
         row = dict(code="chute-sim", variant=integrator, ranks=1, N=n, dt=dt, steps=steps, tag=tag,
-                   loop_s=loop, wall_s=wall, cpu_s=cpu, rss_bytes=rss, pss=n * steps / loop,
+                   loop_s=loop, wall_s=wall, cpu_s=cpu, rss_bytes=rss, pss=n * steps / loop if loop > 0 else float("nan"),
                    energy_interval=energy_interval, trajectory_interval=trajectory_interval,
                    extra=" ".join(extra))
         if not keep and trajectory_interval == 0 and energy_interval == 0:
@@ -161,7 +161,7 @@ class Bench:
                 phases[name] = float(mm.group(1))
         builds = re.search(r"Neighbor list builds = (\d+)", text)
         row = dict(code="lammps", variant="nve/sphere", ranks=ranks, N=n, dt=dt, steps=steps, tag=tag,
-                   loop_s=loop, wall_s=wall, cpu_s=cpu, rss_bytes=rss, pss=n * steps / loop,
+                   loop_s=loop, wall_s=wall, cpu_s=cpu, rss_bytes=rss, pss=n * steps / loop if loop > 0 else float("nan"),
                    energy_interval=thermo, trajectory_interval=0, extra=f"skin={skin if skin else self.skin}",
                    neigh_builds=int(builds.group(1)) if builds else -1,
                    phases=";".join(f"{k}={v:.1f}%" for k, v in phases.items()))
@@ -404,10 +404,11 @@ def strip_templates(s):
 
 
 PHASES = [
-    "neighbour search (cell list build + sort + cell lookup + candidate pairs)",
-    "pair test + contact kinematics (distance, minimum image, loads)",
-    "contact force law + force/torque accumulation",
-    "force reset, gravity, per-disc guard sampling",
+    "neighbour search (displacement check, neighbour-list and cell-list builds)",
+    "pair loop: distance test, kinematics, force law, accumulation, gravity and guard sampling "
+    "(one inlined function, ChuteForces::operator())",
+    "contact force law (when not inlined)",
+    "split method: conservative pass and pairwise relaxation",
     "integration (predictor/corrector or kicks/drift) + per-step guard checks",
     "observables (energies: extra neighbour pass for the elastic energy)",
     "output (HDF5 writing, compression)",
@@ -425,17 +426,17 @@ def classify(report):
             continue
         pct, dso, _, sym = float(m.group(1)), m.group(2), m.group(3), m.group(4).strip()
         name = strip_templates(sym)
-        if "CellList" in name or ("sort" in name and "CellList" in sym) or name.startswith("__fmod") \
-                or name.startswith("floor"):
+        if "CellList" in name or "NeighbourList" in name or ("sort" in name and "CellList" in sym) \
+                or name.startswith("__fmod") or name.startswith("floor"):
             ph = PHASES[0]
         elif "elastic_energy" in name or "Engine::energy" in name:
             ph = PHASES[5]
-        elif name.startswith("chute::ChuteForces::for_each_contact") or name.startswith("__nearbyint"):
+        elif name.startswith("chute::ChuteForces::operator()") or name.startswith("chute::ChuteForces::for_each_contact") \
+                or name.startswith("chute::ChuteForces::pair_contact") or name.startswith("__nearbyint"):
             ph = PHASES[1]
-        elif name.startswith("chute::ChuteForces::operator()(chute::Discs&)::{lambda") or \
-                name.startswith("chute::ChuteForces::conservative(chute::Discs&)::{lambda"):
+        elif "ContactLaw" in name and "respond" in name:
             ph = PHASES[2]
-        elif name.startswith("chute::ChuteForces::operator()") or name.startswith("chute::ChuteForces::conservative"):
+        elif name.startswith("chute::ChuteForces::conservative") or name.startswith("chute::ChuteForces::relax"):
             ph = PHASES[3]
         elif "verlet_kick" in name or "GearPredictorCorrector" in name or "VelocityVerlet" in name \
                 or "Kernel::advance" in name or "Engine::advance" in name or "relax" in name:
@@ -644,7 +645,7 @@ def main():
         a.profile_runs = [(4000, "velocity-verlet", DT_VERLET, 1000)]
     else:
         a.work, a.reps, a.replicas, a.skin_reps = 3e7, 2, 3, 2
-        a.big_steps, a.big_reps = 20, 1
+        a.big_steps, a.big_reps = 200, 1  # enough that the first neighbour build is a small part
         a.profile_runs = [(4000, "velocity-verlet", DT_VERLET, 10000), (4000, "gear-3/16", DT_GEAR, 10000),
                           (1000000, "velocity-verlet", DT_VERLET, 20)]
     a.profile_energy_interval = 0

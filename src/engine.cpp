@@ -391,6 +391,7 @@ struct LoopState {
   double energy_limit = INFINITY;  // guards.max_energy_residual, infinite once warned about
   double initial_total = NAN;      // E(0) of the energy balance, from the first energy sample
   std::vector<std::string> warnings;
+  std::chrono::steady_clock::time_point timer_start{};  // when the stepping began (after step 0's output)
 };
 
 LoopState fresh_loop_state(const Engine& engine, const Scene& s) {
@@ -554,6 +555,7 @@ std::string advance_to_end(Engine& engine, RunWriter& writer, const Scene& s, co
     writer.write_checkpoint(checkpoint_of(engine, loop));
   }
   auto last_progress = std::chrono::steady_clock::now();
+  loop.timer_start = last_progress;  // the step rate counts the loop, not the start-up
   while (engine.step() < total) {
     const long now = engine.step();
     const long next = std::min({total, next_multiple(now, energy_every), next_multiple(now, frame_every),
@@ -569,7 +571,12 @@ std::string advance_to_end(Engine& engine, RunWriter& writer, const Scene& s, co
       loop.last_good_step = engine.step();
     }
     const bool stopping = stop_requested() && engine.step() < total;
-    if (engine.step() % flush_every == 0 || stopping) writer.write_checkpoint(checkpoint_of(engine, loop));
+    // A finished run needs no checkpoint (nothing is left to resume); at 10^6 discs one costs as
+    // much as a few hundred steps.
+    if ((engine.step() % flush_every == 0 && engine.step() < total) || stopping)
+      writer.write_checkpoint(checkpoint_of(engine, loop));
+    else if (engine.step() % flush_every == 0)
+      writer.flush();
     const auto wall = std::chrono::steady_clock::now();
     if (options.progress && wall - last_progress > std::chrono::milliseconds(500)) {
       options.progress(engine.step(), total);
@@ -613,7 +620,8 @@ RunSummary finish_run(Engine& engine, RunWriter& writer, const Scene& s, const R
   }
   summary.steps_done = engine.step();
   summary.max_overlap_ratio = engine.max_overlap_ratio();
-  summary.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  summary.wall_seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - std::max(t0, loop.timer_start)).count();
   return summary;
 }
 
