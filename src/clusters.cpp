@@ -8,51 +8,61 @@ namespace chute {
 ClusterTracker::ClusterTracker(double lambda, long min_steps, long check_interval, double chute_length)
     : lambda_(lambda), min_steps_(min_steps), interval_(check_interval), length_(chute_length) {}
 
+std::vector<NearPair> ClusterTracker::near_pairs() const {
+  std::vector<NearPair> out;
+  const std::vector<CandidatePair>& pairs = list_.pairs();
+  for (std::size_t q = 0; q < pairs.size() && q < first_step_.size(); ++q)
+    if (first_step_[q] >= 0) out.push_back({key_of(pairs[q]), first_step_[q]});
+  std::sort(out.begin(), out.end(), [](const NearPair& a, const NearPair& b) { return a.key < b.key; });
+  return out;
+}
+
 void ClusterTracker::check(const Discs& d, long step) {
   const std::size_t n = d.size();
-  double r_max = 0;
-  for (double r : d.radius) r_max = std::max(r_max, r);
-  const double reach_max = lambda_ * r_max;
-  found_.clear();
-  if (n >= 2) {
-    // The cell list needs a chute at least two cells long; a shorter box is searched pairwise.
-    auto test = [&](std::size_t i, std::size_t j) {
-      const double dx = minimum_image(d.x[i] - d.x[j], length_);
-      const double dy = d.y[i] - d.y[j];
-      const double reach = 0.5 * lambda_ * (d.radius[i] + d.radius[j]);
-      if (dx * dx + dy * dy < reach * reach) {
-        const auto a = static_cast<std::uint64_t>(std::min(i, j)), b = static_cast<std::uint64_t>(std::max(i, j));
-        found_.push_back((a << 32) | b);
-      }
-    };
-    if (length_ >= 2.0 * reach_max) {
-      cells_.build(d, BedDiscs{}, length_, reach_max);
-      cells_.for_each_candidate_pair([&](std::uint32_t a, std::uint32_t b) { test(a, b); });
-    } else {
-      for (std::size_t i = 0; i < n; ++i)
-        for (std::size_t j = i + 1; j < n; ++j) test(i, j);
+  if (n < 2) {
+    last_step_ = step;
+    return;
+  }
+  if (list_.pairs().empty() && list_.builds() == 0) {
+    double r_max = 0;
+    for (double r : d.radius) r_max = std::max(r_max, r);
+    const double reach = lambda_ * r_max;  // the largest lambda (r_i + r_j) / 2
+    list_ = NeighbourList(reach, 0.1 * reach, 0.5 * lambda_);
+  }
+  // A rebuild reorders the pairs: carry the runs of the pairs near at the last check over to it.
+  const bool rebuild = list_.moved_too_far(d, length_);
+  if (rebuild) carried_ = near_pairs();
+  list_.update(d, BedDiscs{}, length_);
+  const std::vector<CandidatePair>& pairs = list_.pairs();
+  if (rebuild) {
+    first_step_.assign(pairs.size(), -1);
+    for (std::size_t q = 0; q < pairs.size(); ++q) {
+      const std::uint64_t key = key_of(pairs[q]);
+      const auto it = std::lower_bound(carried_.begin(), carried_.end(), key,
+                                       [](const NearPair& p, std::uint64_t k) { return p.key < k; });
+      if (it != carried_.end() && it->key == key) first_step_[q] = it->first_step;
     }
   }
-  std::sort(found_.begin(), found_.end());
-  // Merge with the previous check: a pair keeps its start only if it was near at the previous
-  // check too (a run of checks is unbroken); otherwise its run starts now.
-  scratch_.clear();
-  scratch_.reserve(found_.size());
+  // A pair keeps its start only if it was near at the previous check too (an unbroken run).
   const bool consecutive = step - last_step_ == interval_;
-  auto old = pairs_.begin();
-  for (std::uint64_t key : found_) {
-    while (old != pairs_.end() && old->key < key) ++old;
-    const bool continues = consecutive && old != pairs_.end() && old->key == key;
-    scratch_.push_back({key, continues ? old->first_step : step});
+  for (std::size_t q = 0; q < pairs.size(); ++q) {
+    const std::size_t i = pairs[q].i, j = pairs[q].j;
+    double dx = d.x[i] - d.x[j];
+    dx = minimum_image(dx, length_);
+    const double dy = d.y[i] - d.y[j];
+    const double reach = 0.5 * lambda_ * (d.radius[i] + d.radius[j]);
+    const bool near = dx * dx + dy * dy < reach * reach;
+    if (!near) first_step_[q] = -1;
+    else if (!consecutive || first_step_[q] < 0) first_step_[q] = step;
   }
-  pairs_.swap(scratch_);
   last_step_ = step;
 }
 
 ClusterLabels ClusterTracker::labels(std::size_t n) const {
   std::vector<std::pair<std::uint32_t, std::uint32_t>> links;
-  for (const NearPair& p : pairs_)
-    if (linked(p)) links.emplace_back(static_cast<std::uint32_t>(p.key >> 32), static_cast<std::uint32_t>(p.key & 0xffffffffu));
+  const std::vector<CandidatePair>& pairs = list_.pairs();
+  for (std::size_t q = 0; q < pairs.size() && q < first_step_.size(); ++q)
+    if (linked(first_step_[q])) links.emplace_back(pairs[q].i, pairs[q].j);
   return label_clusters(n, links);
 }
 

@@ -4,15 +4,17 @@
 // connected component (two or more discs) of linked discs. For unequal radii the reach is
 // lambda (r_i + r_j) / 2, which is the paper's lambda R for equal discs.
 //
-// Cost: each check finds the near pairs with a cell list of cell size lambda r_max and merges
-// them with the previous check's sorted pair list, so work and memory scale with the number of
-// near pairs, not with N^2.
+// Cost: the candidate pairs come from a Verlet list with a skin (neighbour_list.hpp) kept within
+// lambda (r_i + r_j)/2 + skin; a check is one pass over that list, and the runs of the pairs
+// are carried over (by a sorted merge) only when the list is rebuilt. Work and memory scale
+// with the number of near pairs, not with N^2.
 
+#include <algorithm>
 #include <cstdint>
 #include <vector>
 
-#include "cell_list.hpp"
 #include "discs.hpp"
+#include "neighbour_list.hpp"
 
 namespace chute {
 
@@ -38,8 +40,9 @@ class ClusterTracker {
 
   // A pair near since check s0 and still near at the last check s has been near for
   // s - s0 + check_interval consecutive steps; linked when that reaches min_steps.
-  bool linked(const NearPair& p) const { return last_step_ - p.first_step + interval_ >= min_steps_; }
-  const std::vector<NearPair>& near_pairs() const { return pairs_; }
+  bool linked(long first_step) const { return first_step >= 0 && last_step_ - first_step + interval_ >= min_steps_; }
+  bool linked(const NearPair& p) const { return linked(p.first_step); }
+  std::vector<NearPair> near_pairs() const;  // the pairs near at the last check, sorted by key
 
   ClusterLabels labels(std::size_t n) const;
 
@@ -48,13 +51,18 @@ class ClusterTracker {
   long check_interval() const { return interval_; }
 
  private:
+  static std::uint64_t key_of(const CandidatePair& p) {
+    const std::uint64_t a = std::min(p.i, p.j), b = std::max(p.i, p.j);
+    return (a << 32) | b;
+  }
+
   double lambda_;
   long min_steps_, interval_;
   double length_;
   long last_step_ = 0;
-  CellList cells_;
-  std::vector<NearPair> pairs_, scratch_;
-  std::vector<std::uint64_t> found_;
+  NeighbourList list_;
+  std::vector<long> first_step_;  // per list pair: start of its run of near checks, -1 if not near
+  std::vector<NearPair> carried_; // near pairs across a rebuild, sorted by key
 };
 
 // Connected components of the linked pairs (union-find); clusters numbered by smallest member.

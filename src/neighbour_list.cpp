@@ -33,7 +33,7 @@ void NeighbourList::build(const Discs& d, const BedDiscs& bed, double length) {
       xj = bed.x[j - n], yj = bed.y[j - n], rj = bed.radius[j - n];
     }
     const double dx = minimum_image(d.x[i] - xj, length), dy = d.y[i] - yj;
-    const double keep = d.radius[i] + rj + skin_;
+    const double keep = scale_ * (d.radius[i] + rj) + skin_;
     if (dx * dx + dy * dy < keep * keep || !std::isfinite(dx + dy)) pairs_.push_back({i, j});
   });
   x0_ = d.x;

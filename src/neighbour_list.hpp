@@ -20,11 +20,15 @@ struct CandidatePair {
 
 class NeighbourList {
  public:
-  // contact_reach: the largest r_i + r_j; skin: extra distance kept in the list.
-  NeighbourList(double contact_reach = 0, double skin = 0) : reach_(contact_reach), skin_(skin) {}
+  // contact_reach: the largest scale (r_i + r_j); skin: extra distance kept in the list. A pair
+  // is kept within scale (r_i + r_j) + skin (scale 1: contacts; lambda/2: the cluster rule).
+  NeighbourList(double contact_reach = 0, double skin = 0, double radius_scale = 1.0)
+      : reach_(contact_reach), skin_(skin), scale_(radius_scale) {}
 
   // Rebuilds when needed; true if it did. `length` is the periodic chute length.
   bool update(const Discs& d, const BedDiscs& bed, double length);
+  // True when update() would rebuild (some disc moved more than skin/2 since the last build).
+  bool moved_too_far(const Discs& d, double length) const;
   const std::vector<CandidatePair>& pairs() const { return pairs_; }
   const std::vector<double>& origin_x() const { return x0_; }
   const std::vector<double>& origin_y() const { return y0_; }
@@ -36,10 +40,9 @@ class NeighbourList {
   double skin() const { return skin_; }
 
  private:
-  bool moved_too_far(const Discs& d, double length) const;
   void build(const Discs& d, const BedDiscs& bed, double length);
 
-  double reach_, skin_;
+  double reach_, skin_, scale_;
   CellList cells_;
   std::vector<CandidatePair> pairs_;
   std::vector<double> x0_, y0_;
