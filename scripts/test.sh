@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # One command from a fresh Debian 12 machine to a tested build: installs what is missing,
 # builds, and runs the test suite with ctest (a few minutes on 2 cores). The long hard cases
-# (ctest label `slow`, about 10 minutes) run only with --slow:
+# (ctest label `slow`, about 2 minutes with -j2) run only with --slow:
 #   bash scripts/test.sh           # everything but the slow label
 #   bash scripts/test.sh --slow    # the slow label only
 set -euo pipefail

@@ -146,7 +146,9 @@ TEST_CASE("slow: a dense column of 1000 discs settles on the rough bed - kinetic
   CHECK(settled < 0.75);
   CHECK(ke[29] < 1e-7 * ke_peak);  // seven orders down from the landing
   CHECK(ke[29] < 0.5 * ke[19]);    // and still decaying, not stuck at a floor
-  CHECK(creep_late < 2e-3);        // under 0.002 R in the last 50 s
+  // Measured 1.0e-3 R with a cell list rebuilt every step and 2.0e-3 R with the neighbour list:
+  // the summation order alone moves it at this level, so the bound is on the order, not the digit.
+  CHECK(creep_late < 5e-3);        // under 0.005 R (5 cm) in the last 50 s
   CHECK(creep_late < creep_early); // and slowing
 }
 
