@@ -24,7 +24,7 @@ class CellList {
     for_each_candidate_pair_in(0, cells_.size(), visit);
   }
   // The same pairs, in the same order, for the occupied cells [first, last) only: contiguous
-  // ranges visited one after another give exactly the whole sequence (threads rely on it).
+  // ranges visited one after another give exactly the whole sequence.
   template <class Visit>
   void for_each_candidate_pair_in(std::size_t first, std::size_t last, Visit&& visit) const;
 

@@ -1428,20 +1428,8 @@ std::vector<double> read_dataset_doubles(const std::string& path, const std::str
 }
 
 DiscTable read_discs_hdf5(const std::string& path) {
-  prepare_hdf5();
-  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
   const Ctx c(path);
-  std::error_code ec;
-  if (!std::filesystem::is_regular_file(path, ec)) {
-    throw IoError("HDF5 file '" + path + "': " +
-                  (std::filesystem::exists(path, ec) ? "is not a regular file" : "does not exist"));
-  }
-  const htri_t is_hdf5 = H5Fis_hdf5(path.c_str());
-  if (is_hdf5 <= 0) {
-    H5Eclear2(H5E_DEFAULT);
-    throw IoError("HDF5 file '" + path + "': not an HDF5 file (or unreadable)");
-  }
-  Handle file(c.check(H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), "opening for reading"), H5Fclose);
+  const Handle file = open_for_reading(c, path);
   if (object_exists(c, file.get(), "/particles/flow/position/value")) return read_chute_output(c, file.get());
   return read_top_level(c, file.get());
 }
