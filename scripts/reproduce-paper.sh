@@ -4,7 +4,7 @@
 # Usage: scripts/reproduce-paper.sh [--quick] [--fresh] [--out DIR] [--jobs N] [--with-gear]
 #                                   [--deadline MINUTES]
 #   --quick      2 seeds and short end times (smooth-20 and rough-20 30 s, steady-10 40 s, cheap
-#                variants 20 s, dt/4, N = 1000 and gear 8 s), about 2-3 minutes on 2 free cores;
+#                variants 20 s, dt/4, N = 1000 and gear 8 s), about 30 s on 2 free cores;
 #                a smoke test of the pipeline, not a reproduction (no kink before 30 s).
 #   --fresh      rerun everything (default: skip runs whose HDF5 has run_status completed or
 #                steady_state).
