@@ -131,15 +131,8 @@ def block_metrics(run, t):
 
 
 def paper_like_kink(run):
-    """A detected kink with the energy rising on both sides and the slope increasing."""
-    if not run.kink_detected:
-        return False
-    a = float(run.regime.get("slope_before_J_per_s", np.nan))
-    b = float(run.regime.get("slope_after_J_per_s", np.nan))
-    ratio = float(run.regime.get("kink_min_slope_ratio", 1.0))
-    # the simulator's own criterion since it requires a rise on both sides; files written before
-    # that also count a decay turning into a rise, which is filtered out here
-    return bool(a > 0 and b >= ratio * a)
+    """A kink of the paper's kind: rising on both sides, slope steeper after (chute_data.Run)."""
+    return run.kink_detected
 
 
 def max_daf(run, j1, j2):

@@ -20,13 +20,7 @@ class CellList {
   // Calls visit(a, b) once for every unordered pair of entities in the same or adjacent cells
   // (candidates: the caller tests the distance), except pairs of two bed discs.
   template <class Visit>
-  void for_each_candidate_pair(Visit&& visit) const {
-    for_each_candidate_pair_in(0, cells_.size(), visit);
-  }
-  // The same pairs, in the same order, for the occupied cells [first, last) only: contiguous
-  // ranges visited one after another give exactly the whole sequence.
-  template <class Visit>
-  void for_each_candidate_pair_in(std::size_t first, std::size_t last, Visit&& visit) const;
+  void for_each_candidate_pair(Visit&& visit) const;
 
   std::size_t occupied_cells() const { return cells_.size(); }
   std::int32_t columns() const { return columns_; }
@@ -60,7 +54,7 @@ inline const CellList::Cell* CellList::find(std::int64_t row, std::int32_t colum
 }
 
 template <class Visit>
-void CellList::for_each_candidate_pair_in(std::size_t first, std::size_t last, Visit&& visit) const {
+void CellList::for_each_candidate_pair(Visit&& visit) const {
   auto cross = [&](const Cell& a, const Cell& b) {
     for (std::uint32_t p = a.begin; p < a.end; ++p)
       for (std::uint32_t q = b.begin; q < b.end; ++q) {
@@ -68,8 +62,7 @@ void CellList::for_each_candidate_pair_in(std::size_t first, std::size_t last, V
         if (ea < n_flow_ || eb < n_flow_) visit(ea, eb);
       }
   };
-  for (std::size_t k = first; k < last; ++k) {
-    const Cell& c = cells_[k];
+  for (const Cell& c : cells_) {
     for (std::uint32_t p = c.begin; p < c.end; ++p)
       for (std::uint32_t q = p + 1; q < c.end; ++q) {
         const std::uint32_t ea = entries_[p].entity, eb = entries_[q].entity;

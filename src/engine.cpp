@@ -176,20 +176,6 @@ Engine::Engine(const Scene& s, Chute chute, Discs discs)
   std::visit([&](auto& k) { k.start(discs_, ledger_, dt_); }, kernel_->kernel);
 }
 
-EngineState Engine::state() const {
-  EngineState s;
-  s.step = step_;
-  s.discs = discs_;
-  s.integrator = std::visit([](const auto& k) { return k.integrator.state(); }, kernel_->kernel);
-  s.ledger = ledger_;
-  s.limits = limits_;
-  std::visit([&](const auto& k) {
-    s.neighbour_x0 = k.forces.neighbour_origin_x();
-    s.neighbour_y0 = k.forces.neighbour_origin_y();
-  }, kernel_->kernel);
-  return s;
-}
-
 EngineState Engine::state_views() const {
   EngineState s;
   s.step = step_;

@@ -66,9 +66,8 @@ class Engine {
   void set_threads(int threads);
   int threads() const { return threads_; }
 
-  EngineState state() const;
-  // As state(), but the integrator's arrays are views and the discs are left out (a checkpoint
-  // writes them straight from discs()): no copy of a large state.
+  // What a checkpoint needs besides discs() and neighbour_origin_*(): the integrator's arrays
+  // as views (valid until the next step), the ledger and the guard limits; no copy of the state.
   EngineState state_views() const;
   const std::vector<double>& neighbour_origin_x() const;
   const std::vector<double>& neighbour_origin_y() const;

@@ -58,12 +58,7 @@ class GearPredictorCorrector {
 
   // The scaled derivatives the method carries from step to step (a checkpoint must hold them
   // exactly: x1 = dt v is not recoverable bit for bit from v = x1 / dt).
-  std::vector<NamedArray> state() const {
-    std::vector<NamedArray> out;
-    for (const auto& [name, v] : carried(*this)) out.push_back({name, *v});
-    return out;
-  }
-  // The same arrays as views, valid until the next step.
+  // The carried arrays as views, valid until the next step.
   std::vector<NamedArray> state_views() const {
     std::vector<NamedArray> out;
     for (const auto& [name, v] : carried(*this)) out.push_back({name, {}, std::span<const double>(*v)});
@@ -202,7 +197,6 @@ class VelocityVerlet {
   static const char* name() { return "velocity-verlet"; }
   // Nothing beyond the discs: the forces of the last evaluation (made with the half-step
   // velocities, so not recomputable from the state) stay in Discs::fx, fy, torque.
-  std::vector<NamedArray> state() const { return {}; }
   std::vector<NamedArray> state_views() const { return {}; }
   void set_state(const std::vector<NamedArray>&) {}
 
@@ -237,7 +231,6 @@ class VerletExactDamping {
   static constexpr bool relaxes_contacts = true;
   // Nothing beyond the discs: the conservative forces and the contact list depend on the
   // positions only, so start() recomputes them bit for bit (and Discs::fx, fy keep them too).
-  std::vector<NamedArray> state() const { return {}; }
   std::vector<NamedArray> state_views() const { return {}; }
   void set_state(const std::vector<NamedArray>&) {}
 
