@@ -17,6 +17,21 @@ find_package(Catch2 2 REQUIRED)
 find_package(OpenMP REQUIRED COMPONENTS CXX)  # gcc's libgomp; threads for the pair forces (--threads)
 
 set(CHUTE_WARNINGS -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-conversion)
+# Nothing reads errno after a math call or tests floating-point exception flags. Saying so lets
+# sqrt be one instruction (not a call-guarded branch) and lets the compiler turn the selects of
+# the hot loops into vector blends. Neither flag changes any result.
+set(CHUTE_MATH -fno-math-errno -fno-trapping-math)
+# The pair loop and the per-disc pass are written to vectorise; built for the machine it runs on
+# (AVX2 / AVX-512 where there is one) they do, several discs per instruction. Turn it off for a
+# binary that must run on other x86-64 machines (docs/performance.md has both speeds). Fused
+# multiply-adds stay off: with them the results would depend on the machine and on which loop
+# the compiler vectorised; without, SIMD and scalar code round alike, so a native build and a
+# generic one give the same bits.
+option(CHUTE_NATIVE "Build for this machine's instruction set (-march=native)" ON)
+list(APPEND CHUTE_MATH -ffp-contract=off)
+if(CHUTE_NATIVE)
+  list(APPEND CHUTE_MATH -march=native)
+endif()
 
 configure_file(src/version.hpp.in ${CMAKE_CURRENT_BINARY_DIR}/generated/version.hpp @ONLY)
 
@@ -38,13 +53,13 @@ add_library(chute_core STATIC
   src/observers.cpp
 )
 target_include_directories(chute_core PUBLIC src ${CMAKE_CURRENT_BINARY_DIR}/generated)
-target_compile_options(chute_core PRIVATE ${CHUTE_WARNINGS})
+target_compile_options(chute_core PRIVATE ${CHUTE_WARNINGS} ${CHUTE_MATH})
 target_link_libraries(chute_core PUBLIC Eigen3::Eigen OpenMP::OpenMP_CXX PRIVATE yaml-cpp ${HDF5_C_LIBRARIES})
 target_include_directories(chute_core PRIVATE ${HDF5_C_INCLUDE_DIRS})
 target_compile_definitions(chute_core PRIVATE ${HDF5_C_DEFINITIONS})
 
 add_executable(chute-sim src/main.cpp)
-target_compile_options(chute-sim PRIVATE ${CHUTE_WARNINGS})
+target_compile_options(chute-sim PRIVATE ${CHUTE_WARNINGS} ${CHUTE_MATH})
 target_link_libraries(chute-sim PRIVATE chute_core CLI11::CLI11)
 
 enable_testing()

@@ -4,7 +4,9 @@
 // terms exist.
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
+#include <cstdint>
 #include <limits>
 #include <vector>
 
@@ -45,8 +47,10 @@ struct ForceTally {
   std::size_t overlap_i = 0, overlap_j = 0;
   // Guard quantities, sampled in the loop that already visits every disc.
   double max_speed_per_radius_sq = 0;  // largest (|v| / r)^2, 1/s^2
+  // Negative if a centre is below y = 0. The value and the discs (fastest, lowest) are set by
+  // ChuteForces::locate_extremes, called only when a guard trips.
+  double lowest_height = 0;
   std::size_t fastest = 0;
-  double lowest_height = std::numeric_limits<double>::infinity();
   std::size_t lowest = 0;
   bool finite = true;
 };
@@ -78,48 +82,47 @@ class ChuteForces {
   int threads() const { return threads_; }
 
   void operator()(Discs& d) {
-    const std::size_t n = d.size();
-    tally_ = {};
-    for (std::size_t i = 0; i < n; ++i) {
-      d.fx[i] = d.mass[i] * setup_.gravity_x;
-      d.fy[i] = d.mass[i] * setup_.gravity_y;
-      if constexpr (Law::uses_rotation) d.torque[i] = 0;
-      sample_guards(d, i);
+    evaluate(d, [](std::size_t) {});
+  }
+
+  // The forces at the state that prepare(i) leaves disc i in. prepare runs in the pass over the
+  // discs that starts every evaluation (gravity, guards, the neighbour list's displacement
+  // test), so an integrator's update of the positions costs no pass of its own.
+  template <class Prepare>
+  void evaluate(Discs& d, Prepare&& prepare) {
+    if (begin_evaluation<Law::uses_rotation>(d, prepare)) list_.rebuild(d, bed_, setup_.length);
+    if (threads_ > 1) {
+      threaded_pairs(d);
+    } else {
+      PairBlock& b = blocks_.empty() ? blocks_.emplace_back() : blocks_.front();
+      for_each_block(list_.pairs().size(), [&](std::size_t first, std::size_t last) {
+        respond_block<FlowPartner>(d, list_.pairs(), first, last, b);
+        apply_block<FlowPartner>(d, list_.pairs(), first, b);
+      });
+      for_each_block(list_.bed_pairs().size(), [&](std::size_t first, std::size_t last) {
+        respond_block<BedPartner>(d, list_.bed_pairs(), first, last, b);
+        apply_block<BedPartner>(d, list_.bed_pairs(), first, b);
+      });
     }
-    tally_.finite = std::isfinite(finite_sum_);
-    auto apply = [&](std::size_t i, std::size_t j, const ContactResponse& r) {
+    for_each_wall_contact(d, [&](std::size_t i, std::size_t, const ContactKinematics& c) {
+      const ContactResponse r = law_.respond(c);
       d.fx[i] += r.fx;
       d.fy[i] += r.fy;
       if constexpr (Law::uses_rotation) d.torque[i] += r.torque_i;
-      if (j < n) {
-        d.fx[j] -= r.fx;
-        d.fy[j] -= r.fy;
-        if constexpr (Law::uses_rotation) d.torque[j] += r.torque_j;
-      }
       tally_.power_normal += r.power_normal;
       tally_.power_tangential += r.power_tangential;
-    };
-    if (threads_ > 1) {
-      threaded_pairs(d, apply);
-      for_each_wall_contact(d, [&](std::size_t i, std::size_t j, const ContactKinematics& c) { apply(i, j, law_.respond(c)); });
-      return;
-    }
-    for_each_contact(d, [&](std::size_t i, std::size_t j, const ContactKinematics& c) { apply(i, j, law_.respond(c)); });
+    });
   }
 
   // Conservative part only (gravity and the Hertz spring of eq. 4), recording every contact
   // for relax(); used by the split integrator, which treats the dissipative parts exactly.
   void conservative(Discs& d) {
     const std::size_t n = d.size();
-    tally_ = {};
-    for (std::size_t i = 0; i < n; ++i) {
-      d.fx[i] = d.mass[i] * setup_.gravity_x;
-      d.fy[i] = d.mass[i] * setup_.gravity_y;
-      sample_guards(d, i);
-    }
-    tally_.finite = std::isfinite(finite_sum_);
+    if (begin_evaluation<false>(d, [](std::size_t) {})) list_.rebuild(d, bed_, setup_.length);
+    // The split method changes the state again before its guards are checked: locate now.
+    locate_extremes(d);
     contacts_.clear();
-    for_each_contact(d, [&](std::size_t i, std::size_t j, const ContactKinematics& c) {
+    visit_listed_contacts(d, [&](std::size_t i, std::size_t j, const ContactKinematics& c) {
       const double f = hertz_elastic_force(law_.normal.k_N, c.overlap);
       d.fx[i] += f * c.nx;
       d.fy[i] += f * c.ny;
@@ -162,12 +165,24 @@ class ChuteForces {
   template <class Visit>
   void for_each_contact(const Discs& d, Visit&& visit) {
     refresh_list(d);
-    for (std::size_t q = 0; q < list_.pairs().size(); ++q) {
-      FoundContact f;
-      if (!pair_contact(d, q, f)) continue;
-      note_overlap(f.c.overlap, f.min_radius, f.i, f.j);
-      visit(f.i, f.j, f.c);
-    }
+    visit_listed_contacts(d, visit);
+  }
+
+  // As for_each_contact, on the list as it stands (the caller has refreshed it).
+  template <class Visit>
+  void visit_listed_contacts(const Discs& d, Visit&& visit) {
+    const std::size_t n = d.size();
+    FoundContact f;
+    for (std::size_t q = 0; q < list_.pairs().size(); ++q)
+      if (pair_contact<FlowPartner>(d, list_.pairs()[q], f)) {
+        note_overlap(f.c.overlap, f.min_radius, f.i, f.j);
+        visit(f.i, f.j, f.c);
+      }
+    for (std::size_t q = 0; q < list_.bed_pairs().size(); ++q)
+      if (pair_contact<BedPartner>(d, list_.bed_pairs()[q], f)) {
+        note_overlap(f.c.overlap, f.min_radius, f.i, n + f.j);
+        visit(f.i, n + f.j, f.c);
+      }
     for_each_wall_contact(d, visit);
   }
 
@@ -186,33 +201,29 @@ class ChuteForces {
   }
 
  private:
-  struct FoundContact {
-    std::size_t i = 0, j = 0;
-    ContactKinematics c{};
-    double min_radius = 0;
+  // What a pair's partner j is: another flow disc (moves, takes the reaction) or a bed disc
+  // (fixed, counts with the bed mass in eq. 7). A type each, so neither loop branches on it.
+  struct FlowPartner {
+    static constexpr bool moves = true;
+    static double x(const Discs& d, const BedDiscs&, std::size_t j) { return d.x[j]; }
+    static double y(const Discs& d, const BedDiscs&, std::size_t j) { return d.y[j]; }
+    static double radius(const Discs& d, const BedDiscs&, std::size_t j) { return d.radius[j]; }
+  };
+  struct BedPartner {
+    static constexpr bool moves = false;
+    static double x(const Discs&, const BedDiscs& b, std::size_t k) { return b.x[k]; }
+    static double y(const Discs&, const BedDiscs& b, std::size_t k) { return b.y[k]; }
+    static double radius(const Discs&, const BedDiscs& b, std::size_t k) { return b.radius[k]; }
   };
 
-  // Candidate pair (i flow, j flow or bed) of the list: true and its kinematics if they touch.
-  [[gnu::always_inline]] bool pair_contact(const Discs& d, std::size_t pair, FoundContact& out) const {
-    const std::size_t n = d.size();
-    const std::size_t i = list_.pairs()[pair].i, j = list_.pairs()[pair].j;
-    double xj, yj, rj, vxj = 0, vyj = 0, wj = 0;
-    if (j < n) {
-      xj = d.x[j], yj = d.y[j], rj = d.radius[j];
-    } else {
-      const std::size_t k = j - n;
-      xj = bed_.x[k], yj = bed_.y[k], rj = bed_.radius[k];
-    }
-    double dx = d.x[i] - xj;  // both within a step of [0, L]: one image shift at most
-    const double half = 0.5 * setup_.length;
-    dx = dx > half ? dx - setup_.length : (dx < -half ? dx + setup_.length : dx);
-    const double dy = d.y[i] - yj;
-    const double reach = d.radius[i] + rj;
-    const double dist2 = dx * dx + dy * dy;
-    if (dist2 >= reach * reach || dist2 == 0) return false;
-    // Touching: only now the velocities and the eq. 7 mass (most candidates do not touch).
-    double m_eff;
-    if (j < n) {
+  // Kinematics of a touching pair (eqs. 3, 6, 7) from its separation dx, dy (j to i) and the
+  // square of it; the velocities and the mass are read only for touching pairs.
+  template <class Partner>
+  [[gnu::always_inline]] ContactKinematics touching_kinematics(const Discs& d, std::size_t i, std::size_t j, double dx,
+                                                               double dy, double dist2, double reach,
+                                                               double rj) const {
+    double vxj = 0, vyj = 0, wj = 0, m_eff;
+    if constexpr (Partner::moves) {
       vxj = d.vx[j], vyj = d.vy[j];
       if constexpr (Law::uses_rotation) wj = d.omega[j];
       m_eff = effective_mass(d.mass[i], d.mass[j]);
@@ -222,48 +233,194 @@ class ChuteForces {
     const double dist = std::sqrt(dist2);
     const double inv_dist = 1.0 / dist;
     const double overlap = reach - dist;
-    out.i = i;
-    out.j = j;
-    out.min_radius = std::min(d.radius[i], rj);
-    out.c = {dx * inv_dist, dy * inv_dist, overlap, d.vx[i] - vxj, d.vy[i] - vyj,
-             Law::uses_rotation ? d.omega[i] : 0.0, wj,
-             contact_lever(d.radius[i], overlap), contact_lever(rj, overlap), m_eff};
+    return {dx * inv_dist, dy * inv_dist, overlap, d.vx[i] - vxj, d.vy[i] - vyj,
+            Law::uses_rotation ? d.omega[i] : 0.0, wj,
+            contact_lever(d.radius[i], overlap), contact_lever(rj, overlap), m_eff};
+  }
+
+  // Separation of candidate pair p; true if it touches (coincident centres have no normal and
+  // are left to the overlap guard).
+  template <class Partner>
+  [[gnu::always_inline]] bool separation(const Discs& d, const CandidatePair& p, double& dx, double& dy,
+                                         double& dist2, double& reach, double& rj) const {
+    rj = Partner::radius(d, bed_, p.j);
+    dx = d.x[p.i] - Partner::x(d, bed_, p.j);  // both within a step of [0, L]: one image shift at most
+    const double half = 0.5 * setup_.length;
+    dx = dx > half ? dx - setup_.length : (dx < -half ? dx + setup_.length : dx);
+    dy = d.y[p.i] - Partner::y(d, bed_, p.j);
+    reach = d.radius[p.i] + rj;
+    dist2 = dx * dx + dy * dy;
+    return (dist2 < reach * reach) & (dist2 != 0);  // no short circuit: a branch-free mask
+  }
+
+  struct FoundContact {
+    std::size_t i = 0, j = 0;  // j: the partner's index in its own list (flow or bed)
+    ContactKinematics c{};
+    double min_radius = 0;
+  };
+  template <class Partner>
+  bool pair_contact(const Discs& d, const CandidatePair& p, FoundContact& out) const {
+    double dx, dy, dist2, reach, rj;
+    if (!separation<Partner>(d, p, dx, dy, dist2, reach, rj)) return false;
+    out.i = p.i, out.j = p.j;
+    out.min_radius = std::min(d.radius[p.i], rj);
+    out.c = touching_kinematics<Partner>(d, p.i, p.j, dx, dy, dist2, reach, rj);
     return true;
   }
 
-  // Responses of the disc-disc and disc-bed contacts computed in parallel over contiguous ranges
-  // of the neighbour list, then applied in one serial pass in list order: the same contacts,
-  // summed into each disc in the same order as the serial loop, so every thread count gives
-  // identical bits.
-  struct PairRecord {
-    std::uint32_t i, j;
-    double overlap, min_radius;
-    ContactResponse r;
+  // The pair loop in two stages over blocks of the list. (1) Every candidate of the block gets
+  // its response, with no branch and no compaction: a pair that does not touch is computed at
+  // zero overlap and its response masked to zero. With the partner's kind and the law fixed at
+  // compile time, this is straight-line arithmetic on gathered loads that the compiler turns
+  // into SIMD (square roots and the division included). (2) The responses are added to both
+  // discs in list order: the only stage that writes the discs, and the one that fixes the
+  // summation order (adding a masked zero changes no sum).
+  struct PairBlock {
+    static constexpr std::size_t kSize = 256;
+    std::size_t count = 0;
+    double fx[kSize], fy[kSize], torque_i[kSize], torque_j[kSize];
+    double power_normal[kSize], power_tangential[kSize];
+    double overlap[kSize], min_radius[kSize];
   };
-  template <class Apply>
-  void threaded_pairs(const Discs& d, Apply& apply) {
-    refresh_list(d);
-    const std::size_t count = list_.pairs().size();
-    const std::size_t chunks = std::max<std::size_t>(1, std::min<std::size_t>(count, 4 * static_cast<std::size_t>(threads_)));
-    if (records_.size() < chunks) records_.resize(chunks);
-#pragma omp parallel for schedule(static, 1) num_threads(threads_)
-    for (long k = 0; k < static_cast<long>(chunks); ++k) {
-      std::vector<PairRecord>& out = records_[static_cast<std::size_t>(k)];
-      out.clear();
-      const std::size_t first = count * static_cast<std::size_t>(k) / chunks;
-      const std::size_t last = count * static_cast<std::size_t>(k + 1) / chunks;
-      for (std::size_t q = first; q < last; ++q) {
-        FoundContact f;
-        if (!pair_contact(d, q, f)) continue;
-        out.push_back({static_cast<std::uint32_t>(f.i), static_cast<std::uint32_t>(f.j), f.c.overlap, f.min_radius,
-                       law_.respond(f.c)});
+  template <class Each>
+  static void for_each_block(std::size_t count, Each&& each) {
+    for (std::size_t first = 0; first < count; first += PairBlock::kSize)
+      each(first, std::min(count, first + PairBlock::kSize));
+  }
+
+  template <class Partner>
+  void respond_block(const Discs& d, const std::vector<CandidatePair>& pairs, std::size_t first, std::size_t last,
+                     PairBlock& b) const {
+    const CandidatePair* __restrict pair = pairs.data() + first;
+    const double* __restrict xi = d.x.data();
+    const double* __restrict yi = d.y.data();
+    const double* __restrict ri = d.radius.data();
+    const double* __restrict vxi = d.vx.data();
+    const double* __restrict vyi = d.vy.data();
+    const double* __restrict wi = Law::uses_rotation ? d.omega.data() : nullptr;
+    const double* __restrict mi = d.mass.data();
+    const double* __restrict xj = Partner::moves ? d.x.data() : bed_.x.data();
+    const double* __restrict yj = Partner::moves ? d.y.data() : bed_.y.data();
+    const double* __restrict rj = Partner::moves ? d.radius.data() : bed_.radius.data();
+    // Locals, not members: the stores into the block could alias `this` as far as the compiler
+    // knows, which would reload every constant per candidate and keep the loop scalar.
+    const Law law = law_;
+    const bool bed_infinite_mass = setup_.bed_infinite_mass;
+    const double bed_mass = setup_.bed_mass;
+    const double length = setup_.length, half = 0.5 * setup_.length;
+    double* __restrict out_fx = b.fx;
+    double* __restrict out_fy = b.fy;
+    double* __restrict out_torque_i = b.torque_i;
+    double* __restrict out_torque_j = b.torque_j;
+    double* __restrict out_power_normal = b.power_normal;
+    double* __restrict out_power_tangential = b.power_tangential;
+    double* __restrict out_overlap = b.overlap;
+    double* __restrict out_min_radius = b.min_radius;
+    const std::size_t count = last - first;
+    b.count = count;
+#pragma GCC ivdep  // the block's arrays are written only here and never read in this loop
+    for (std::size_t k = 0; k < count; ++k) {
+      const std::size_t i = pair[k].i, j = pair[k].j;
+      double dx = xi[i] - xj[j];  // both within a step of [0, L]: one image shift at most
+      dx = dx > half ? dx - length : (dx < -half ? dx + length : dx);
+      const double dy = yi[i] - yj[j];
+      const double reach = ri[i] + rj[j];
+      const double dist2 = dx * dx + dy * dy;
+      // Coincident centres have no normal: left to the overlap guard, like a pair apart.
+      const bool touching = (dist2 < reach * reach) & (dist2 != 0);
+      const double dist = std::sqrt(touching ? dist2 : reach * reach);
+      const double inv_dist = 1.0 / dist;
+      const double overlap = reach - dist;  // 0 when not touching
+      double vxj = 0, vyj = 0, wj = 0, m_eff;
+      if constexpr (Partner::moves) {
+        vxj = vxi[j], vyj = vyi[j];
+        if constexpr (Law::uses_rotation) wj = wi[j];
+        m_eff = effective_mass(mi[i], mi[j]);
+      } else {
+        m_eff = bed_infinite_mass ? mi[i] : effective_mass(mi[i], bed_mass);
       }
+      const ContactKinematics c{dx * inv_dist, dy * inv_dist, overlap, vxi[i] - vxj, vyi[i] - vyj,
+                                Law::uses_rotation ? wi[i] : 0.0, wj,
+                                contact_lever(ri[i], overlap), contact_lever(rj[j], overlap), m_eff};
+      const ContactResponse r = law.respond(c);
+      out_fx[k] = touching ? r.fx : 0.0;
+      out_fy[k] = touching ? r.fy : 0.0;
+      out_torque_i[k] = touching ? r.torque_i : 0.0;
+      out_torque_j[k] = touching ? r.torque_j : 0.0;
+      out_power_normal[k] = touching ? r.power_normal : 0.0;
+      out_power_tangential[k] = touching ? r.power_tangential : 0.0;
+      out_overlap[k] = overlap;
+      out_min_radius[k] = std::min(ri[i], rj[j]);
     }
-    for (std::size_t k = 0; k < chunks; ++k)
-      for (const PairRecord& p : records_[k]) {
-        note_overlap(p.overlap, p.min_radius, p.i, p.j);
-        apply(p.i, p.j, p.r);
+  }
+
+  template <class Partner>
+  void apply_block(Discs& d, const std::vector<CandidatePair>& pairs, std::size_t first, const PairBlock& b) {
+    const std::size_t n = d.size();
+    const CandidatePair* __restrict pair = pairs.data() + first;
+    double* __restrict fx = d.fx.data();
+    double* __restrict fy = d.fy.data();
+    double* __restrict torque = d.torque.data();
+    // The sums in registers, not in tally_: a member would be stored and reloaded per pair.
+    double power_normal = tally_.power_normal, power_tangential = tally_.power_tangential;
+    double max_ratio = tally_.max_overlap_ratio;
+    std::size_t at = b.count;  // the pair of a new maximum, if any
+    // The list is sorted by i: disc i's responses within the block are summed in registers
+    // and added to it once, instead of a load-add-store chain through memory per pair.
+    std::size_t run_i = b.count > 0 ? pair[0].i : 0;
+    double run_fx = 0, run_fy = 0, run_torque = 0;
+    for (std::size_t k = 0; k < b.count; ++k) {
+      const std::size_t i = pair[k].i, j = pair[k].j;
+      if (i != run_i) {
+        fx[run_i] += run_fx, fy[run_i] += run_fy;
+        if constexpr (Law::uses_rotation) torque[run_i] += run_torque;
+        run_i = i, run_fx = 0, run_fy = 0, run_torque = 0;
       }
+      run_fx += b.fx[k];
+      run_fy += b.fy[k];
+      if constexpr (Law::uses_rotation) run_torque += b.torque_i[k];
+      if constexpr (Partner::moves) {
+        fx[j] -= b.fx[k];
+        fy[j] -= b.fy[k];
+        if constexpr (Law::uses_rotation) torque[j] += b.torque_j[k];
+      }
+      power_normal += b.power_normal[k];
+      power_tangential += b.power_tangential[k];
+      if (b.overlap[k] > max_ratio * b.min_radius[k]) max_ratio = b.overlap[k] / b.min_radius[k], at = k;
+    }
+    if (b.count > 0) {
+      fx[run_i] += run_fx, fy[run_i] += run_fy;
+      if constexpr (Law::uses_rotation) torque[run_i] += run_torque;
+    }
+    tally_.power_normal = power_normal, tally_.power_tangential = power_tangential;
+    if (at < b.count) {
+      tally_.max_overlap_ratio = max_ratio;
+      tally_.overlap_i = pair[at].i, tally_.overlap_j = Partner::moves ? pair[at].j : n + pair[at].j;
+    }
+  }
+
+  // Threads compute blocks (stages 1-2) in parallel, a batch of blocks at a time; stage 3 runs
+  // serially over the batch in list order. Every disc thus sums the same responses in the same
+  // order as the serial loop, so every thread count gives identical bits.
+  void threaded_pairs(Discs& d) {
+    const std::size_t batch = 8 * static_cast<std::size_t>(threads_);
+    if (blocks_.size() < batch) blocks_.resize(batch);
+    auto run = [&](auto partner, const std::vector<CandidatePair>& pairs) {
+      using Partner = decltype(partner);
+      const std::size_t blocks = (pairs.size() + PairBlock::kSize - 1) / PairBlock::kSize;
+      for (std::size_t b0 = 0; b0 < blocks; b0 += batch) {
+        const std::size_t b1 = std::min(blocks, b0 + batch);
+#pragma omp parallel for schedule(static) num_threads(threads_)
+        for (long k = static_cast<long>(b0); k < static_cast<long>(b1); ++k) {
+          const std::size_t first = static_cast<std::size_t>(k) * PairBlock::kSize;
+          respond_block<Partner>(d, pairs, first, std::min(pairs.size(), first + PairBlock::kSize),
+                                 blocks_[static_cast<std::size_t>(k) - b0]);
+        }
+        for (std::size_t k = b0; k < b1; ++k) apply_block<Partner>(d, pairs, k * PairBlock::kSize, blocks_[k - b0]);
+      }
+    };
+    run(FlowPartner{}, list_.pairs());
+    run(BedPartner{}, list_.bed_pairs());
   }
 
   void refresh_list(const Discs& d) { list_.update(d, bed_, setup_.length); }
@@ -320,18 +477,67 @@ class ChuteForces {
     if (!(overlap > tally_.max_overlap_ratio * r)) return;  // divides only for a new maximum
     tally_.max_overlap_ratio = overlap / r, tally_.overlap_i = i, tally_.overlap_j = j;
   }
-  void sample_guards(const Discs& d, std::size_t i) {
-    if (i == 0) {
-      finite_sum_ = 0;
-      if (inv_radius_sq_.size() != d.size()) {
-        inv_radius_sq_.resize(d.size());
-        for (std::size_t k = 0; k < d.size(); ++k) inv_radius_sq_[k] = 1.0 / (d.radius[k] * d.radius[k]);
-      }
+  // One pass over the discs: prepare(i) (the integrator's update), gravity as the starting
+  // force, the guard quantities of the state the evaluation sees, and the neighbour list's
+  // displacement test. True when the list must be rebuilt. Written so that it vectorises with
+  // prepare inlined: no branch, and only reductions the order of which cannot matter (integer
+  // max and or); which disc holds an extreme is looked up only when a guard trips
+  // (locate_extremes). Locals throughout: stores into the force arrays could alias the members
+  // as far as the compiler knows.
+  template <bool ResetTorque, class Prepare>
+  bool begin_evaluation(Discs& d, Prepare&& prepare) {
+    tally_ = {};
+    const std::size_t n = d.size();
+    const DiscPointers p(d);
+    double *x = p.x, *fx = p.fx, *fy = p.fy, *torque = p.torque;
+    const double *y = p.y, *vx = p.vx, *vy = p.vy, *m = p.mass, *r = p.radius;
+    std::int32_t* image = p.image;
+    const bool has_origin = list_.origin_x().size() == n;
+    const double* x0 = has_origin ? list_.origin_x().data() : x;
+    const double* y0 = has_origin ? list_.origin_y().data() : y;
+    const double gx = setup_.gravity_x, gy = setup_.gravity_y;
+    const double length = setup_.length;
+    const double move_limit_sq = 0.25 * list_.skin() * list_.skin();
+    std::uint64_t max_speed_bits = 0;  // speeds^2 >= 0 order as their bit patterns do
+    int non_finite = 0, below_bed = 0, moved_far = 0, unwrapped = 0;
+#pragma GCC ivdep  // every access is to disc i: no dependence between iterations
+    for (std::size_t i = 0; i < n; ++i) {
+      prepare(i);
+      unwrapped |= !wrap_once(x[i], image[i], length);
+      fx[i] = m[i] * gx;
+      fy[i] = m[i] * gy;
+      if constexpr (ResetTorque) torque[i] = 0;
+      non_finite |= !is_finite(x[i]) | !is_finite(y[i]) | !is_finite(vx[i]) | !is_finite(vy[i]);
+      const double speed2 = (vx[i] * vx[i] + vy[i] * vy[i]) / (r[i] * r[i]);
+      max_speed_bits = std::max(max_speed_bits, std::bit_cast<std::uint64_t>(speed2));
+      below_bed |= y[i] < 0;
+      moved_far |= moved_beyond(x[i], y[i], x0[i], y0[i], length, move_limit_sq);
     }
-    finite_sum_ += d.x[i] + d.y[i] + d.vx[i] + d.vy[i];
-    const double speed2 = (d.vx[i] * d.vx[i] + d.vy[i] * d.vy[i]) * inv_radius_sq_[i];
-    if (speed2 > tally_.max_speed_per_radius_sq) tally_.max_speed_per_radius_sq = speed2, tally_.fastest = i;
-    if (d.y[i] < tally_.lowest_height) tally_.lowest_height = d.y[i], tally_.lowest = i;
+    if (unwrapped)  // moved a chute length or more in one step: already a guard trip
+      for (std::size_t i = 0; i < n; ++i) wrap_periodic(x[i], image[i], length);
+    tally_.finite = !non_finite;
+    tally_.max_speed_per_radius_sq = std::bit_cast<double>(max_speed_bits);
+    tally_.lowest_height = below_bed ? -1.0 : 0.0;  // the sign; locate_extremes gives the value
+    return moved_far || !has_origin;
+  }
+
+ public:
+  // Which discs hold the fastest speed per radius and the lowest height at the state the last
+  // evaluation saw (call it before the state changes), for a guard's report.
+  void locate_extremes(const Discs& d) {
+    double max_speed2 = -1, lowest = std::numeric_limits<double>::infinity();
+    for (std::size_t i = 0; i < d.size(); ++i) {
+      const double speed2 = (d.vx[i] * d.vx[i] + d.vy[i] * d.vy[i]) / (d.radius[i] * d.radius[i]);
+      if (speed2 > max_speed2) max_speed2 = speed2, tally_.fastest = i;
+      if (d.y[i] < lowest) lowest = d.y[i], tally_.lowest = i;
+    }
+    tally_.lowest_height = lowest;
+  }
+
+ private:
+  // Finite: neither infinite nor NaN, from the exponent bits (a test that vectorises).
+  static bool is_finite(double v) {
+    return (std::bit_cast<std::uint64_t>(v) & 0x7ff0000000000000ULL) != 0x7ff0000000000000ULL;
   }
 
   Law law_;
@@ -340,11 +546,9 @@ class ChuteForces {
   NeighbourList list_;
   ForceTally tally_;
   std::vector<ContactRecord> contacts_;
-  std::vector<std::vector<PairRecord>> records_;
-  std::vector<double> inv_radius_sq_;  // per flow disc, for the step-length guard
+  std::vector<PairBlock> blocks_;  // one per block in flight (threads: a batch)
   int threads_ = 1;
   RelaxationLosses losses_;
-  double finite_sum_ = 0;
 };
 
 }  // namespace chute

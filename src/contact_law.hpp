@@ -36,7 +36,9 @@ inline double haff_werner_tangential_force(double gamma_S, double mu, double m_e
   const double viscous = gamma_S * m_eff * std::abs(slip);
   const double coulomb = mu * std::abs(normal_force);
   const double magnitude = viscous < coulomb ? viscous : coulomb;
-  return slip > 0 ? -magnitude : (slip < 0 ? magnitude : 0.0);
+  // Against the slip; zero slip gives zero magnitude. copysign, not a branch on the sign,
+  // which is random from contact to contact and so mispredicted half the time.
+  return std::copysign(magnitude, -slip);
 }
 
 // Normal part without damping: the elastic Hertz spring alone (never attractive).

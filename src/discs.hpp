@@ -25,6 +25,19 @@ struct Discs {
   }
 };
 
+// Raw pointers to the arrays of a Discs, for the hot loops. Held in locals they stay in
+// registers; read through the vectors, they would be reloaded after every store, since as far
+// as the compiler knows a store could change a vector's data pointer.
+struct DiscPointers {
+  double *x, *y, *vx, *vy, *omega, *fx, *fy, *torque;
+  const double *radius, *mass, *inertia;
+  std::int32_t* image;
+  explicit DiscPointers(Discs& d)
+      : x(d.x.data()), y(d.y.data()), vx(d.vx.data()), vy(d.vy.data()), omega(d.omega.data()), fx(d.fx.data()),
+        fy(d.fy.data()), torque(d.torque.data()), radius(d.radius.data()), mass(d.mass.data()),
+        inertia(d.inertia.data()), image(d.image.data()) {}
+};
+
 // One per-disc array of an integrator's internal state, by name (checkpoints, engine.hpp).
 // A named per-disc array: owned `values`, or (for writing a checkpoint without copying the
 // state) a `view` of an array that outlives it. data() is whichever is set.
@@ -49,6 +62,19 @@ inline void wrap_periodic(double& x, std::int32_t& image, double length) {
   if (x >= length) x -= length, image += 1;  // round-off at the upper edge
   if (x < 0) x = 0;
   image += static_cast<std::int32_t>(shift);
+}
+
+// wrap_periodic for an x within one length of [0, L) (a disc that moved less than L since it
+// was last wrapped), with the same results, but as selects instead of branches so that a loop
+// over the discs vectorises. False if x is still outside [0, L): then wrap_periodic must follow.
+inline bool wrap_once(double& x, std::int32_t& image, double length) {
+  const double shifted = x < 0 ? x + length : (x >= length ? x - length : x);
+  const std::int32_t images = x < 0 ? -1 : (x >= length ? 1 : 0);
+  // x + L rounded up to L (x was a hair below 0): one more shift, as wrap_periodic makes.
+  const double w = shifted >= length ? shifted - length : shifted;
+  image += images + (shifted >= length ? 1 : 0);
+  x = w;
+  return (w >= 0) & (w < length);
 }
 
 // Minimum-image separation along the periodic axis.

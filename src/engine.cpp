@@ -43,8 +43,9 @@ struct Kernel {
                const GuardLimits& limits, GuardTrip& trip) {
     const double length = forces.setup().length;
     const double speed_limit_sq = limits.max_step_fraction * limits.max_step_fraction / (dt * dt);
-    for (long s = 0; s < steps; ++s) {
-      integrator.step(d, forces, dt, length);
+    long s = 0;  // steps done before this one
+    // After each force evaluation: the ledger, then the guards (true: one tripped, stop).
+    auto after_step = [&]() -> bool {
       const ForceTally& t = forces.tally();
       ledger.normal += 0.5 * dt * (ledger.last_power_normal + t.power_normal);
       ledger.tangential += 0.5 * dt * (ledger.last_power_tangential + t.power_tangential);
@@ -55,7 +56,8 @@ struct Kernel {
         ledger.normal += lost.normal;
         ledger.tangential += lost.tangential;
       }
-      // Guards on the state the force evaluation saw (for Gear, the predicted one).
+      // Guards on the state the force evaluation saw (for Gear, the predicted one), which the
+      // integrator has not changed yet.
       const std::size_t n = d.size();
       auto disc = [n](std::size_t i) { return i < n ? std::vector<std::int64_t>{static_cast<std::int64_t>(i)}
                                                     : std::vector<std::int64_t>{}; };
@@ -66,14 +68,17 @@ struct Kernel {
         for (auto j : disc(t.overlap_j)) ids.push_back(j);
         trip = {first_step + s + 1, "overlap", ids, t.max_overlap_ratio, limits.max_overlap};
       } else if (t.max_speed_per_radius_sq > speed_limit_sq) {
+        if constexpr (!requires { Integrator::relaxes_contacts; }) forces.locate_extremes(d);
         trip = {first_step + s + 1, "step length", disc(t.fastest), std::sqrt(t.max_speed_per_radius_sq) * dt,
                 limits.max_step_fraction};
       } else if (limits.bed_below && t.lowest_height < 0) {
+        if constexpr (!requires { Integrator::relaxes_contacts; }) forces.locate_extremes(d);
         trip = {first_step + s + 1, "below the bed", disc(t.lowest), t.lowest_height, 0};
       }
-      if (trip.tripped()) return s + 1;
-    }
-    return steps;
+      ++s;
+      return trip.tripped();
+    };
+    return integrator.run(d, forces, dt, length, steps, after_step);
   }
 };
 

@@ -11,6 +11,22 @@
 
 namespace chute {
 
+// prepare(i) for every disc, then the periodic wrap and the forces at the state that leaves:
+// fused into the force evaluation's own pass over the discs when it has one
+// (ChuteForces::evaluate), else as a loop of its own (any callable force, as in the tests).
+template <class Force, class Prepare>
+void evaluate_after(Discs& d, Force& force, double length, Prepare&& prepare) {
+  if constexpr (requires { force.evaluate(d, prepare); }) {
+    force.evaluate(d, prepare);
+  } else {
+    for (std::size_t i = 0; i < d.size(); ++i) {
+      prepare(i);
+      wrap_periodic(d.x[i], d.image[i], length);
+    }
+    force(d);
+  }
+}
+
 // Gear predictor-corrector in Nordsieck form (Allen & Tildesley, "Computer Simulation of
 // Liquids", §3.2 and appendix E; the method the paper uses, §1): 6 values for translation
 // (second-order ODE), 4 values for the angular velocity (first-order ODE w' = tau/I).
@@ -76,49 +92,64 @@ class GearPredictorCorrector {
 
   template <class Force>
   void step(Discs& d, Force& force, double dt, double length) {
+    run(d, force, dt, length, 1, [] { return false; });
+  }
+
+  // Up to `steps` steps, calling after_step() after each force evaluation (true: stop). A step
+  // is predict, forces at the predicted state, correct. The corrector of one step and the
+  // predictor of the next run per disc inside the force evaluation's own pass over the discs
+  // (ChuteForces::evaluate, which also wraps the predicted x), so a step reads the 13 Gear
+  // arrays once. The run ends on a corrector: between runs the state is the corrected one
+  // that outputs read.
+  template <class Force, class AfterStep>
+  long run(Discs& d, Force& force, double dt, double length, long steps, AfterStep&& after_step) {
     const std::size_t n = d.size();
     const double inv_dt = 1.0 / dt;
-    // One coordinate at a time through non-aliasing pointers, so the compiler vectorises the
-    // Pascal-triangle updates; the periodic wrap (a branch) gets its own loop.
-    auto predict_axis = [n, inv_dt](double* __restrict r0, double* __restrict r1, double* __restrict r2,
-                                    double* __restrict r3, double* __restrict r4, const double* __restrict r5,
-                                    double* __restrict v) {
-      for (std::size_t i = 0; i < n; ++i) {
-        predict5(r0[i], r1[i], r2[i], r3[i], r4[i], r5[i]);
-        v[i] = r1[i] * inv_dt;
-      }
-    };
-    predict_axis(d.x.data(), x1_.data(), x2_.data(), x3_.data(), x4_.data(), x5_.data(), d.vx.data());
-    predict_axis(d.y.data(), y1_.data(), y2_.data(), y3_.data(), y4_.data(), y5_.data(), d.vy.data());
-    if constexpr (Rotation)
-      for (std::size_t i = 0; i < n; ++i) predict3(d.omega[i], w1_[i], w2_[i], w3_[i]);
-    force(d);
     const double h2 = 0.5 * dt * dt;
     const std::array<double, 6> c = translation_;
-    auto correct_axis = [n, inv_dt, h2, c](const double* __restrict f, const double* __restrict m,
-                                           double* __restrict r0, double* __restrict r1, double* __restrict r2,
-                                           double* __restrict r3, double* __restrict r4, double* __restrict r5,
-                                           double* __restrict v) {
-      for (std::size_t i = 0; i < n; ++i) {
-        correct5(c, h2 * f[i] * (1.0 / m[i]) - r2[i], r0[i], r1[i], r2[i], r3[i], r4[i], r5[i]);
-        v[i] = r1[i] * inv_dt;
+    const DiscPointers p(d);
+    double *x = p.x, *y = p.y, *vx = p.vx, *vy = p.vy, *omega = p.omega;
+    const double *fx = p.fx, *fy = p.fy, *torque = p.torque, *mass = p.mass, *inertia = p.inertia;
+    std::int32_t* image = p.image;
+    double *x1 = x1_.data(), *x2 = x2_.data(), *x3 = x3_.data(), *x4 = x4_.data(), *x5 = x5_.data();
+    double *y1 = y1_.data(), *y2 = y2_.data(), *y3 = y3_.data(), *y4 = y4_.data(), *y5 = y5_.data();
+    double *w1 = w1_.data(), *w2 = w2_.data(), *w3 = w3_.data();
+    auto correct = [=](std::size_t i) {
+      const double inv_m = 1.0 / mass[i];
+      correct5(c, h2 * fx[i] * inv_m - x2[i], x[i], x1[i], x2[i], x3[i], x4[i], x5[i]);
+      correct5(c, h2 * fy[i] * inv_m - y2[i], y[i], y1[i], y2[i], y3[i], y4[i], y5[i]);
+      if constexpr (Rotation) {
+        // Gear's 4-value corrector for the first-order equation w' = tau / I: 3/8, 1, 3/4, 1/6.
+        const double delta = dt * torque[i] / inertia[i] - w1[i];
+        omega[i] += (3.0 / 8.0) * delta;
+        w1[i] += delta;
+        w2[i] += 0.75 * delta;
+        w3[i] += (1.0 / 6.0) * delta;
       }
     };
-    correct_axis(d.fx.data(), d.mass.data(), d.x.data(), x1_.data(), x2_.data(), x3_.data(), x4_.data(), x5_.data(),
-                 d.vx.data());
-    correct_axis(d.fy.data(), d.mass.data(), d.y.data(), y1_.data(), y2_.data(), y3_.data(), y4_.data(), y5_.data(),
-                 d.vy.data());
-    for (std::size_t i = 0; i < n; ++i) {
-      wrap_periodic(d.x[i], d.image[i], length);
-      if constexpr (Rotation) {
-        // Gear's 4-value corrector for a first-order equation: 3/8, 1, 3/4, 1/6.
-        const double delta = dt * d.torque[i] / d.inertia[i] - w1_[i];
-        d.omega[i] += (3.0 / 8.0) * delta;
-        w1_[i] += delta;
-        w2_[i] += 0.75 * delta;
-        w3_[i] += (1.0 / 6.0) * delta;
+    auto predict = [=](std::size_t i) {
+      predict5(x[i], x1[i], x2[i], x3[i], x4[i], x5[i]);
+      predict5(y[i], y1[i], y2[i], y3[i], y4[i], y5[i]);
+      if constexpr (Rotation) predict3(omega[i], w1[i], w2[i], w3[i]);
+    };
+    auto velocity = [=](std::size_t i) { vx[i] = x1[i] * inv_dt, vy[i] = y1[i] * inv_dt; };
+    long done = 0;
+    while (done < steps) {
+      if (done == 0)
+        evaluate_after(d, force, length, [=](std::size_t i) { predict(i), velocity(i); });
+      else
+        evaluate_after(d, force, length, [=](std::size_t i) { correct(i), predict(i), velocity(i); });
+      ++done;
+      if (after_step()) break;
+    }
+    if (done > 0) {
+#pragma GCC ivdep  // every access is to disc i
+      for (std::size_t i = 0; i < n; ++i) {
+        correct(i), velocity(i);
+        if (!wrap_once(x[i], image[i], length)) wrap_periodic(x[i], image[i], length);
       }
     }
+    return done;
   }
 
  private:
@@ -207,9 +238,42 @@ class VelocityVerlet {
 
   template <class Force>
   void step(Discs& d, Force& force, double dt, double length) {
-    verlet_kick_drift<Rotation>(d, dt, length);
-    force(d);
-    verlet_kick<Rotation>(d, dt);
+    run(d, force, dt, length, 1, [] { return false; });
+  }
+
+  // Up to `steps` steps, calling after_step() after each force evaluation (true: stop). The
+  // same arithmetic as step(), in fewer passes over memory: a step's closing half kick, the
+  // next step's half kick and drift, and the force evaluation's own pass over the discs are
+  // one loop (ChuteForces::evaluate), so each step reads the discs twice (that loop and the
+  // pair loop) instead of four times. The run ends on a closing half kick: between runs the
+  // velocities are the synchronous v(t) that outputs and observers read.
+  template <class Force, class AfterStep>
+  long run(Discs& d, Force& force, double dt, double length, long steps, AfterStep&& after_step) {
+    const double half = 0.5 * dt;
+    const DiscPointers p(d);
+    double *x = p.x, *y = p.y, *vx = p.vx, *vy = p.vy, *omega = p.omega;
+    const double *fx = p.fx, *fy = p.fy, *torque = p.torque, *mass = p.mass, *inertia = p.inertia;
+    auto kick = [=](std::size_t i) {
+      const double k = half / mass[i];
+      vx[i] += k * fx[i];
+      vy[i] += k * fy[i];
+      if constexpr (Rotation) omega[i] += half * torque[i] / inertia[i];
+    };
+    auto drift = [=](std::size_t i) {  // evaluate_after wraps x
+      x[i] += dt * vx[i];
+      y[i] += dt * vy[i];
+    };
+    long done = 0;
+    while (done < steps) {
+      if (done == 0)
+        evaluate_after(d, force, length, [&](std::size_t i) { kick(i), drift(i); });
+      else
+        evaluate_after(d, force, length, [&](std::size_t i) { kick(i), kick(i), drift(i); });
+      ++done;
+      if (after_step()) break;
+    }
+    if (done > 0) verlet_kick<Rotation>(d, dt);
+    return done;
   }
 };
 
@@ -246,6 +310,18 @@ class VerletExactDamping {
     force.conservative(d);
     verlet_kick<false>(d, dt);
     force.relax(d, 0.5 * dt, false);
+  }
+
+  // Up to `steps` steps, calling after_step() after each (true: stop).
+  template <class Force, class AfterStep>
+  long run(Discs& d, Force& force, double dt, double length, long steps, AfterStep&& after_step) {
+    long done = 0;
+    while (done < steps) {
+      step(d, force, dt, length);
+      ++done;
+      if (after_step()) break;
+    }
+    return done;
   }
 };
 

@@ -1,5 +1,6 @@
 #include "neighbour_list.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 namespace chute {
@@ -7,35 +8,55 @@ namespace chute {
 bool NeighbourList::moved_too_far(const Discs& d, double length) const {
   if (x0_.size() != d.size()) return true;
   const double limit_sq = 0.25 * skin_ * skin_;
-  const double half = 0.5 * length;
   bool far = false;
-  for (std::size_t i = 0; i < d.size(); ++i) {
-    double dx = d.x[i] - x0_[i];
-    dx = dx > half ? dx - length : (dx < -half ? dx + length : dx);  // wrapped x: |dx| < L
-    const double dy = d.y[i] - y0_[i];
-    far |= !(dx * dx + dy * dy <= limit_sq);  // NaN counts as far: the guards then see it
-  }
+  for (std::size_t i = 0; i < d.size(); ++i) far |= moved_beyond(d.x[i], d.y[i], x0_[i], y0_[i], length, limit_sq);
   return far;
 }
+
+namespace {
+// Sorts by (i, j): as one 64-bit key, in place (no second copy of the list at the peak).
+void sort_by_first_disc(std::vector<CandidatePair>& pairs) {
+  std::sort(pairs.begin(), pairs.end(), [](const CandidatePair& a, const CandidatePair& b) {
+    return (static_cast<std::uint64_t>(a.i) << 32 | a.j) < (static_cast<std::uint64_t>(b.i) << 32 | b.j);
+  });
+}
+}  // namespace
 
 void NeighbourList::build(const Discs& d, const BedDiscs& bed, double length) {
   const std::size_t n = d.size();
   const double cutoff = reach_ + skin_;
   cells_.build(d, bed, length, cutoff);
+  // Two passes over the candidates, counting then filling, so each list is allocated once at
+  // its exact size: growing by push_back would hold up to 1.5 lists during a reallocation and
+  // keep up to twice the list afterwards.
+  std::size_t flow_count = 0, bed_count = 0;
+  auto visit_kept = [&](auto&& keep) {
+    cells_.for_each_candidate_pair([&](std::uint32_t a, std::uint32_t b) {
+      std::uint32_t i = std::min(a, b), j = std::max(a, b);  // a bed disc (index >= n) is always j
+      double xj, yj, rj;
+      if (j < n) {
+        xj = d.x[j], yj = d.y[j], rj = d.radius[j];
+      } else {
+        xj = bed.x[j - n], yj = bed.y[j - n], rj = bed.radius[j - n];
+      }
+      const double dx = minimum_image(d.x[i] - xj, length), dy = d.y[i] - yj;
+      const double within = scale_ * (d.radius[i] + rj) + skin_;
+      if (dx * dx + dy * dy < within * within || !std::isfinite(dx + dy)) keep(i, j);
+    });
+  };
+  visit_kept([&](std::uint32_t, std::uint32_t j) { ++(j < n ? flow_count : bed_count); });
   pairs_.clear();
-  cells_.for_each_candidate_pair([&](std::uint32_t a, std::uint32_t b) {
-    std::uint32_t i = a, j = b;
-    if (i >= n) std::swap(i, j);  // a bed disc is always j
-    double xj, yj, rj;
-    if (j < n) {
-      xj = d.x[j], yj = d.y[j], rj = d.radius[j];
-    } else {
-      xj = bed.x[j - n], yj = bed.y[j - n], rj = bed.radius[j - n];
-    }
-    const double dx = minimum_image(d.x[i] - xj, length), dy = d.y[i] - yj;
-    const double keep = scale_ * (d.radius[i] + rj) + skin_;
-    if (dx * dx + dy * dy < keep * keep || !std::isfinite(dx + dy)) pairs_.push_back({i, j});
+  bed_pairs_.clear();
+  if (pairs_.capacity() < flow_count || pairs_.capacity() > 2 * flow_count + 64)
+    std::vector<CandidatePair>().swap(pairs_), pairs_.reserve(flow_count);
+  if (bed_pairs_.capacity() < bed_count || bed_pairs_.capacity() > 2 * bed_count + 64)
+    std::vector<CandidatePair>().swap(bed_pairs_), bed_pairs_.reserve(bed_count);
+  visit_kept([&](std::uint32_t i, std::uint32_t j) {
+    if (j < n) pairs_.push_back({i, j});
+    else bed_pairs_.push_back({i, static_cast<std::uint32_t>(j - n)});
   });
+  sort_by_first_disc(pairs_);
+  sort_by_first_disc(bed_pairs_);
   x0_ = d.x;
   y0_ = d.y;
   ++builds_;

@@ -13,9 +13,19 @@
 
 namespace chute {
 
+// The displacement test of one disc since the build: beyond skin/2 (limit_sq = skin^2/4) along
+// the wrapped x, or not finite (NaN counts as far: the guards then see it).
+inline bool moved_beyond(double x, double y, double x0, double y0, double length, double limit_sq) {
+  const double half = 0.5 * length;
+  double dx = x - x0;
+  dx = dx > half ? dx - length : (dx < -half ? dx + length : dx);  // wrapped x: |dx| < L
+  const double dy = y - y0;
+  return !(dx * dx + dy * dy <= limit_sq);
+}
+
 struct CandidatePair {
   std::uint32_t i;  // flow disc
-  std::uint32_t j;  // flow disc if < n, else bed disc j - n
+  std::uint32_t j;  // pairs(): a flow disc, j > i; bed_pairs(): a bed disc's index
 };
 
 class NeighbourList {
@@ -29,7 +39,14 @@ class NeighbourList {
   bool update(const Discs& d, const BedDiscs& bed, double length);
   // True when update() would rebuild (some disc moved more than skin/2 since the last build).
   bool moved_too_far(const Discs& d, double length) const;
+  // Rebuilds now, for a caller that ran the displacement test itself (fused into its own pass
+  // over the discs; see moved_too_far for the test).
+  void rebuild(const Discs& d, const BedDiscs& bed, double length) { build(d, bed, length); }
+  // Flow-flow and flow-bed candidates apart, so the force loop over each has no branch on the
+  // partner's kind; both sorted by i (then j), so the loop streams through the discs in memory
+  // order and reads each disc's neighbours from nearby cache lines.
   const std::vector<CandidatePair>& pairs() const { return pairs_; }
+  const std::vector<CandidatePair>& bed_pairs() const { return bed_pairs_; }
   const std::vector<double>& origin_x() const { return x0_; }
   const std::vector<double>& origin_y() const { return y0_; }
   // Rebuilds the list as it was built at positions (x0, y0) of discs like `d` (a resume).
@@ -44,7 +61,7 @@ class NeighbourList {
 
   double reach_, skin_, scale_;
   CellList cells_;
-  std::vector<CandidatePair> pairs_;
+  std::vector<CandidatePair> pairs_, bed_pairs_;
   std::vector<double> x0_, y0_;
   long builds_ = 0;
   std::size_t occupied_cells_ = 0;

@@ -5,7 +5,7 @@ include(Catch)
 # would split or misread them, and ctest would silently run one merged test).
 file(GLOB CHUTE_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
 add_executable(chute_tests catch_main.cpp ${CHUTE_TEST_SOURCES})
-target_compile_options(chute_tests PRIVATE ${CHUTE_WARNINGS})
+target_compile_options(chute_tests PRIVATE ${CHUTE_WARNINGS} ${CHUTE_MATH})
 target_link_libraries(chute_tests PRIVATE chute_core Catch2::Catch2)
 target_compile_definitions(chute_tests PRIVATE
   CHUTE_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
