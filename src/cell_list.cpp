@@ -39,10 +39,15 @@ void CellList::build(const Discs& flow, const BedDiscs& bed, double length, doub
     if (a.column != b.column) return a.column < b.column;
     return a.entity < b.entity;
   });
+  auto new_cell = [&](std::uint32_t p) {
+    return p == 0 || entries_[p - 1].row != entries_[p].row || entries_[p - 1].column != entries_[p].column;
+  };
+  std::size_t count = 0;
+  for (std::uint32_t p = 0; p < entries_.size(); ++p) count += new_cell(p) ? 1 : 0;
   cells_.clear();
+  cells_.reserve(count);  // exactly: growing by push_back would briefly hold 1.5 times the cells
   for (std::uint32_t p = 0; p < entries_.size(); ++p) {
-    if (cells_.empty() || cells_.back().row != entries_[p].row || cells_.back().column != entries_[p].column)
-      cells_.push_back({entries_[p].row, entries_[p].column, p, p});
+    if (new_cell(p)) cells_.push_back({entries_[p].row, entries_[p].column, p, p});
     cells_.back().end = p + 1;
   }
 }

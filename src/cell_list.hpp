@@ -62,7 +62,14 @@ void CellList::for_each_candidate_pair(Visit&& visit) const {
         if (ea < n_flow_ || eb < n_flow_) visit(ea, eb);
       }
   };
-  for (const Cell& c : cells_) {
+  auto before = [](const Cell& c, std::int64_t row, std::int32_t column) {
+    return c.row < row || (c.row == row && c.column < column);
+  };
+  // The cells are visited in (row, column) order, so the neighbours in the row above are found
+  // by a cursor that only moves forward; a binary search is left for the wrapped columns.
+  std::size_t above = 0;  // first cell at or after (row + 1, column - 1)
+  for (std::size_t k = 0; k < cells_.size(); ++k) {
+    const Cell& c = cells_[k];
     for (std::uint32_t p = c.begin; p < c.end; ++p)
       for (std::uint32_t q = p + 1; q < c.end; ++q) {
         const std::uint32_t ea = entries_[p].entity, eb = entries_[q].entity;
@@ -70,9 +77,20 @@ void CellList::for_each_candidate_pair(Visit&& visit) const {
       }
     // Half stencil: each pair of distinct neighbouring cells is visited from one side only.
     if (columns_ >= 3) {
-      if (const Cell* n = find(c.row, wrap_column(c.column + 1))) cross(c, *n);
-      for (std::int32_t dc = -1; dc <= 1; ++dc)
-        if (const Cell* n = find(c.row + 1, wrap_column(c.column + dc))) cross(c, *n);
+      if (c.column + 1 < columns_) {
+        if (k + 1 < cells_.size() && cells_[k + 1].row == c.row && cells_[k + 1].column == c.column + 1)
+          cross(c, cells_[k + 1]);
+      } else if (const Cell* n = find(c.row, 0)) {
+        cross(c, *n);
+      }
+      while (above < cells_.size() && before(cells_[above], c.row + 1, c.column - 1)) ++above;
+      if (c.column == 0)
+        if (const Cell* n = find(c.row + 1, columns_ - 1)) cross(c, *n);
+      for (std::size_t q = above; q < cells_.size() && cells_[q].row == c.row + 1 && cells_[q].column <= c.column + 1;
+           ++q)
+        cross(c, cells_[q]);
+      if (c.column == columns_ - 1)
+        if (const Cell* n = find(c.row + 1, 0)) cross(c, *n);
     } else if (const Cell* n = find(c.row + 1, 0)) {
       cross(c, *n);
     }

@@ -241,6 +241,10 @@ double Engine::max_overlap_ratio() const {
   return std::visit([](const auto& k) { return k.forces.tally().max_overlap_ratio; }, kernel_->kernel);
 }
 
+long Engine::neighbour_builds() const {
+  return std::visit([](const auto& k) { return k.forces.neighbour_builds(); }, kernel_->kernel);
+}
+
 std::size_t Engine::occupied_cells() const {
   return std::visit([](const auto& k) { return k.forces.occupied_cells(); }, kernel_->kernel);
 }
@@ -611,6 +615,7 @@ RunSummary finish_run(Engine& engine, RunWriter& writer, const Scene& s, const R
   }
   summary.steps_done = engine.step();
   summary.max_overlap_ratio = engine.max_overlap_ratio();
+  summary.neighbour_builds = engine.neighbour_builds();
   summary.wall_seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - std::max(t0, loop.timer_start)).count();
   return summary;

@@ -83,6 +83,7 @@ class Engine {
   const DissipationLedger& ledger() const { return ledger_; }
   double max_overlap_ratio() const;  // at the last force evaluation
   std::size_t occupied_cells() const;  // of the cell list at the last force evaluation
+  long neighbour_builds() const;       // neighbour-list builds since the engine was made
   bool state_is_finite() const;
 
   std::string kernel_name() const;  // e.g. "gear-pc(3/16) x hertz-damped+haff-werner"
@@ -129,6 +130,7 @@ struct RunSummary {
   std::string kernel;
   std::string output_path;
   double max_overlap_ratio = 0;
+  long neighbour_builds = 0;  // during this run (a resume counts from its restart)
 };
 
 // Runs a loaded scene to its end, writing the HDF5 file. Throws SceneError (before any output

@@ -93,6 +93,9 @@ int run_command(const std::string& scene_path, const std::vector<std::string>& o
   std::printf("%s: %ld steps in %.2f s (%.0f steps/s, %.3g particle-steps/s), kernel %s\n", summary.status.c_str(),
               done, summary.wall_seconds, rate, rate * static_cast<double>(particles), summary.kernel.c_str());
   if (summary.first_step > 0) std::printf("resumed at step %ld, now at step %ld\n", summary.first_step, summary.steps_done);
+  if (done > 0 && summary.neighbour_builds > 0)
+    std::printf("neighbour list: built %ld times, every %.0f steps on average\n", summary.neighbour_builds,
+                static_cast<double>(done) / static_cast<double>(summary.neighbour_builds));
   std::printf("output: %s\n", summary.output_path.c_str());
   return summary.status == "completed" || summary.status == "steady_state" ? chute::kExitOk : chute::kExitInterrupted;
 }

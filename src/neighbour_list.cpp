@@ -13,23 +13,10 @@ bool NeighbourList::moved_too_far(const Discs& d, double length) const {
   return far;
 }
 
-namespace {
-// Sorts by (i, j): as one 64-bit key, in place (no second copy of the list at the peak).
-void sort_by_first_disc(std::vector<CandidatePair>& pairs) {
-  std::sort(pairs.begin(), pairs.end(), [](const CandidatePair& a, const CandidatePair& b) {
-    return (static_cast<std::uint64_t>(a.i) << 32 | a.j) < (static_cast<std::uint64_t>(b.i) << 32 | b.j);
-  });
-}
-}  // namespace
-
 void NeighbourList::build(const Discs& d, const BedDiscs& bed, double length) {
   const std::size_t n = d.size();
   const double cutoff = reach_ + skin_;
   cells_.build(d, bed, length, cutoff);
-  // Two passes over the candidates, counting then filling, so each list is allocated once at
-  // its exact size: growing by push_back would hold up to 1.5 lists during a reallocation and
-  // keep up to twice the list afterwards.
-  std::size_t flow_count = 0, bed_count = 0;
   auto visit_kept = [&](auto&& keep) {
     cells_.for_each_candidate_pair([&](std::uint32_t a, std::uint32_t b) {
       std::uint32_t i = std::min(a, b), j = std::max(a, b);  // a bed disc (index >= n) is always j
@@ -44,24 +31,32 @@ void NeighbourList::build(const Discs& d, const BedDiscs& bed, double length) {
       if (dx * dx + dy * dy < within * within || !std::isfinite(dx + dy)) keep(i, j);
     });
   };
-  visit_kept([&](std::uint32_t, std::uint32_t j) { ++(j < n ? flow_count : bed_count); });
-  pairs_.clear();
-  bed_pairs_.clear();
-  if (pairs_.capacity() < flow_count || pairs_.capacity() > 2 * flow_count + 64)
-    std::vector<CandidatePair>().swap(pairs_), pairs_.reserve(flow_count);
-  if (bed_pairs_.capacity() < bed_count || bed_pairs_.capacity() > 2 * bed_count + 64)
-    std::vector<CandidatePair>().swap(bed_pairs_), bed_pairs_.reserve(bed_count);
+  // Two passes over the candidates. The first counts the flow pairs of each disc i, so that
+  // the second puts every pair straight into its place in the list sorted by i (a counting
+  // sort: no sort pass, and the list allocated once at its exact size; growing it by push_back
+  // would hold up to 1.5 lists during a reallocation).
+  std::vector<std::uint32_t> start(n + 1, 0);
+  std::size_t bed_count = 0;
+  visit_kept([&](std::uint32_t i, std::uint32_t j) { j < n ? ++start[i + 1] : ++bed_count; });
+  for (std::size_t i = 0; i < n; ++i) start[i + 1] += start[i];
+  std::vector<CandidatePair>().swap(pairs_);
+  std::vector<CandidatePair>().swap(bed_pairs_);
+  pairs_.resize(start[n]);
+  bed_pairs_.reserve(bed_count);
   visit_kept([&](std::uint32_t i, std::uint32_t j) {
-    if (j < n) pairs_.push_back({i, j});
+    if (j < n) pairs_[start[i]++] = {i, j};
     else bed_pairs_.push_back({i, static_cast<std::uint32_t>(j - n)});
   });
-  sort_by_first_disc(pairs_);
-  sort_by_first_disc(bed_pairs_);
+  // Few (the discs on the bed): a plain sort by (i, bed disc).
+  std::sort(bed_pairs_.begin(), bed_pairs_.end(), [](const CandidatePair& p, const CandidatePair& q) {
+    return p.i < q.i || (p.i == q.i && p.j < q.j);
+  });
+  occupied_cells_ = cells_.occupied_cells();
+  cells_ = CellList{};  // freed before the copies below: its 16 B per disc and 24 B per cell are
+                        // not needed until the next build
   x0_ = d.x;
   y0_ = d.y;
   ++builds_;
-  occupied_cells_ = cells_.occupied_cells();
-  cells_ = CellList{};  // its 16 B per disc and 24 B per cell are not needed until the next build
 }
 
 void NeighbourList::rebuild_at(const Discs& d, const std::vector<double>& x0, const std::vector<double>& y0,
