@@ -27,12 +27,17 @@ struct Discs {
 
 // One per-disc array of an integrator's internal state, by name (checkpoints, engine.hpp).
 // A named per-disc array: owned `values`, or (for writing a checkpoint without copying the
-// state) a `view` of an array that outlives it. data() is whichever is set.
+// state) a `view` of an array that outlives it. data() is whichever is set. The int32 images
+// have their own view, `int32_view`, so they are not copied into doubles to be written (they
+// are stored as doubles, which hold them exactly); data() is then empty.
 struct NamedArray {
   std::string name;
   std::vector<double> values;
   std::span<const double> view = {};
+  std::span<const std::int32_t> int32_view = {};
   std::span<const double> data() const { return values.empty() ? view : std::span<const double>(values); }
+  bool is_int32() const { return !int32_view.empty(); }
+  std::size_t size() const { return is_int32() ? int32_view.size() : data().size(); }
 };
 
 // Fixed bed discs (never integrated).

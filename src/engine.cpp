@@ -390,26 +390,24 @@ LoopState fresh_loop_state(const Engine& engine, const Scene& s) {
 
 // ----- checkpoints: the engine's state and the loop's, as named arrays and scalars -------------
 
-template <class T>
-NamedArray as_array(const char* name, const std::vector<T>& v) {
-  return {name, std::vector<double>(v.begin(), v.end())};  // images (int32) are exact in doubles
+NamedArray view_of(const char* name, const std::vector<double>& v) { return {name, {}, std::span<const double>(v)}; }
+NamedArray view_of(const char* name, const std::vector<std::int32_t>& v) {
+  return {name, {}, {}, std::span<const std::int32_t>(v)};
 }
 
-NamedArray view_of(const char* name, const std::vector<double>& v) { return {name, {}, std::span<const double>(v)}; }
-
-// Views of the engine's and the loop's arrays (only the int32 images are copied): valid until
-// the engine steps again, which is all write_checkpoint needs.
+// Views of the engine's and the loop's arrays, nothing copied: valid until the engine steps
+// again, which is all write_checkpoint needs.
 CheckpointRecord checkpoint_of(const Engine& engine, const LoopState& loop) {
   const EngineState e = engine.state_views();
   CheckpointRecord r;
   r.step = e.step;
   const Discs& d = engine.discs();
-  r.arrays = {view_of("x", d.x),   view_of("y", d.y),   as_array("image", d.image), view_of("vx", d.vx),
+  r.arrays = {view_of("x", d.x),   view_of("y", d.y),   view_of("image", d.image), view_of("vx", d.vx),
               view_of("vy", d.vy), view_of("omega", d.omega), view_of("fx", d.fx), view_of("fy", d.fy),
               view_of("torque", d.torque), view_of("neighbour_x0", engine.neighbour_origin_x()),
               view_of("neighbour_y0", engine.neighbour_origin_y())};
   const Discs& g = loop.last_good;
-  for (NamedArray a : {view_of("last_good_x", g.x), view_of("last_good_y", g.y), as_array("last_good_image", g.image),
+  for (NamedArray a : {view_of("last_good_x", g.x), view_of("last_good_y", g.y), view_of("last_good_image", g.image),
                        view_of("last_good_vx", g.vx), view_of("last_good_vy", g.vy),
                        view_of("last_good_omega", g.omega)})
     r.arrays.push_back(std::move(a));

@@ -369,13 +369,28 @@ class Checksum {
   std::uint64_t hash_ = 14695981039346656037ULL;
 };
 
+// Adds an array's values as the doubles the file stores; int32 values are converted a block
+// at a time, so the sum equals the one over the doubles read back and needs no copy of the array.
+void add_values(Checksum& sum, const NamedArray& a) {
+  if (!a.is_int32()) {
+    sum.add(a.data().data(), a.data().size() * sizeof(double));
+    return;
+  }
+  std::array<double, 4096> block;
+  for (std::size_t first = 0; first < a.size(); first += block.size()) {
+    const std::size_t count = std::min(block.size(), a.size() - first);
+    std::copy_n(a.int32_view.begin() + static_cast<std::ptrdiff_t>(first), count, block.begin());
+    sum.add(block.data(), count * sizeof(double));
+  }
+}
+
 std::int64_t checksum_of(const CheckpointRecord& r) {
   Checksum sum;
   const std::int64_t step = r.step;
   sum.add(&step, sizeof step);
   for (const NamedArray& a : r.arrays) {
     sum.add(a.name);
-    sum.add(a.data().data(), a.data().size() * sizeof(double));
+    add_values(sum, a);
   }
   for (const auto& [name, v] : r.scalars) {
     sum.add(name);
@@ -857,9 +872,9 @@ class Hdf5RunWriter final : public RunWriter {
   void write_checkpoint(const CheckpointRecord& r) override {
     require_open("write_checkpoint");
     const Ctx& c = ctx_;
-    const hsize_t rows = r.arrays.size(), n = r.arrays.empty() ? 0 : r.arrays[0].data().size();
+    const hsize_t rows = r.arrays.size(), n = r.arrays.empty() ? 0 : r.arrays[0].size();
     for (const NamedArray& a : r.arrays)
-      if (a.data().size() != n) throw std::invalid_argument("write_checkpoint: arrays differ in length");
+      if (a.size() != n) throw std::invalid_argument("write_checkpoint: arrays differ in length");
     const htri_t has_group = H5Lexists(file_.get(), "/checkpoint", H5P_DEFAULT);
     c.check(has_group, "checking for /checkpoint");
     if (has_group == 0) {
@@ -944,9 +959,9 @@ class Hdf5RunWriter final : public RunWriter {
     H5Eclear2(H5E_DEFAULT);
   }
 
-  // Rewrites a fixed-shape dataset of the checkpoint in place.
-  // Rewrites the (arrays, n) checkpoint dataset row by row from each array's own storage, so a
-  // checkpoint of a million discs needs no second copy of the state.
+  // Rewrites the (arrays, n) checkpoint dataset in place, row by row from each array's own
+  // storage, so a checkpoint of a million discs needs no second copy of the state (HDF5
+  // converts int32 rows to the stored doubles through its own small buffer).
   void overwrite_rows(hid_t loc, const std::string& name, const std::vector<NamedArray>& arrays, hsize_t n) {
     Handle ds = own_dataset(ctx_, H5Dopen2(loc, name.c_str(), H5P_DEFAULT), "opening dataset " + name);
     Handle space = own_space(ctx_, H5Dget_space(ds.get()), "getting the dataspace of " + name);
@@ -960,8 +975,11 @@ class Hdf5RunWriter final : public RunWriter {
       const hsize_t start[2] = {k, 0}, count[2] = {1, n};
       ctx_.check(H5Sselect_hyperslab(space.get(), H5S_SELECT_SET, start, nullptr, count, nullptr),
                  "selecting row " + std::to_string(k) + " of " + name);
-      ctx_.check(H5Dwrite(ds.get(), H5T_NATIVE_DOUBLE, row_space.get(), space.get(), H5P_DEFAULT,
-                          arrays[k].data().data()),
+      const NamedArray& a = arrays[k];
+      ctx_.check(a.is_int32() ? H5Dwrite(ds.get(), H5T_NATIVE_INT32, row_space.get(), space.get(), H5P_DEFAULT,
+                                         a.int32_view.data())
+                              : H5Dwrite(ds.get(), H5T_NATIVE_DOUBLE, row_space.get(), space.get(), H5P_DEFAULT,
+                                         a.data().data()),
                  "writing row " + std::to_string(k) + " of " + name);
     }
   }
