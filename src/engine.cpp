@@ -279,8 +279,9 @@ std::string utc_now() {
   return buf;
 }
 
-StaticData static_data(const Engine& engine, const Scene& s) {
-  StaticData f;
+// Views of the engine's own material and bed arrays: no copy when the file is created.
+StaticDataView static_data(const Engine& engine, const Scene& s) {
+  StaticDataView f;
   const Discs& d = engine.discs();
   f.flow_radius = d.radius;
   f.flow_mass = d.mass;

@@ -571,7 +571,7 @@ void write_box(const Ctx& c, hid_t particles_group, double length) {
 
 class Hdf5RunWriter final : public RunWriter {
  public:
-  Hdf5RunWriter(const std::string& path, bool overwrite, const RunMetadata& meta, const StaticData& fixed)
+  Hdf5RunWriter(const std::string& path, bool overwrite, const RunMetadata& meta, const StaticDataView& fixed)
       : ctx_(path) {
     n_ = fixed.flow_radius.size();
     if (fixed.flow_mass.size() != n_ || fixed.flow_inertia.size() != n_) {
@@ -1001,7 +1001,7 @@ class Hdf5RunWriter final : public RunWriter {
                "linking " + link_name + " to " + target);
   }
 
-  void write_header(const RunMetadata& meta, const StaticData& fixed) {
+  void write_header(const RunMetadata& meta, const StaticDataView& fixed) {
     const Ctx& c = ctx_;
     const hid_t f = file_.get();
 
@@ -1320,7 +1320,7 @@ void prepare_hdf5() {
 }  // namespace
 
 std::unique_ptr<RunWriter> RunWriter::create(const std::string& path, bool overwrite, const RunMetadata& meta,
-                                             const StaticData& fixed) {
+                                             const StaticDataView& fixed) {
   prepare_hdf5();
   H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
   std::error_code ec;

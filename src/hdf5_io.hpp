@@ -4,6 +4,7 @@
 
 #include <cstdint>
 #include <memory>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -35,6 +36,18 @@ struct StaticData {
   std::vector<double> flow_radius, flow_mass, flow_inertia;
   std::vector<double> bed_x, bed_y, bed_radius;
   std::string bed_type;
+};
+
+// The same as views of arrays that outlive RunWriter::create: a run passes its engine's own
+// arrays, which at 10^6 discs saves a 24 MB copy at the moment the file is created.
+struct StaticDataView {
+  std::span<const double> flow_radius, flow_mass, flow_inertia;
+  std::span<const double> bed_x, bed_y, bed_radius;
+  std::string bed_type;
+  StaticDataView() = default;
+  StaticDataView(const StaticData& d)  // implicit: create() takes either
+      : flow_radius(d.flow_radius), flow_mass(d.flow_mass), flow_inertia(d.flow_inertia), bed_x(d.bed_x),
+        bed_y(d.bed_y), bed_radius(d.bed_radius), bed_type(d.bed_type) {}
 };
 
 struct EnergySample {
@@ -128,7 +141,7 @@ class RunWriter {
  public:
   // Creates `path`. Throws IoError if it exists and !overwrite, or cannot be created.
   static std::unique_ptr<RunWriter> create(const std::string& path, bool overwrite,
-                                           const RunMetadata& meta, const StaticData& fixed);
+                                           const RunMetadata& meta, const StaticDataView& fixed);
   // Opens an interrupted run's file to continue it: truncates the energy series to
   // `energy_rows` and the trajectory to `frame_rows` (the rows up to the checkpoint resumed
   // from), sets the status back to "running". The next checkpoint goes to the slot other
