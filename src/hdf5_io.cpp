@@ -1215,13 +1215,31 @@ std::vector<double> read_last_frame(const Ctx& c, const OpenDataset& d, const st
   return out;
 }
 
-void split_pairs(const std::vector<double>& xy, std::vector<double>& a, std::vector<double>& b) {
-  const std::size_t n = xy.size() / 2;
+// Reads the pairs of a dataset of shape (N, 2), or of frame `frame` of one of shape
+// (frames, N, 2), into two columns a block of rows at a time: the interleaved pairs are never
+// held whole (16 B per disc more while a start file of 10^6 discs is read).
+void read_pair_columns(const Ctx& c, const OpenDataset& d, const std::string& name, hsize_t frame,
+                       std::vector<double>& a, std::vector<double>& b) {
+  const bool framed = d.dims.size() == 3;
+  const hsize_t n = d.dims[framed ? 1 : 0];
   a.resize(n);
   b.resize(n);
-  for (std::size_t i = 0; i < n; ++i) {
-    a[i] = xy[2 * i];
-    b[i] = xy[2 * i + 1];
+  constexpr hsize_t kBlockRows = kTargetChunkBytes / (2 * sizeof(double));  // one trajectory chunk
+  std::vector<double> block(2 * std::min(n, kBlockRows));
+  Handle fspace = own_space(c, H5Dget_space(d.ds.get()), "getting the dataspace of " + name);
+  for (hsize_t first = 0; first < n; first += kBlockRows) {
+    const hsize_t rows = std::min(kBlockRows, n - first), values = 2 * rows;
+    const std::vector<hsize_t> start = framed ? std::vector<hsize_t>{frame, first, 0} : std::vector<hsize_t>{first, 0};
+    const std::vector<hsize_t> count = framed ? std::vector<hsize_t>{1, rows, 2} : std::vector<hsize_t>{rows, 2};
+    c.check(H5Sselect_hyperslab(fspace.get(), H5S_SELECT_SET, start.data(), nullptr, count.data(), nullptr),
+            "selecting rows of " + name);
+    Handle mspace = own_space(c, H5Screate_simple(1, &values, nullptr), "creating a memory dataspace");
+    c.check(H5Dread(d.ds.get(), H5T_NATIVE_DOUBLE, mspace.get(), fspace.get(), H5P_DEFAULT, block.data()),
+            "reading " + name);
+    for (hsize_t i = 0; i < rows; ++i) {
+      a[first + i] = block[2 * i];
+      b[first + i] = block[2 * i + 1];
+    }
   }
 }
 
@@ -1242,7 +1260,7 @@ DiscTable read_chute_output(const Ctx& c, hid_t file) {
   }
   const hsize_t n = pos.dims[1];
   const std::string ns = std::to_string(n);
-  split_pairs(read_last_frame(c, pos, pos_name), t.x, t.y);
+  read_pair_columns(c, pos, pos_name, pos.dims[0] - 1, t.x, t.y);
 
   const std::string vel_name = "/particles/flow/velocity/value";
   if (object_exists(c, file, vel_name)) {
@@ -1250,7 +1268,7 @@ DiscTable read_chute_output(const Ctx& c, hid_t file) {
     if (vel.dims.size() != 3 || vel.dims[0] == 0 || vel.dims[1] != n || vel.dims[2] != 2) {
       bad_shape(c, vel_name, vel.dims, "(frames >= 1, " + ns + ", 2)");
     }
-    split_pairs(read_last_frame(c, vel, vel_name), t.vx, t.vy);
+    read_pair_columns(c, vel, vel_name, vel.dims[0] - 1, t.vx, t.vy);
   } else {
     t.vx.assign(n, 0.0);
     t.vy.assign(n, 0.0);
@@ -1281,12 +1299,12 @@ DiscTable read_top_level(const Ctx& c, hid_t file) {
   if (pos.dims.size() != 2 || pos.dims[1] != 2) bad_shape(c, "position", pos.dims, "(N, 2)");
   const hsize_t n = pos.dims[0];
   const std::string ns = std::to_string(n);
-  split_pairs(read_all(c, pos, "position"), t.x, t.y);
+  read_pair_columns(c, pos, "position", 0, t.x, t.y);
 
   if (object_exists(c, file, "/velocity")) {
     OpenDataset vel = open_numeric(c, file, "/velocity");
     if (vel.dims.size() != 2 || vel.dims[0] != n || vel.dims[1] != 2) bad_shape(c, "velocity", vel.dims, "(" + ns + ", 2)");
-    split_pairs(read_all(c, vel, "velocity"), t.vx, t.vy);
+    read_pair_columns(c, vel, "velocity", 0, t.vx, t.vy);
   } else {
     t.vx.assign(n, 0.0);
     t.vy.assign(n, 0.0);
@@ -1427,7 +1445,7 @@ StoredRun read_stored_run(const std::string& path) {
   run.flow_inertia = read_vector(c, f, "/particles/flow/moment_of_inertia", n);
   OpenDataset bed = open_numeric(c, f, "/particles/bed/position");
   if (bed.dims.size() != 2 || bed.dims[1] != 2) bad_shape(c, "/particles/bed/position", bed.dims, "(Nbed, 2)");
-  split_pairs(read_all(c, bed, "/particles/bed/position"), run.bed_x, run.bed_y);
+  read_pair_columns(c, bed, "/particles/bed/position", 0, run.bed_x, run.bed_y);
   run.bed_radius = read_vector(c, f, "/particles/bed/radius", bed.dims[0]);
   run.energy_steps = read_steps(c, f, std::string("/observables/energy/") + kEnergies[0].name + "/step");
   run.frame_steps = read_steps(c, f, "/particles/flow/position/step");

@@ -59,23 +59,25 @@ std::vector<std::string> split_csv(const std::string& line) {
   return out;
 }
 
-Discs from_table(const DiscTable& t, const Scene& s, double L, const std::string& path) {
+// The table's columns become the discs' arrays (moved, not copied: a copy would hold a start
+// state of 10^6 discs twice while it is read).
+Discs from_table(DiscTable&& t, const Scene& s, double L, const std::string& path) {
+  const std::size_t n = t.x.size();
   Discs d;
-  d.resize(t.x.size());
-  for (std::size_t i = 0; i < d.size(); ++i) {
-    d.x[i] = t.x[i];
-    d.y[i] = t.y[i];
-    d.vx[i] = t.vx[i];
-    d.vy[i] = t.vy[i];
-    d.omega[i] = t.omega[i];
-    if (!(t.radius[i] > 0) || !(t.mass[i] > 0) || !std::isfinite(t.x[i]) || !std::isfinite(t.y[i]))
+  d.x = std::move(t.x), d.y = std::move(t.y);
+  d.vx = std::move(t.vx), d.vy = std::move(t.vy), d.omega = std::move(t.omega);
+  d.radius = std::move(t.radius), d.mass = std::move(t.mass);
+  d.image.assign(n, 0);
+  for (auto* v : {&d.inertia, &d.fx, &d.fy, &d.torque}) v->assign(n, 0.0);
+  for (std::size_t i = 0; i < n; ++i) {
+    if (!(d.radius[i] > 0) || !(d.mass[i] > 0) || !std::isfinite(d.x[i]) || !std::isfinite(d.y[i]))
       throw SceneError("initial.file", 0,
                        path + ": disc " + std::to_string(i) +
                            " needs finite position and radius > 0, mass > 0");
     wrap_periodic(d.x[i], d.image[i], L);
-    set_material(d, i, t.radius[i], t.mass[i], s.particles.inertia_factor);
+    set_material(d, i, d.radius[i], d.mass[i], s.particles.inertia_factor);
   }
-  if (d.size() == 0) throw SceneError("initial.file", 0, path + ": holds no discs");
+  if (n == 0) throw SceneError("initial.file", 0, path + ": holds no discs");
   return d;
 }
 
