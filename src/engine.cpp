@@ -293,10 +293,11 @@ StaticDataView static_data(const Engine& engine, const Scene& s) {
   return f;
 }
 
-FrameView frame_of_discs(const Discs& d, long step, double time) {
+FrameView frame_of(const Engine& engine) {
+  const Discs& d = engine.discs();
   FrameView v;
-  v.step = step;
-  v.time = time;
+  v.step = engine.step();
+  v.time = engine.time();
   v.n = d.size();
   v.x = d.x.data();
   v.y = d.y.data();
@@ -306,8 +307,6 @@ FrameView frame_of_discs(const Discs& d, long step, double time) {
   v.omega = d.omega.data();
   return v;
 }
-
-FrameView frame_of(const Engine& engine) { return frame_of_discs(engine.discs(), engine.step(), engine.time()); }
 
 long next_multiple(long step, long interval) {
   return interval > 0 ? (step / interval + 1) * interval : std::numeric_limits<long>::max();
@@ -363,17 +362,10 @@ std::string describe_trip(const GuardTrip& t, const Scene& s) {
 }
 
 // What advance_to_end carries from chunk to chunk besides the engine; a checkpoint holds it
-// too, so a resumed run goes on exactly as the uninterrupted one would.
-// The motion part of a state (x, y, image, vx, vy, omega): what /failure shows of the last good
-// step. Material and forces stay out, so the snapshot costs 44 of a disc's 92 bytes.
-Discs motion_of(const Discs& d) {
-  Discs m;
-  m.x = d.x, m.y = d.y, m.image = d.image, m.vx = d.vx, m.vy = d.vy, m.omega = d.omega;
-  return m;
-}
-
+// too, so a resumed run goes on as the uninterrupted one would.
 struct LoopState {
-  Discs last_good;  // motion_of the state that passed the last snapshot check (written to /failure)
+  // Step of the last state that passed every guard. The state itself (what /failure shows) is
+  // in the file, not in memory (RunWriter::write_last_good): a copy would cost 44 B per disc.
   long last_good_step = 0;
   double energy_limit = INFINITY;  // guards.max_energy_residual, infinite once warned about
   double initial_total = NAN;      // E(0) of the energy balance, from the first energy sample
@@ -383,7 +375,6 @@ struct LoopState {
 
 LoopState fresh_loop_state(const Engine& engine, const Scene& s) {
   LoopState loop;
-  loop.last_good = motion_of(engine.discs());
   loop.last_good_step = engine.step();
   loop.energy_limit = s.guards.max_energy_residual;
   return loop;
@@ -396,8 +387,8 @@ NamedArray view_of(const char* name, const std::vector<std::int32_t>& v) {
   return {name, {}, {}, std::span<const std::int32_t>(v)};
 }
 
-// Views of the engine's and the loop's arrays, nothing copied: valid until the engine steps
-// again, which is all write_checkpoint needs.
+// Views of the engine's arrays, nothing copied: valid until the engine steps again, which is
+// all write_checkpoint needs. The last good state is the checkpoint's own (advance_to_end).
 CheckpointRecord checkpoint_of(const Engine& engine, const LoopState& loop) {
   const EngineState e = engine.state_views();
   CheckpointRecord r;
@@ -407,11 +398,6 @@ CheckpointRecord checkpoint_of(const Engine& engine, const LoopState& loop) {
               view_of("vy", d.vy), view_of("omega", d.omega), view_of("fx", d.fx), view_of("fy", d.fy),
               view_of("torque", d.torque), view_of("neighbour_x0", engine.neighbour_origin_x()),
               view_of("neighbour_y0", engine.neighbour_origin_y())};
-  const Discs& g = loop.last_good;
-  for (NamedArray a : {view_of("last_good_x", g.x), view_of("last_good_y", g.y), view_of("last_good_image", g.image),
-                       view_of("last_good_vx", g.vx), view_of("last_good_vy", g.vy),
-                       view_of("last_good_omega", g.omega)})
-    r.arrays.push_back(std::move(a));
   for (const NamedArray& a : e.integrator) r.arrays.push_back(a);  // after the fixed names, in order
   r.scalars = {{"dissipated_normal", e.ledger.normal},
                {"dissipated_tangential", e.ledger.tangential},
@@ -421,8 +407,7 @@ CheckpointRecord checkpoint_of(const Engine& engine, const LoopState& loop) {
                {"guard_max_step_fraction", e.limits.max_step_fraction},
                {"guard_bed_below", e.limits.bed_below ? 1.0 : 0.0},
                {"energy_limit", loop.energy_limit},
-               {"initial_total", loop.initial_total},
-               {"last_good_step", static_cast<double>(loop.last_good_step)}};
+               {"initial_total", loop.initial_total}};
   r.warnings = loop.warnings;
   return r;
 }
@@ -461,27 +446,23 @@ std::pair<EngineState, LoopState> states_of(const CheckpointRecord& r, const Dis
               scalar("last_power_tangential")};
   e.limits = {scalar("guard_max_overlap"), scalar("guard_max_step_fraction"), scalar("guard_bed_below") != 0};
   LoopState loop;
-  loop.last_good.x = take("last_good_x"), loop.last_good.y = take("last_good_y");
-  loop.last_good.image = images("last_good_image");
-  loop.last_good.vx = take("last_good_vx"), loop.last_good.vy = take("last_good_vy");
-  loop.last_good.omega = take("last_good_omega");
-  loop.last_good_step = static_cast<long>(scalar("last_good_step"));
+  loop.last_good_step = r.step;  // the checkpoint's state passed every guard (advance_to_end)
   loop.energy_limit = scalar("energy_limit");
   loop.initial_total = scalar("initial_total");
   loop.warnings = r.warnings;
   for (const auto* v : {&e.discs.x, &e.discs.y, &e.discs.vx, &e.discs.vy, &e.discs.omega, &e.discs.fx, &e.discs.fy,
-                        &e.discs.torque, &loop.last_good.x, &loop.last_good.y, &loop.last_good.vx, &loop.last_good.vy,
-                        &loop.last_good.omega})
+                        &e.discs.torque})
     if (v->size() != material.size()) throw missing("arrays of " + std::to_string(material.size()) + " discs");
   return {std::move(e), std::move(loop)};
 }
 
 // Steps the engine to the scene's end in chunks that stop at every output, flush and check
-// event. Guards are checked by the kernel after every step; the state that passed the last
-// chunk is kept so a failure can be written with it. Every flush writes a checkpoint, and so
-// does a stop by signal. `fresh`: the run starts here (records step 0); otherwise it resumes a
-// checkpoint whose rows are already in the file. Returns "completed" or "interrupted"; throws
-// NumericalFailure after recording a stopping guard in the file.
+// event. Guards are checked by the kernel after every step; the file keeps a state that passed
+// them, taken at the start, at every checkpoint and at least every other chunk, so a failure can
+// be written with it. Every flush writes a checkpoint, and so does a stop by signal. `fresh`: the
+// run starts here (records step 0); otherwise it resumes a checkpoint whose rows are already in
+// the file. Returns "completed" or "interrupted"; throws NumericalFailure after recording a
+// stopping guard in the file.
 std::string advance_to_end(Engine& engine, RunWriter& writer, const Scene& s, const RunOptions& options,
                            Observers& observers, LoopState& loop, bool fresh) {
   const long total = s.integration.steps;
@@ -494,10 +475,7 @@ std::string advance_to_end(Engine& engine, RunWriter& writer, const Scene& s, co
   auto handle = [&](const GuardTrip& trip) {
     const std::string msg = describe_trip(trip, s);
     if (s.guards.on_trip == GuardAction::stop || trip.guard == "non-finite state") {
-      FailureRecord failure{trip.step, trip.guard, trip.particles, trip.value, trip.limit, msg,
-                            frame_of_discs(loop.last_good, loop.last_good_step,
-                                           static_cast<double>(loop.last_good_step) * s.integration.dt)};
-      writer.write_failure(failure);
+      writer.write_failure({trip.step, trip.guard, trip.particles, trip.value, trip.limit, msg});
       if (const auto regime = observers.regime(s.integration.dt)) writer.write_regime(*regime);
       writer.write_run_status("numerical_failure", loop.last_good_step, msg);
       writer.close();
@@ -535,10 +513,14 @@ std::string advance_to_end(Engine& engine, RunWriter& writer, const Scene& s, co
     return (options.stop_requested && options.stop_requested->load()) ||
            (options.stop_at_step >= 0 && engine.step() >= options.stop_at_step);
   };
-  if (fresh) {
-    record();
-    writer.write_checkpoint(checkpoint_of(engine, loop));
-  }
+  // The state the engine holds now passed every guard: the file keeps it for /failure.
+  auto keep_as_last_good = [&] {
+    writer.write_last_good(frame_of(engine));
+    loop.last_good_step = engine.step();
+  };
+  if (fresh) record();
+  keep_as_last_good();  // step 0, or the checkpoint resumed from (so both runs agree from here)
+  if (fresh) writer.write_checkpoint(checkpoint_of(engine, loop));
   auto last_progress = std::chrono::steady_clock::now();
   loop.timer_start = last_progress;  // the step rate counts the loop, not the start-up
   while (engine.step() < total) {
@@ -551,14 +533,15 @@ std::string advance_to_end(Engine& engine, RunWriter& writer, const Scene& s, co
       continue;  // warned: the chunk stopped early, resume it
     }
     record();
-    if (engine.step() - loop.last_good_step >= kCheckChunk) {  // so the snapshot is < 2 chunks old
-      loop.last_good = motion_of(engine.discs());
-      loop.last_good_step = engine.step();
-    }
     const bool stopping = stop_requested() && engine.step() < total;
     // A finished run needs no checkpoint (nothing is left to resume); at 10^6 discs one costs as
     // much as a few hundred steps.
-    if ((engine.step() % flush_every == 0 && engine.step() < total) || stopping)
+    const bool checkpoint = (engine.step() % flush_every == 0 && engine.step() < total) || stopping;
+    // A checkpoint's state is the last good one too (a run resumed from it starts so); between
+    // checkpoints it is renewed so that it is < 2 chunks old. After the last step none is needed.
+    if (checkpoint || (engine.step() < total && engine.step() - loop.last_good_step >= kCheckChunk))
+      keep_as_last_good();
+    if (checkpoint)
       writer.write_checkpoint(checkpoint_of(engine, loop));
     else if (engine.step() % flush_every == 0)
       writer.flush();

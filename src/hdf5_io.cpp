@@ -47,6 +47,18 @@
 //                                        going, then "completed" | "numerical_failure" |
 //                                        "interrupted" | "io_failure"), last_step (int64),
 //                                        message (string)
+// /last_good                             attrs step (int64; -1 while it is rewritten), time, note:
+//                                        the last state that passed every guard, overwritten in
+//                                        place at step 0, at every checkpoint and at the first
+//                                        chunk end 200 steps after the last (so it is at most 400
+//                                        steps behind); the run keeps no copy in memory
+//   position, velocity  double (N,2)     attr unit "m", "m/s"
+//   image               double (N,2)     periodic image count as in /particles/flow; y column 0
+//   angular_velocity    double (N)       attr unit "rad/s"
+// /failure                               only after a guard stopped the run: attrs guard, trip_step,
+//                                        value, limit, message, last_good_step, last_good_time;
+//                                        particles double (k); /last_good's four datasets, moved
+//                                        here (then /last_good is gone)
 //
 // Storage: time-series datasets are chunked and extendible in the frame dimension. Trajectory
 // values use shuffle + deflate level 1 with chunks of exactly one frame (for large N split along
@@ -74,6 +86,7 @@
 #include <sstream>
 #include <stdexcept>
 #include <system_error>
+#include <tuple>
 #include <utility>
 
 #include "errors.hpp"
@@ -84,6 +97,8 @@ namespace {
 constexpr hid_t kInvalidId = -1;
 constexpr hsize_t kTargetChunkBytes = 512 * 1024;
 constexpr hsize_t kMaxChunkFrames = 1024;
+// The datasets of /last_good and so of /failure.
+constexpr std::array<const char*, 4> kLastGoodArrays = {"position", "image", "velocity", "angular_velocity"};
 
 // ----- error handling -------------------------------------------------------------------------
 
@@ -691,30 +706,46 @@ class Hdf5RunWriter final : public RunWriter {
     flush();
   }
 
+  void write_last_good(const FrameView& f) override {
+    require_open("write_last_good");
+    if (f.n != n_)
+      throw std::invalid_argument("write_last_good: the state has " + std::to_string(f.n) + " discs, the file " +
+                                  std::to_string(n_));
+    if (!last_good_.group.valid()) open_last_good();
+    LastGood& g = last_good_;
+    write_attr(g.step, H5T_NATIVE_INT64, std::int64_t{-1}, "step");  // invalid until the arrays are complete
+    overwrite_pairs(g.arrays[0], "position", [&](std::size_t i) { return std::pair{f.x[i], f.y[i]}; });
+    overwrite_pairs(g.arrays[1], "image", [&](std::size_t i) { return std::pair{static_cast<double>(f.image[i]), 0.0}; });
+    overwrite_pairs(g.arrays[2], "velocity", [&](std::size_t i) { return std::pair{f.vx[i], f.vy[i]}; });
+    if (n_ > 0)
+      ctx_.check(H5Dwrite(g.arrays[3].get(), H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, f.omega),
+                 "writing /last_good/angular_velocity");
+    write_attr(g.time, H5T_NATIVE_DOUBLE, f.time, "time");
+    write_attr(g.step, H5T_NATIVE_INT64, std::int64_t{f.step}, "step");
+    last_good_step_ = f.step;
+    last_good_time_ = f.time;
+  }
+
   void write_failure(const FailureRecord& r) override {
     require_open("write_failure");
-    const FrameView& f = r.last_good;
+    if (last_good_step_ < 0) throw std::logic_error("write_failure: no last good state was written");
     Handle g = make_group(ctx_, file_.get(), "failure");
     attr_string(ctx_, g.get(), "guard", r.guard);
     attr_int64(ctx_, g.get(), "trip_step", r.trip_step);
     attr_double(ctx_, g.get(), "value", r.value);
     attr_double(ctx_, g.get(), "limit", r.limit);
     attr_string(ctx_, g.get(), "message", r.message);
-    attr_int64(ctx_, g.get(), "last_good_step", f.step);
-    attr_double(ctx_, g.get(), "last_good_time", f.time);
+    attr_int64(ctx_, g.get(), "last_good_step", last_good_step_);
+    attr_double(ctx_, g.get(), "last_good_time", last_good_time_);
     std::vector<double> ids(r.particles.begin(), r.particles.end());
     dataset_doubles(ctx_, g.get(), "particles", {ids.size()}, ids.data());
-    std::vector<double> pairs(2 * f.n), images(2 * f.n);
-    for (std::size_t i = 0; i < f.n; ++i) pairs[2 * i] = f.x[i], pairs[2 * i + 1] = f.y[i];
-    Handle pos = dataset_doubles(ctx_, g.get(), "position", {f.n, 2}, pairs.data());
-    attr_string(ctx_, pos.get(), "unit", "m");
-    for (std::size_t i = 0; i < f.n; ++i) images[2 * i] = f.image[i], images[2 * i + 1] = 0;
-    dataset_doubles(ctx_, g.get(), "image", {f.n, 2}, images.data());
-    for (std::size_t i = 0; i < f.n; ++i) pairs[2 * i] = f.vx[i], pairs[2 * i + 1] = f.vy[i];
-    Handle vel = dataset_doubles(ctx_, g.get(), "velocity", {f.n, 2}, pairs.data());
-    attr_string(ctx_, vel.get(), "unit", "m/s");
-    Handle om = dataset_doubles(ctx_, g.get(), "angular_velocity", {f.n}, f.omega);
-    attr_string(ctx_, om.get(), "unit", "rad/s");
+    last_good_ = {};  // closed before its datasets move
+    for (const char* name : kLastGoodArrays)  // links moved: no copy of the state
+      ctx_.check(H5Lmove(file_.get(), (std::string("/last_good/") + name).c_str(), g.get(), name, H5P_DEFAULT,
+                         H5P_DEFAULT),
+                 std::string("moving /last_good/") + name + " to /failure");
+    ctx_.check(H5Ldelete(file_.get(), "/last_good", H5P_DEFAULT), "deleting /last_good");
+    last_good_step_ = -1;
     flush();
   }
 
@@ -950,6 +981,9 @@ class Hdf5RunWriter final : public RunWriter {
       done(s->close());
     for (auto& named : profile_bins_) done(named.second.close());
     done(run_status_.reset());
+    for (Handle* h : {&last_good_.step, &last_good_.time}) done(h->reset());
+    for (Handle& h : last_good_.arrays) done(h.reset());
+    done(last_good_.group.reset());
     return ok;
   }
 
@@ -984,7 +1018,7 @@ class Hdf5RunWriter final : public RunWriter {
     }
   }
 
-  void overwrite_doubles(hid_t loc, const std::string& name, const std::vector<double>& values) {
+  void overwrite_doubles(hid_t loc, const std::string& name, std::span<const double> values) {
     Handle ds = own_dataset(ctx_, H5Dopen2(loc, name.c_str(), H5P_DEFAULT), "opening dataset " + name);
     Handle space = own_space(ctx_, H5Dget_space(ds.get()), "getting the dataspace of " + name);
     const hssize_t points = H5Sget_simple_extent_npoints(space.get());
@@ -994,6 +1028,69 @@ class Hdf5RunWriter final : public RunWriter {
     if (!values.empty())
       ctx_.check(H5Dwrite(ds.get(), H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, values.data()),
                  "writing dataset " + name);
+  }
+
+  // Opens /last_good, creating it at the first write_last_good of a run; it stays open, and later
+  // writes overwrite it in place (the file does not grow; at 10 writes per 2000 steps of 400
+  // discs, opening it each time would cost 3 % of the run). Its datasets are those of /failure,
+  // which takes them over.
+  void open_last_good() {
+    const Ctx& c = ctx_;
+    const hid_t f = file_.get();
+    const htri_t exists = H5Lexists(f, "/last_good", H5P_DEFAULT);
+    c.check(exists, "checking for /last_good");
+    LastGood g;
+    if (exists > 0) {  // a resumed run's
+      g.group = own_group(c, H5Gopen2(f, "/last_good", H5P_DEFAULT), "opening /last_good");
+      for (std::size_t k = 0; k < kLastGoodArrays.size(); ++k)
+        g.arrays[k] = own_dataset(c, H5Dopen2(g.group.get(), kLastGoodArrays[k], H5P_DEFAULT),
+                                  std::string("opening /last_good/") + kLastGoodArrays[k]);
+    } else {
+      g.group = make_group(c, f, "last_good");
+      attr_string(c, g.group.get(), "note",
+                  "the last state of the run that passed every guard (attribute step; -1 while it is rewritten), "
+                  "kept here instead of in memory; moved to /failure if a guard stops the run");
+      for (std::size_t k = 0; k < kLastGoodArrays.size(); ++k)
+        g.arrays[k] = dataset_doubles(c, g.group.get(), kLastGoodArrays[k],
+                                      k == 3 ? std::vector<hsize_t>{n_} : std::vector<hsize_t>{n_, 2}, nullptr);
+      attr_string(c, g.arrays[0].get(), "unit", "m");
+      attr_string(c, g.arrays[2].get(), "unit", "m/s");
+      attr_string(c, g.arrays[3].get(), "unit", "rad/s");
+      attr_int64(c, g.group.get(), "step", -1);
+      attr_double(c, g.group.get(), "time", 0.0);
+    }
+    for (std::size_t k = 0; k < kLastGoodArrays.size(); ++k) {
+      Handle space = own_space(c, H5Dget_space(g.arrays[k].get()), "getting the dataspace of /last_good");
+      const hssize_t points = H5Sget_simple_extent_npoints(space.get());
+      if (points != static_cast<hssize_t>(k == 3 ? n_ : 2 * n_)) c.fail("/last_good does not have the run's shape");
+    }
+    g.step = own_attr(c, H5Aopen(g.group.get(), "step", H5P_DEFAULT), "opening attribute step of /last_good");
+    g.time = own_attr(c, H5Aopen(g.group.get(), "time", H5P_DEFAULT), "opening attribute time of /last_good");
+    last_good_ = std::move(g);
+  }
+
+  template <class T>
+  void write_attr(const Handle& attr, hid_t mem_type, T value, const char* name) {
+    ctx_.check(H5Awrite(attr.get(), mem_type, &value), std::string("writing attribute ") + name + " of /last_good");
+  }
+
+  // Overwrites the (n_, 2) dataset `ds` with pair(i) for every disc i, a block of rows at a time:
+  // the interleaved pairs are never held whole.
+  template <class Pair>
+  void overwrite_pairs(const Handle& ds, const std::string& name, Pair pair) {
+    Handle space = own_space(ctx_, H5Dget_space(ds.get()), "getting the dataspace of " + name);
+    constexpr hsize_t kBlockRows = kTargetChunkBytes / (2 * sizeof(double));
+    std::vector<double> block(2 * std::min<hsize_t>(n_, kBlockRows));
+    for (hsize_t first = 0; first < n_; first += kBlockRows) {
+      const hsize_t rows = std::min<hsize_t>(kBlockRows, n_ - first), values = 2 * rows;
+      for (hsize_t i = 0; i < rows; ++i) std::tie(block[2 * i], block[2 * i + 1]) = pair(first + i);
+      const hsize_t start[2] = {first, 0}, count[2] = {rows, 2};
+      ctx_.check(H5Sselect_hyperslab(space.get(), H5S_SELECT_SET, start, nullptr, count, nullptr),
+                 "selecting rows of " + name);
+      Handle memory = own_space(ctx_, H5Screate_simple(1, &values, nullptr), "creating a memory dataspace");
+      ctx_.check(H5Dwrite(ds.get(), H5T_NATIVE_DOUBLE, memory.get(), space.get(), H5P_DEFAULT, block.data()),
+                 "writing rows of /last_good/" + name);
+    }
   }
 
   void link(const std::string& target, const std::string& link_name) {
@@ -1121,6 +1218,14 @@ class Hdf5RunWriter final : public RunWriter {
 
   Ctx ctx_;
   int next_slot_ = 0;
+  struct LastGood {
+    Handle group;
+    std::array<Handle, kLastGoodArrays.size()> arrays;
+    Handle step, time;  // its attributes
+  };
+  LastGood last_good_;  // open once written to
+  long last_good_step_ = -1;  // of the state in /last_good; -1: none written by this writer
+  double last_good_time_ = 0;
   std::array<std::optional<std::vector<std::string>>, 2> written_warnings_;  // nullopt: not known
   std::size_t n_ = 0;
   Handle file_;

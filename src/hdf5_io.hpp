@@ -78,14 +78,14 @@ struct FrameView {
   const double* omega = nullptr;
 };
 
-// What a guard found, and the last state that passed every guard before it.
+// What a guard found. /failure gets it with the last state that passed every guard before it,
+// which the file already holds (RunWriter::write_last_good).
 struct FailureRecord {
   long trip_step = 0;
   std::string guard;                   // which guard tripped
   std::vector<std::int64_t> particles; // flow disc indices involved
   double value = 0, limit = 0;         // the quantity that tripped and its limit
   std::string message;
-  FrameView last_good;                 // step/time of the state that passed the last check
 };
 
 // Height profiles: written once as a header, then one record per averaging window.
@@ -153,7 +153,12 @@ class RunWriter {
   virtual void append_frame(const FrameView& frame) = 0;
   // Records how the run ended: status "completed" | "numerical_failure" | "interrupted" | "io_failure".
   virtual void write_run_status(const std::string& status, long last_step, const std::string& message) = 0;
-  // Writes /failure (attributes and the last good state); flushes.
+  // Keeps `state` in the file (/last_good, overwritten in place) as the last state that passed
+  // every guard, so the run holds no copy of it (44 B per disc). A writer without a file keeps
+  // nothing.
+  virtual void write_last_good(const FrameView&) {}
+  // Writes /failure: the attributes, and the state of the last write_last_good (moved from
+  // /last_good); flushes.
   virtual void write_failure(const FailureRecord& failure) = 0;
   virtual void begin_profiles(const ProfileHeader& header) = 0;  // once, before append_profile
   virtual void append_profile(const ProfileRecord& record) = 0;
