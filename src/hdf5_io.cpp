@@ -47,6 +47,18 @@
 //                                        going, then "completed" | "numerical_failure" |
 //                                        "interrupted" | "io_failure"), last_step (int64),
 //                                        message (string)
+// /last_good                             attrs step (int64; -1 while it is rewritten), time, note:
+//                                        the last state that passed every guard, overwritten in
+//                                        place at step 0, at every checkpoint and at the first
+//                                        chunk end 200 steps after the last (so it is at most 400
+//                                        steps behind); the run keeps no copy in memory
+//   position, velocity  double (N,2)     attr unit "m", "m/s"
+//   image               double (N,2)     periodic image count as in /particles/flow; y column 0
+//   angular_velocity    double (N)       attr unit "rad/s"
+// /failure                               only after a guard stopped the run: attrs guard, trip_step,
+//                                        value, limit, message, last_good_step, last_good_time;
+//                                        particles double (k); /last_good's four datasets, moved
+//                                        here (then /last_good is gone)
 //
 // Storage: time-series datasets are chunked and extendible in the frame dimension. Trajectory
 // values use shuffle + deflate level 1 with chunks of exactly one frame (for large N split along
@@ -74,6 +86,7 @@
 #include <sstream>
 #include <stdexcept>
 #include <system_error>
+#include <tuple>
 #include <utility>
 
 #include "errors.hpp"
@@ -84,6 +97,8 @@ namespace {
 constexpr hid_t kInvalidId = -1;
 constexpr hsize_t kTargetChunkBytes = 512 * 1024;
 constexpr hsize_t kMaxChunkFrames = 1024;
+// The datasets of /last_good and so of /failure.
+constexpr std::array<const char*, 4> kLastGoodArrays = {"position", "image", "velocity", "angular_velocity"};
 
 // ----- error handling -------------------------------------------------------------------------
 
@@ -369,13 +384,28 @@ class Checksum {
   std::uint64_t hash_ = 14695981039346656037ULL;
 };
 
+// Adds an array's values as the doubles the file stores; int32 values are converted a block
+// at a time, so the sum equals the one over the doubles read back and needs no copy of the array.
+void add_values(Checksum& sum, const NamedArray& a) {
+  if (!a.is_int32()) {
+    sum.add(a.data().data(), a.data().size() * sizeof(double));
+    return;
+  }
+  std::array<double, 4096> block;
+  for (std::size_t first = 0; first < a.size(); first += block.size()) {
+    const std::size_t count = std::min(block.size(), a.size() - first);
+    std::copy_n(a.int32_view.begin() + static_cast<std::ptrdiff_t>(first), count, block.begin());
+    sum.add(block.data(), count * sizeof(double));
+  }
+}
+
 std::int64_t checksum_of(const CheckpointRecord& r) {
   Checksum sum;
   const std::int64_t step = r.step;
   sum.add(&step, sizeof step);
   for (const NamedArray& a : r.arrays) {
     sum.add(a.name);
-    sum.add(a.data().data(), a.data().size() * sizeof(double));
+    add_values(sum, a);
   }
   for (const auto& [name, v] : r.scalars) {
     sum.add(name);
@@ -556,7 +586,7 @@ void write_box(const Ctx& c, hid_t particles_group, double length) {
 
 class Hdf5RunWriter final : public RunWriter {
  public:
-  Hdf5RunWriter(const std::string& path, bool overwrite, const RunMetadata& meta, const StaticData& fixed)
+  Hdf5RunWriter(const std::string& path, bool overwrite, const RunMetadata& meta, const StaticDataView& fixed)
       : ctx_(path) {
     n_ = fixed.flow_radius.size();
     if (fixed.flow_mass.size() != n_ || fixed.flow_inertia.size() != n_) {
@@ -676,30 +706,46 @@ class Hdf5RunWriter final : public RunWriter {
     flush();
   }
 
+  void write_last_good(const FrameView& f) override {
+    require_open("write_last_good");
+    if (f.n != n_)
+      throw std::invalid_argument("write_last_good: the state has " + std::to_string(f.n) + " discs, the file " +
+                                  std::to_string(n_));
+    if (!last_good_.group.valid()) open_last_good();
+    LastGood& g = last_good_;
+    write_attr(g.step, H5T_NATIVE_INT64, std::int64_t{-1}, "step");  // invalid until the arrays are complete
+    overwrite_pairs(g.arrays[0], "position", [&](std::size_t i) { return std::pair{f.x[i], f.y[i]}; });
+    overwrite_pairs(g.arrays[1], "image", [&](std::size_t i) { return std::pair{static_cast<double>(f.image[i]), 0.0}; });
+    overwrite_pairs(g.arrays[2], "velocity", [&](std::size_t i) { return std::pair{f.vx[i], f.vy[i]}; });
+    if (n_ > 0)
+      ctx_.check(H5Dwrite(g.arrays[3].get(), H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, f.omega),
+                 "writing /last_good/angular_velocity");
+    write_attr(g.time, H5T_NATIVE_DOUBLE, f.time, "time");
+    write_attr(g.step, H5T_NATIVE_INT64, std::int64_t{f.step}, "step");
+    last_good_step_ = f.step;
+    last_good_time_ = f.time;
+  }
+
   void write_failure(const FailureRecord& r) override {
     require_open("write_failure");
-    const FrameView& f = r.last_good;
+    if (last_good_step_ < 0) throw std::logic_error("write_failure: no last good state was written");
     Handle g = make_group(ctx_, file_.get(), "failure");
     attr_string(ctx_, g.get(), "guard", r.guard);
     attr_int64(ctx_, g.get(), "trip_step", r.trip_step);
     attr_double(ctx_, g.get(), "value", r.value);
     attr_double(ctx_, g.get(), "limit", r.limit);
     attr_string(ctx_, g.get(), "message", r.message);
-    attr_int64(ctx_, g.get(), "last_good_step", f.step);
-    attr_double(ctx_, g.get(), "last_good_time", f.time);
+    attr_int64(ctx_, g.get(), "last_good_step", last_good_step_);
+    attr_double(ctx_, g.get(), "last_good_time", last_good_time_);
     std::vector<double> ids(r.particles.begin(), r.particles.end());
     dataset_doubles(ctx_, g.get(), "particles", {ids.size()}, ids.data());
-    std::vector<double> pairs(2 * f.n), images(2 * f.n);
-    for (std::size_t i = 0; i < f.n; ++i) pairs[2 * i] = f.x[i], pairs[2 * i + 1] = f.y[i];
-    Handle pos = dataset_doubles(ctx_, g.get(), "position", {f.n, 2}, pairs.data());
-    attr_string(ctx_, pos.get(), "unit", "m");
-    for (std::size_t i = 0; i < f.n; ++i) images[2 * i] = f.image[i], images[2 * i + 1] = 0;
-    dataset_doubles(ctx_, g.get(), "image", {f.n, 2}, images.data());
-    for (std::size_t i = 0; i < f.n; ++i) pairs[2 * i] = f.vx[i], pairs[2 * i + 1] = f.vy[i];
-    Handle vel = dataset_doubles(ctx_, g.get(), "velocity", {f.n, 2}, pairs.data());
-    attr_string(ctx_, vel.get(), "unit", "m/s");
-    Handle om = dataset_doubles(ctx_, g.get(), "angular_velocity", {f.n}, f.omega);
-    attr_string(ctx_, om.get(), "unit", "rad/s");
+    last_good_ = {};  // closed before its datasets move
+    for (const char* name : kLastGoodArrays)  // links moved: no copy of the state
+      ctx_.check(H5Lmove(file_.get(), (std::string("/last_good/") + name).c_str(), g.get(), name, H5P_DEFAULT,
+                         H5P_DEFAULT),
+                 std::string("moving /last_good/") + name + " to /failure");
+    ctx_.check(H5Ldelete(file_.get(), "/last_good", H5P_DEFAULT), "deleting /last_good");
+    last_good_step_ = -1;
     flush();
   }
 
@@ -857,9 +903,9 @@ class Hdf5RunWriter final : public RunWriter {
   void write_checkpoint(const CheckpointRecord& r) override {
     require_open("write_checkpoint");
     const Ctx& c = ctx_;
-    const hsize_t rows = r.arrays.size(), n = r.arrays.empty() ? 0 : r.arrays[0].data().size();
+    const hsize_t rows = r.arrays.size(), n = r.arrays.empty() ? 0 : r.arrays[0].size();
     for (const NamedArray& a : r.arrays)
-      if (a.data().size() != n) throw std::invalid_argument("write_checkpoint: arrays differ in length");
+      if (a.size() != n) throw std::invalid_argument("write_checkpoint: arrays differ in length");
     const htri_t has_group = H5Lexists(file_.get(), "/checkpoint", H5P_DEFAULT);
     c.check(has_group, "checking for /checkpoint");
     if (has_group == 0) {
@@ -935,6 +981,9 @@ class Hdf5RunWriter final : public RunWriter {
       done(s->close());
     for (auto& named : profile_bins_) done(named.second.close());
     done(run_status_.reset());
+    for (Handle* h : {&last_good_.step, &last_good_.time}) done(h->reset());
+    for (Handle& h : last_good_.arrays) done(h.reset());
+    done(last_good_.group.reset());
     return ok;
   }
 
@@ -944,9 +993,9 @@ class Hdf5RunWriter final : public RunWriter {
     H5Eclear2(H5E_DEFAULT);
   }
 
-  // Rewrites a fixed-shape dataset of the checkpoint in place.
-  // Rewrites the (arrays, n) checkpoint dataset row by row from each array's own storage, so a
-  // checkpoint of a million discs needs no second copy of the state.
+  // Rewrites the (arrays, n) checkpoint dataset in place, row by row from each array's own
+  // storage, so a checkpoint of a million discs needs no second copy of the state (HDF5
+  // converts int32 rows to the stored doubles through its own small buffer).
   void overwrite_rows(hid_t loc, const std::string& name, const std::vector<NamedArray>& arrays, hsize_t n) {
     Handle ds = own_dataset(ctx_, H5Dopen2(loc, name.c_str(), H5P_DEFAULT), "opening dataset " + name);
     Handle space = own_space(ctx_, H5Dget_space(ds.get()), "getting the dataspace of " + name);
@@ -960,13 +1009,16 @@ class Hdf5RunWriter final : public RunWriter {
       const hsize_t start[2] = {k, 0}, count[2] = {1, n};
       ctx_.check(H5Sselect_hyperslab(space.get(), H5S_SELECT_SET, start, nullptr, count, nullptr),
                  "selecting row " + std::to_string(k) + " of " + name);
-      ctx_.check(H5Dwrite(ds.get(), H5T_NATIVE_DOUBLE, row_space.get(), space.get(), H5P_DEFAULT,
-                          arrays[k].data().data()),
+      const NamedArray& a = arrays[k];
+      ctx_.check(a.is_int32() ? H5Dwrite(ds.get(), H5T_NATIVE_INT32, row_space.get(), space.get(), H5P_DEFAULT,
+                                         a.int32_view.data())
+                              : H5Dwrite(ds.get(), H5T_NATIVE_DOUBLE, row_space.get(), space.get(), H5P_DEFAULT,
+                                         a.data().data()),
                  "writing row " + std::to_string(k) + " of " + name);
     }
   }
 
-  void overwrite_doubles(hid_t loc, const std::string& name, const std::vector<double>& values) {
+  void overwrite_doubles(hid_t loc, const std::string& name, std::span<const double> values) {
     Handle ds = own_dataset(ctx_, H5Dopen2(loc, name.c_str(), H5P_DEFAULT), "opening dataset " + name);
     Handle space = own_space(ctx_, H5Dget_space(ds.get()), "getting the dataspace of " + name);
     const hssize_t points = H5Sget_simple_extent_npoints(space.get());
@@ -978,12 +1030,75 @@ class Hdf5RunWriter final : public RunWriter {
                  "writing dataset " + name);
   }
 
+  // Opens /last_good, creating it at the first write_last_good of a run; it stays open, and later
+  // writes overwrite it in place (the file does not grow; at 10 writes per 2000 steps of 400
+  // discs, opening it each time would cost 3 % of the run). Its datasets are those of /failure,
+  // which takes them over.
+  void open_last_good() {
+    const Ctx& c = ctx_;
+    const hid_t f = file_.get();
+    const htri_t exists = H5Lexists(f, "/last_good", H5P_DEFAULT);
+    c.check(exists, "checking for /last_good");
+    LastGood g;
+    if (exists > 0) {  // a resumed run's
+      g.group = own_group(c, H5Gopen2(f, "/last_good", H5P_DEFAULT), "opening /last_good");
+      for (std::size_t k = 0; k < kLastGoodArrays.size(); ++k)
+        g.arrays[k] = own_dataset(c, H5Dopen2(g.group.get(), kLastGoodArrays[k], H5P_DEFAULT),
+                                  std::string("opening /last_good/") + kLastGoodArrays[k]);
+    } else {
+      g.group = make_group(c, f, "last_good");
+      attr_string(c, g.group.get(), "note",
+                  "the last state of the run that passed every guard (attribute step; -1 while it is rewritten), "
+                  "kept here instead of in memory; moved to /failure if a guard stops the run");
+      for (std::size_t k = 0; k < kLastGoodArrays.size(); ++k)
+        g.arrays[k] = dataset_doubles(c, g.group.get(), kLastGoodArrays[k],
+                                      k == 3 ? std::vector<hsize_t>{n_} : std::vector<hsize_t>{n_, 2}, nullptr);
+      attr_string(c, g.arrays[0].get(), "unit", "m");
+      attr_string(c, g.arrays[2].get(), "unit", "m/s");
+      attr_string(c, g.arrays[3].get(), "unit", "rad/s");
+      attr_int64(c, g.group.get(), "step", -1);
+      attr_double(c, g.group.get(), "time", 0.0);
+    }
+    for (std::size_t k = 0; k < kLastGoodArrays.size(); ++k) {
+      Handle space = own_space(c, H5Dget_space(g.arrays[k].get()), "getting the dataspace of /last_good");
+      const hssize_t points = H5Sget_simple_extent_npoints(space.get());
+      if (points != static_cast<hssize_t>(k == 3 ? n_ : 2 * n_)) c.fail("/last_good does not have the run's shape");
+    }
+    g.step = own_attr(c, H5Aopen(g.group.get(), "step", H5P_DEFAULT), "opening attribute step of /last_good");
+    g.time = own_attr(c, H5Aopen(g.group.get(), "time", H5P_DEFAULT), "opening attribute time of /last_good");
+    last_good_ = std::move(g);
+  }
+
+  template <class T>
+  void write_attr(const Handle& attr, hid_t mem_type, T value, const char* name) {
+    ctx_.check(H5Awrite(attr.get(), mem_type, &value), std::string("writing attribute ") + name + " of /last_good");
+  }
+
+  // Overwrites the (n_, 2) dataset `ds` with pair(i) for every disc i, a block of rows at a time:
+  // the interleaved pairs are never held whole.
+  template <class Pair>
+  void overwrite_pairs(const Handle& ds, const std::string& name, Pair pair) {
+    Handle space = own_space(ctx_, H5Dget_space(ds.get()), "getting the dataspace of " + name);
+    constexpr hsize_t kBlockRows = kTargetChunkBytes / (2 * sizeof(double));
+    std::vector<double> block(2 * std::min<hsize_t>(n_, kBlockRows));
+    for (hsize_t first = 0; first < n_; first += kBlockRows) {
+      const hsize_t rows = std::min<hsize_t>(kBlockRows, n_ - first), values = 2 * rows;
+      for (hsize_t i = 0; i < rows; ++i) std::tie(block[2 * i], block[2 * i + 1]) = pair(first + i);
+      const hsize_t start[2] = {first, 0}, count[2] = {rows, 2};
+      ctx_.check(H5Sselect_hyperslab(space.get(), H5S_SELECT_SET, start, nullptr, count, nullptr),
+                 "selecting rows of " + name);
+      Handle memory = own_space(ctx_, H5Screate_simple(1, &values, nullptr), "creating a memory dataspace");
+      ctx_.check(H5Dwrite(ds.get(), H5T_NATIVE_DOUBLE, memory.get(), space.get(), H5P_DEFAULT, block.data()),
+                 "writing rows of /last_good/" + name);
+    }
+  }
+
   void link(const std::string& target, const std::string& link_name) {
     ctx_.check(H5Lcreate_hard(file_.get(), target.c_str(), file_.get(), link_name.c_str(), H5P_DEFAULT, H5P_DEFAULT),
                "linking " + link_name + " to " + target);
   }
 
-  void write_header(const RunMetadata& meta, const StaticData& fixed) {
+  void write_header(const RunMetadata& meta, const StaticDataView& fixed) {
     const Ctx& c = ctx_;
     const hid_t f = file_.get();
 
@@ -1103,6 +1218,14 @@ class Hdf5RunWriter final : public RunWriter {
 
   Ctx ctx_;
   int next_slot_ = 0;
+  struct LastGood {
+    Handle group;
+    std::array<Handle, kLastGoodArrays.size()> arrays;
+    Handle step, time;  // its attributes
+  };
+  LastGood last_good_;  // open once written to
+  long last_good_step_ = -1;  // of the state in /last_good; -1: none written by this writer
+  double last_good_time_ = 0;
   std::array<std::optional<std::vector<std::string>>, 2> written_warnings_;  // nullopt: not known
   std::size_t n_ = 0;
   Handle file_;
@@ -1197,13 +1320,31 @@ std::vector<double> read_last_frame(const Ctx& c, const OpenDataset& d, const st
   return out;
 }
 
-void split_pairs(const std::vector<double>& xy, std::vector<double>& a, std::vector<double>& b) {
-  const std::size_t n = xy.size() / 2;
+// Reads the pairs of a dataset of shape (N, 2), or of frame `frame` of one of shape
+// (frames, N, 2), into two columns a block of rows at a time: the interleaved pairs are never
+// held whole (16 B per disc more while a start file of 10^6 discs is read).
+void read_pair_columns(const Ctx& c, const OpenDataset& d, const std::string& name, hsize_t frame,
+                       std::vector<double>& a, std::vector<double>& b) {
+  const bool framed = d.dims.size() == 3;
+  const hsize_t n = d.dims[framed ? 1 : 0];
   a.resize(n);
   b.resize(n);
-  for (std::size_t i = 0; i < n; ++i) {
-    a[i] = xy[2 * i];
-    b[i] = xy[2 * i + 1];
+  constexpr hsize_t kBlockRows = kTargetChunkBytes / (2 * sizeof(double));  // one trajectory chunk
+  std::vector<double> block(2 * std::min(n, kBlockRows));
+  Handle fspace = own_space(c, H5Dget_space(d.ds.get()), "getting the dataspace of " + name);
+  for (hsize_t first = 0; first < n; first += kBlockRows) {
+    const hsize_t rows = std::min(kBlockRows, n - first), values = 2 * rows;
+    const std::vector<hsize_t> start = framed ? std::vector<hsize_t>{frame, first, 0} : std::vector<hsize_t>{first, 0};
+    const std::vector<hsize_t> count = framed ? std::vector<hsize_t>{1, rows, 2} : std::vector<hsize_t>{rows, 2};
+    c.check(H5Sselect_hyperslab(fspace.get(), H5S_SELECT_SET, start.data(), nullptr, count.data(), nullptr),
+            "selecting rows of " + name);
+    Handle mspace = own_space(c, H5Screate_simple(1, &values, nullptr), "creating a memory dataspace");
+    c.check(H5Dread(d.ds.get(), H5T_NATIVE_DOUBLE, mspace.get(), fspace.get(), H5P_DEFAULT, block.data()),
+            "reading " + name);
+    for (hsize_t i = 0; i < rows; ++i) {
+      a[first + i] = block[2 * i];
+      b[first + i] = block[2 * i + 1];
+    }
   }
 }
 
@@ -1224,7 +1365,7 @@ DiscTable read_chute_output(const Ctx& c, hid_t file) {
   }
   const hsize_t n = pos.dims[1];
   const std::string ns = std::to_string(n);
-  split_pairs(read_last_frame(c, pos, pos_name), t.x, t.y);
+  read_pair_columns(c, pos, pos_name, pos.dims[0] - 1, t.x, t.y);
 
   const std::string vel_name = "/particles/flow/velocity/value";
   if (object_exists(c, file, vel_name)) {
@@ -1232,7 +1373,7 @@ DiscTable read_chute_output(const Ctx& c, hid_t file) {
     if (vel.dims.size() != 3 || vel.dims[0] == 0 || vel.dims[1] != n || vel.dims[2] != 2) {
       bad_shape(c, vel_name, vel.dims, "(frames >= 1, " + ns + ", 2)");
     }
-    split_pairs(read_last_frame(c, vel, vel_name), t.vx, t.vy);
+    read_pair_columns(c, vel, vel_name, vel.dims[0] - 1, t.vx, t.vy);
   } else {
     t.vx.assign(n, 0.0);
     t.vy.assign(n, 0.0);
@@ -1263,12 +1404,12 @@ DiscTable read_top_level(const Ctx& c, hid_t file) {
   if (pos.dims.size() != 2 || pos.dims[1] != 2) bad_shape(c, "position", pos.dims, "(N, 2)");
   const hsize_t n = pos.dims[0];
   const std::string ns = std::to_string(n);
-  split_pairs(read_all(c, pos, "position"), t.x, t.y);
+  read_pair_columns(c, pos, "position", 0, t.x, t.y);
 
   if (object_exists(c, file, "/velocity")) {
     OpenDataset vel = open_numeric(c, file, "/velocity");
     if (vel.dims.size() != 2 || vel.dims[0] != n || vel.dims[1] != 2) bad_shape(c, "velocity", vel.dims, "(" + ns + ", 2)");
-    split_pairs(read_all(c, vel, "velocity"), t.vx, t.vy);
+    read_pair_columns(c, vel, "velocity", 0, t.vx, t.vy);
   } else {
     t.vx.assign(n, 0.0);
     t.vy.assign(n, 0.0);
@@ -1302,7 +1443,7 @@ void prepare_hdf5() {
 }  // namespace
 
 std::unique_ptr<RunWriter> RunWriter::create(const std::string& path, bool overwrite, const RunMetadata& meta,
-                                             const StaticData& fixed) {
+                                             const StaticDataView& fixed) {
   prepare_hdf5();
   H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
   std::error_code ec;
@@ -1409,7 +1550,7 @@ StoredRun read_stored_run(const std::string& path) {
   run.flow_inertia = read_vector(c, f, "/particles/flow/moment_of_inertia", n);
   OpenDataset bed = open_numeric(c, f, "/particles/bed/position");
   if (bed.dims.size() != 2 || bed.dims[1] != 2) bad_shape(c, "/particles/bed/position", bed.dims, "(Nbed, 2)");
-  split_pairs(read_all(c, bed, "/particles/bed/position"), run.bed_x, run.bed_y);
+  read_pair_columns(c, bed, "/particles/bed/position", 0, run.bed_x, run.bed_y);
   run.bed_radius = read_vector(c, f, "/particles/bed/radius", bed.dims[0]);
   run.energy_steps = read_steps(c, f, std::string("/observables/energy/") + kEnergies[0].name + "/step");
   run.frame_steps = read_steps(c, f, "/particles/flow/position/step");
