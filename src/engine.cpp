@@ -7,10 +7,6 @@
 #include <ctime>
 #include <variant>
 
-#ifdef __GLIBC__
-#include <malloc.h>
-#endif
-
 #include "chute_forces.hpp"
 #include "errors.hpp"
 #include "initial_state.hpp"
@@ -607,18 +603,6 @@ RunSummary finish_run(Engine& engine, RunWriter& writer, const Scene& s, const R
   return summary;
 }
 
-// The per-disc arrays of a large run (8 MB each at 10^6 discs) come and go in bursts before the
-// stepping: a start file's overlap check, the growing vectors of the first neighbour-list build.
-// glibc's malloc raises its mmap threshold to the largest block freed so far and then serves the
-// next ones from the heap, where freed blocks stay resident: 41 MB of them at that first build of
-// 10^6 discs, the run's peak. A fixed threshold keeps every block of 1 MiB or more in a mapping
-// of its own, given back when freed (at 40 000 discs only the pair list is that large).
-void give_freed_arrays_back() {
-#ifdef __GLIBC__
-  mallopt(M_MMAP_THRESHOLD, 1 << 20);
-#endif
-}
-
 // Rows of a series sampled every `interval` steps from step 0 that a checkpoint at `step`
 // needs, or -1 when the file does not hold them all (a kill between the rows and the flush).
 long rows_needed(const std::vector<long>& steps, long interval, long step) {
@@ -632,7 +616,6 @@ long rows_needed(const std::vector<long>& steps, long interval, long step) {
 }  // namespace
 
 RunSummary run_scene(const LoadedScene& loaded, const RunOptions& options) {
-  give_freed_arrays_back();
   Engine engine = make_engine(loaded.scene);  // scene errors surface before the output file exists
   engine.set_threads(options.threads);
   Observers observers(loaded.scene, engine.chute().length, engine.discs().size());
@@ -647,7 +630,6 @@ RunSummary run_scene(const LoadedScene& loaded, const RunOptions& options) {
 }
 
 RunSummary resume_run(const std::string& path, const RunOptions& options) {
-  give_freed_arrays_back();
   const StoredRun stored = read_stored_run(path);
   if (stored.status == "completed")
     throw UsageError(path + ": the run already completed (" + stored.message + "); nothing to resume");
