@@ -63,7 +63,21 @@ class ChuteForces {
   static constexpr double kSkinFraction = 0.1;
 
   ChuteForces(Law law, BedDiscs bed, ForceSetup setup)
-      : law_(law), bed_(std::move(bed)), setup_(setup), list_(setup.cell_size, kSkinFraction * setup.cell_size) {}
+      : law_(law), bed_(std::move(bed)), setup_(setup),
+        list_(setup.cell_size, kSkinFraction * setup.cell_size, 1.0, kMaxLag) {}
+
+  // Pairs whose indices lie further apart go to the list's far pairs, computed after the pass
+  // over the discs; the pair loop trails that pass by at most this many discs (a window of
+  // about 1.5 MB that stays in cache), see evaluate().
+  static constexpr std::uint32_t kMaxLag = 8192;
+  // Discs per chunk of the pass over the discs, after each of which the pair blocks it made
+  // ready are computed, and the lag beyond which pairs are far (tests; rebuilds the list at the
+  // next evaluation). Any chunk gives the same bits (tests/test_kernel_oracle.cpp).
+  void set_chunking(std::size_t chunk, std::uint32_t max_lag) {
+    chunk_ = chunk < 1 ? 1 : chunk;
+    list_ = NeighbourList(setup_.cell_size, kSkinFraction * setup_.cell_size, 1.0, max_lag);
+  }
+  std::size_t far_pairs() const { return list_.far_pairs().size(); }  // at the last build
 
   long neighbour_builds() const { return list_.builds(); }
   const std::vector<double>& neighbour_origin_x() const { return list_.origin_x(); }
@@ -87,17 +101,40 @@ class ChuteForces {
 
   // The forces at the state that prepare(i) leaves disc i in. prepare runs in the pass over the
   // discs that starts every evaluation (gravity, guards, the neighbour list's displacement
-  // test), so an integrator's update of the positions costs no pass of its own.
+  // test), so an integrator's update of the positions costs no pass of its own. The pair loop
+  // follows that pass chunk by chunk: a block of pairs is computed as soon as every disc it
+  // reaches has been prepared, while those discs are still in cache (beyond the cache, at
+  // 10^5 discs and more, this halves the traffic to memory). The contributions reach each disc
+  // in list order however the chunks fall: near pairs, far pairs, bed pairs, the wall.
   template <class Prepare>
   void evaluate(Discs& d, Prepare&& prepare) {
-    if (begin_evaluation<Law::uses_rotation>(d, prepare)) list_.rebuild(d, bed_, setup_.length);
+    const std::vector<CandidatePair>& near = list_.pairs();  // the same object after a rebuild
+    std::size_t done_blocks = 0;
+    PairBlock& b = blocks_.empty() ? blocks_.emplace_back() : blocks_.front();
+    auto follow = [&](std::size_t prepared) {  // discs [0, prepared) are ready
+      if (threads_ > 1) return;  // the threaded loop runs after the pass
+      const std::size_t blocks = (near.size() + PairBlock::kSize - 1) / PairBlock::kSize;
+      for (; done_blocks < blocks; ++done_blocks) {
+        const std::size_t first = done_blocks * PairBlock::kSize, last = std::min(near.size(), first + PairBlock::kSize);
+        if (prepared < d.size() && static_cast<std::size_t>(near[last - 1].i) + list_.lag() >= prepared) break;
+        respond_block<FlowPartner>(d, near, first, last, b);
+        apply_block<FlowPartner>(d, near, first, b);
+      }
+    };
+    if (begin_evaluation<Law::uses_rotation>(d, prepare, follow)) {
+      // Some disc moved too far: what the stale list gave is dropped, the pairs start over.
+      list_.rebuild(d, bed_, setup_.length);
+      restart_forces(d);
+      done_blocks = 0;
+      follow(d.size());
+    }
     if (threads_ > 1) {
       threaded_pairs(d);
     } else {
-      PairBlock& b = blocks_.empty() ? blocks_.emplace_back() : blocks_.front();
-      for_each_block(list_.pairs().size(), [&](std::size_t first, std::size_t last) {
-        respond_block<FlowPartner>(d, list_.pairs(), first, last, b);
-        apply_block<FlowPartner>(d, list_.pairs(), first, b);
+      follow(d.size());
+      for_each_block(list_.far_pairs().size(), [&](std::size_t first, std::size_t last) {
+        respond_block<FlowPartner>(d, list_.far_pairs(), first, last, b);
+        apply_block<FlowPartner>(d, list_.far_pairs(), first, b);
       });
       for_each_block(list_.bed_pairs().size(), [&](std::size_t first, std::size_t last) {
         respond_block<BedPartner>(d, list_.bed_pairs(), first, last, b);
@@ -118,7 +155,7 @@ class ChuteForces {
   // for relax(); used by the split integrator, which treats the dissipative parts exactly.
   void conservative(Discs& d) {
     const std::size_t n = d.size();
-    if (begin_evaluation<false>(d, [](std::size_t) {})) list_.rebuild(d, bed_, setup_.length);
+    if (begin_evaluation<false>(d, [](std::size_t) {}, [](std::size_t) {})) list_.rebuild(d, bed_, setup_.length);
     // The split method changes the state again before its guards are checked: locate now.
     locate_extremes(d);
     contacts_.clear();
@@ -173,11 +210,12 @@ class ChuteForces {
   void visit_listed_contacts(const Discs& d, Visit&& visit) {
     const std::size_t n = d.size();
     FoundContact f;
-    for (std::size_t q = 0; q < list_.pairs().size(); ++q)
-      if (pair_contact<FlowPartner>(d, list_.pairs()[q], f)) {
-        note_overlap(f.c.overlap, f.min_radius, f.i, f.j);
-        visit(f.i, f.j, f.c);
-      }
+    for (const auto* flow : {&list_.pairs(), &list_.far_pairs()})
+      for (std::size_t q = 0; q < flow->size(); ++q)
+        if (pair_contact<FlowPartner>(d, (*flow)[q], f)) {
+          note_overlap(f.c.overlap, f.min_radius, f.i, f.j);
+          visit(f.i, f.j, f.c);
+        }
     for (std::size_t q = 0; q < list_.bed_pairs().size(); ++q)
       if (pair_contact<BedPartner>(d, list_.bed_pairs()[q], f)) {
         note_overlap(f.c.overlap, f.min_radius, f.i, n + f.j);
@@ -420,6 +458,7 @@ class ChuteForces {
       }
     };
     run(FlowPartner{}, list_.pairs());
+    run(FlowPartner{}, list_.far_pairs());
     run(BedPartner{}, list_.bed_pairs());
   }
 
@@ -484,8 +523,8 @@ class ChuteForces {
   // max and or); which disc holds an extreme is looked up only when a guard trips
   // (locate_extremes). Locals throughout: stores into the force arrays could alias the members
   // as far as the compiler knows.
-  template <bool ResetTorque, class Prepare>
-  bool begin_evaluation(Discs& d, Prepare&& prepare) {
+  template <bool ResetTorque, class Prepare, class Follow>
+  bool begin_evaluation(Discs& d, Prepare&& prepare, Follow&& follow) {
     tally_ = {};
     const std::size_t n = d.size();
     const DiscPointers p(d);
@@ -499,26 +538,43 @@ class ChuteForces {
     const double length = setup_.length;
     const double move_limit_sq = 0.25 * list_.skin() * list_.skin();
     std::uint64_t max_speed_bits = 0;  // speeds^2 >= 0 order as their bit patterns do
-    int non_finite = 0, below_bed = 0, moved_far = 0, unwrapped = 0;
+    int non_finite = 0, below_bed = 0, moved_far = !has_origin;
+    for (std::size_t from = 0; from < n; from += chunk_) {
+      const std::size_t to = std::min(n, from + chunk_);
+      int unwrapped = 0;
 #pragma GCC ivdep  // every access is to disc i: no dependence between iterations
-    for (std::size_t i = 0; i < n; ++i) {
-      prepare(i);
-      unwrapped |= !wrap_once(x[i], image[i], length);
-      fx[i] = m[i] * gx;
-      fy[i] = m[i] * gy;
-      if constexpr (ResetTorque) torque[i] = 0;
-      non_finite |= !is_finite(x[i]) | !is_finite(y[i]) | !is_finite(vx[i]) | !is_finite(vy[i]);
-      const double speed2 = (vx[i] * vx[i] + vy[i] * vy[i]) / (r[i] * r[i]);
-      max_speed_bits = std::max(max_speed_bits, std::bit_cast<std::uint64_t>(speed2));
-      below_bed |= y[i] < 0;
-      moved_far |= moved_beyond(x[i], y[i], x0[i], y0[i], length, move_limit_sq);
+      for (std::size_t i = from; i < to; ++i) {
+        prepare(i);
+        unwrapped |= !wrap_once(x[i], image[i], length);
+        fx[i] = m[i] * gx;
+        fy[i] = m[i] * gy;
+        if constexpr (ResetTorque) torque[i] = 0;
+        non_finite |= !is_finite(x[i]) | !is_finite(y[i]) | !is_finite(vx[i]) | !is_finite(vy[i]);
+        const double speed2 = (vx[i] * vx[i] + vy[i] * vy[i]) / (r[i] * r[i]);
+        max_speed_bits = std::max(max_speed_bits, std::bit_cast<std::uint64_t>(speed2));
+        below_bed |= y[i] < 0;
+        moved_far |= moved_beyond(x[i], y[i], x0[i], y0[i], length, move_limit_sq);
+      }
+      if (unwrapped)  // moved a chute length or more in one step: already a guard trip
+        for (std::size_t i = from; i < to; ++i) wrap_periodic(x[i], image[i], length);
+      if (!moved_far) follow(to);  // a stale list's pairs would only be dropped
     }
-    if (unwrapped)  // moved a chute length or more in one step: already a guard trip
-      for (std::size_t i = 0; i < n; ++i) wrap_periodic(x[i], image[i], length);
     tally_.finite = !non_finite;
     tally_.max_speed_per_radius_sq = std::bit_cast<double>(max_speed_bits);
     tally_.lowest_height = below_bed ? -1.0 : 0.0;  // the sign; locate_extremes gives the value
-    return moved_far || !has_origin;
+    return moved_far;
+  }
+
+  // Back to gravity alone and no contact tallies, keeping the guard quantities of the pass.
+  void restart_forces(Discs& d) {
+    for (std::size_t i = 0; i < d.size(); ++i) {
+      d.fx[i] = d.mass[i] * setup_.gravity_x;
+      d.fy[i] = d.mass[i] * setup_.gravity_y;
+      if constexpr (Law::uses_rotation) d.torque[i] = 0;
+    }
+    tally_.power_normal = tally_.power_tangential = 0;
+    tally_.max_overlap_ratio = 0;
+    tally_.overlap_i = tally_.overlap_j = 0;
   }
 
  public:
@@ -546,7 +602,8 @@ class ChuteForces {
   NeighbourList list_;
   ForceTally tally_;
   std::vector<ContactRecord> contacts_;
-  std::vector<PairBlock> blocks_;  // one per block in flight (threads: a batch)
+  std::vector<PairBlock> blocks_;
+  std::size_t chunk_ = 2048;  // one per block in flight (threads: a batch)
   int threads_ = 1;
   RelaxationLosses losses_;
 };

@@ -31,26 +31,41 @@ void NeighbourList::build(const Discs& d, const BedDiscs& bed, double length) {
       if (dx * dx + dy * dy < within * within || !std::isfinite(dx + dy)) keep(i, j);
     });
   };
-  // Two passes over the candidates. The first counts the flow pairs of each disc i, so that
-  // the second puts every pair straight into its place in the list sorted by i (a counting
-  // sort: no sort pass, and the list allocated once at its exact size; growing it by push_back
-  // would hold up to 1.5 lists during a reallocation).
+  // Two passes over the candidates. The first counts the near flow pairs of each disc i, so
+  // that the second puts every pair straight into its place in the list sorted by i (a
+  // counting sort: no sort pass, and the list allocated once at its exact size; growing it by
+  // push_back would hold up to 1.5 lists during a reallocation).
   std::vector<std::uint32_t> start(n + 1, 0);
-  std::size_t bed_count = 0;
-  visit_kept([&](std::uint32_t i, std::uint32_t j) { j < n ? ++start[i + 1] : ++bed_count; });
+  std::size_t far_count = 0, bed_count = 0;
+  auto near = [&](std::uint32_t i, std::uint32_t j) { return j - i <= max_lag_; };
+  visit_kept([&](std::uint32_t i, std::uint32_t j) {
+    if (j >= n) ++bed_count;
+    else if (near(i, j)) ++start[i + 1];
+    else ++far_count;
+  });
   for (std::size_t i = 0; i < n; ++i) start[i + 1] += start[i];
   std::vector<CandidatePair>().swap(pairs_);
+  std::vector<CandidatePair>().swap(far_pairs_);
   std::vector<CandidatePair>().swap(bed_pairs_);
   pairs_.resize(start[n]);
+  far_pairs_.reserve(far_count);
   bed_pairs_.reserve(bed_count);
+  lag_ = 0;
   visit_kept([&](std::uint32_t i, std::uint32_t j) {
-    if (j < n) pairs_[start[i]++] = {i, j};
-    else bed_pairs_.push_back({i, static_cast<std::uint32_t>(j - n)});
+    if (j >= n) {
+      bed_pairs_.push_back({i, static_cast<std::uint32_t>(j - n)});
+    } else if (near(i, j)) {
+      pairs_[start[i]++] = {i, j};
+      lag_ = std::max(lag_, j - i);
+    } else {
+      far_pairs_.push_back({i, j});
+    }
   });
-  // Few (the discs on the bed): a plain sort by (i, bed disc).
-  std::sort(bed_pairs_.begin(), bed_pairs_.end(), [](const CandidatePair& p, const CandidatePair& q) {
-    return p.i < q.i || (p.i == q.i && p.j < q.j);
-  });
+  // Few (the discs on the bed, the pairs across the seam): a plain sort by (i, j).
+  for (auto* few : {&far_pairs_, &bed_pairs_})
+    std::sort(few->begin(), few->end(), [](const CandidatePair& p, const CandidatePair& q) {
+      return p.i < q.i || (p.i == q.i && p.j < q.j);
+    });
   occupied_cells_ = cells_.occupied_cells();
   cells_ = CellList{};  // freed before the copies below: its 16 B per disc and 24 B per cell are
                         // not needed until the next build

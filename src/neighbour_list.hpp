@@ -32,8 +32,11 @@ class NeighbourList {
  public:
   // contact_reach: the largest scale (r_i + r_j); skin: extra distance kept in the list. A pair
   // is kept within scale (r_i + r_j) + skin (scale 1: contacts; lambda/2: the cluster rule).
-  NeighbourList(double contact_reach = 0, double skin = 0, double radius_scale = 1.0)
-      : reach_(contact_reach), skin_(skin), scale_(radius_scale) {}
+  // max_lag: flow pairs with j - i beyond it go to far_pairs() (see there); the default keeps
+  // them all in pairs().
+  static constexpr std::uint32_t kNoLag = 0xffffffffu;
+  NeighbourList(double contact_reach = 0, double skin = 0, double radius_scale = 1.0, std::uint32_t max_lag = kNoLag)
+      : reach_(contact_reach), skin_(skin), scale_(radius_scale), max_lag_(max_lag) {}
 
   // Rebuilds when needed; true if it did. `length` is the periodic chute length.
   bool update(const Discs& d, const BedDiscs& bed, double length);
@@ -47,6 +50,11 @@ class NeighbourList {
   // order and reads each disc's neighbours from nearby cache lines.
   const std::vector<CandidatePair>& pairs() const { return pairs_; }
   const std::vector<CandidatePair>& bed_pairs() const { return bed_pairs_; }
+  // Flow pairs whose indices lie more than max_lag apart (across the periodic seam, mostly),
+  // also sorted by i. Without them, pairs() only ever reaches lag() discs ahead of i: a force
+  // loop can follow the integrator's pass over the discs that closely, while both are in cache.
+  const std::vector<CandidatePair>& far_pairs() const { return far_pairs_; }
+  std::uint32_t lag() const { return lag_; }  // the largest j - i in pairs()
   const std::vector<double>& origin_x() const { return x0_; }
   const std::vector<double>& origin_y() const { return y0_; }
   // Rebuilds the list as it was built at positions (x0, y0) of discs like `d` (a resume).
@@ -60,8 +68,9 @@ class NeighbourList {
   void build(const Discs& d, const BedDiscs& bed, double length);
 
   double reach_, skin_, scale_;
+  std::uint32_t max_lag_, lag_ = 0;
   CellList cells_;
-  std::vector<CandidatePair> pairs_, bed_pairs_;
+  std::vector<CandidatePair> pairs_, far_pairs_, bed_pairs_;
   std::vector<double> x0_, y0_;
   long builds_ = 0;
   std::size_t occupied_cells_ = 0;

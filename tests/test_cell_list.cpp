@@ -7,6 +7,10 @@
 #include <utility>
 
 #include "cell_list.hpp"
+#include "neighbour_list.hpp"
+#include <algorithm>
+#include <cmath>
+#include <cstring>
 #include "test_support.hpp"
 
 using namespace chute;
@@ -133,4 +137,69 @@ TEST_CASE("cell list offers far fewer candidates than all pairs in a wide chute"
   from_cell_list(c, &visits);
   const double all_pairs = 2000.0 * 1999.0 / 2;
   CHECK(static_cast<double>(visits) < 0.02 * all_pairs);
+}
+
+TEST_CASE("neighbour list: every pair within reach plus skin, once, in the order the force loop needs", "[cell_list]") {
+  std::mt19937_64 rng(2024);
+  for (std::uint32_t max_lag : {NeighbourList::kNoLag, 40u}) {
+    const Config c = random_config(rng, 400, 50.0, 40.0, 0.5, 1.0, 38);
+    const double skin = 0.2;
+    NeighbourList list(c.cutoff, skin, 1.0, max_lag);
+    list.rebuild(c.flow, c.bed, c.length);
+    // Brute force: every flow-flow and flow-bed pair closer than r_i + r_j + skin.
+    const auto n = static_cast<std::uint32_t>(c.flow.size());
+    PairSet expected_flow, expected_bed;
+    for (std::uint32_t a = 0; a < n; ++a)
+      for (std::uint32_t b = a + 1; b < n + c.bed.size(); ++b) {
+        const double dx = minimum_image(x_of(c, a) - x_of(c, b), c.length), dy = y_of(c, a) - y_of(c, b);
+        const double within = radius_of(c, a) + radius_of(c, b) + skin;
+        if (dx * dx + dy * dy < within * within) (b < n ? expected_flow : expected_bed).insert({a, b < n ? b : b - n});
+      }
+    PairSet flow, bed;
+    auto sorted_by_i = [](const std::vector<CandidatePair>& pairs) {
+      return std::is_sorted(pairs.begin(), pairs.end(),
+                            [](const CandidatePair& p, const CandidatePair& q) { return p.i < q.i; });
+    };
+    for (const CandidatePair& p : list.pairs()) {
+      CHECK(p.i < p.j);
+      CHECK(p.j - p.i <= list.lag());
+      CHECK(p.j - p.i <= max_lag);
+      CHECK(flow.insert({p.i, p.j}).second);
+    }
+    for (const CandidatePair& p : list.far_pairs()) {
+      CHECK(p.j - p.i > max_lag);
+      CHECK(flow.insert({p.i, p.j}).second);
+    }
+    for (const CandidatePair& p : list.bed_pairs()) CHECK(bed.insert({p.i, p.j}).second);
+    INFO("max_lag " << max_lag);
+    CHECK(sorted_by_i(list.pairs()));
+    CHECK(sorted_by_i(list.far_pairs()));
+    CHECK(sorted_by_i(list.bed_pairs()));
+    CHECK(flow == expected_flow);
+    CHECK(bed == expected_bed);
+    if (max_lag != NeighbourList::kNoLag) CHECK(!list.far_pairs().empty());  // random discs: lags of every size
+  }
+}
+
+TEST_CASE("wrap_once gives wrap_periodic's bits for every x within one length of the chute", "[cell_list]") {
+  const double length = 501.6;
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<double> u(-0.999 * length, 1.999 * length);
+  std::vector<double> xs = {0.0, -0.0, length, std::nextafter(length, 0.0), std::nextafter(0.0, -1.0), -1e-300,
+                            -1e-14, -5e-14, 2 * length * 0.999, -0.999 * length};
+  for (int k = 0; k < 200000; ++k) xs.push_back(u(rng));
+  for (int k = 1; k < 2000; ++k) xs.push_back(-std::ldexp(1.0, -k % 60) * 1e-12 * k);  // hairs below 0
+  std::size_t differ = 0;
+  for (double x : xs) {
+    double a = x, b = x;
+    std::int32_t ia = 3, ib = 3;
+    wrap_periodic(a, ia, length);
+    const bool inside = wrap_once(b, ib, length);
+    if (!inside || std::memcmp(&a, &b, sizeof a) != 0 || ia != ib) ++differ;
+  }
+  CHECK(differ == 0);
+  for (double far : {3.5 * length, -1.5 * length}) {  // further out: wrap_once says so
+    std::int32_t image = 0;
+    CHECK_FALSE(wrap_once(far, image, length));
+  }
 }

@@ -90,18 +90,34 @@ Discs moving_start(const Scene& s, double length) {
   return d;
 }
 
-template <class Law, template <bool> class Integrator, class... Args>
-Discs run(const Law& law, const Scene& s, long steps, Args... args) {
+// Swaps a few discs with ones far down the list, so that some neighbours' indices lie far apart.
+void scramble(Discs& d) {
+  for (std::size_t k = 0; k < 12; ++k) {
+    const std::size_t a = 7 + 29 * k, b = d.size() - 1 - 31 * k;
+    for (auto member : {&Discs::x, &Discs::y, &Discs::vx, &Discs::vy, &Discs::omega}) std::swap((d.*member)[a], (d.*member)[b]);
+  }
+}
+
+template <class Law, template <bool> class Integrator, class Configure, class... Args>
+Discs run_with(const Law& law, const Scene& s, long steps, bool scrambled, Configure&& configure, Args... args) {
   const Chute chute = build_chute(s);
   ChuteForces<Law> forces(law, chute.bed, setup_of(s, chute));
+  configure(forces);
   Integrator<Law::uses_rotation> integrator(args...);
   Discs d = moving_start(s, chute.length);
+  if (scrambled) scramble(d);
   if constexpr (!Law::uses_rotation)
     for (double& w : d.omega) w = 0;  // a frictionless kernel has no angular state at all
   const double dt = s.integration.dt;
   integrator.start(d, forces, dt);
   for (long k = 0; k < steps; ++k) integrator.step(d, forces, dt, chute.length);
+  configure(forces);  // called again after the run: it can look at the forces' state
   return d;
+}
+
+template <class Law, template <bool> class Integrator, class... Args>
+Discs run(const Law& law, const Scene& s, long steps, Args... args) {
+  return run_with<Law, Integrator>(law, s, steps, false, [](ChuteForces<Law>&) {}, args...);
 }
 
 template <class Normal, class Friction, template <bool> class Integrator, class... Args>
@@ -160,7 +176,48 @@ namespace {
 bool same_bits(const std::vector<double>& a, const std::vector<double>& b) {
   return a.size() == b.size() && std::memcmp(a.data(), b.data(), a.size() * sizeof(double)) == 0;
 }
+
+// The pair loop trails the pass over the discs chunk by chunk (ChuteForces::evaluate). A row
+// of the lattice holds about 24 discs, so with pairs more than 40 indices apart sent to the far
+// list, neighbours in a row and in the next row are near (the loop trails the pass by about 25
+// discs) and those of a few scrambled discs far. Chunks of 8 discs against one chunk of all
+// discs: the same bits. Against the default split (no far pairs at this size): the same
+// physics to round-off.
+template <template <bool> class Integrator, class... Args>
+void compare_chunkings(double dt, Args... args) {
+  using Law = ContactLaw<HertzDampedNormal<false>, HaffWernerFriction>;
+  Scene s = oracle_scene({true, false, true});
+  s.particles.count = 400;
+  s.chute.length_R = 50;
+  s.integration.dt = dt;
+  const Law law{{s.contact.k_N, s.contact.gamma_N}, {s.contact.gamma_S, s.contact.mu}};
+  const long steps = 3000;  // long enough for the rows to press into each other
+  std::size_t far = 0;
+  double overlap = 0;
+  const Discs chunked = run_with<Law, Integrator>(law, s, steps, true, [&](ChuteForces<Law>& f) {
+    if (f.neighbour_builds() == 0) f.set_chunking(8, 40);
+    far = f.far_pairs();
+    overlap = f.tally().max_overlap_ratio;
+  }, args...);
+  const Discs whole = run_with<Law, Integrator>(law, s, steps, true, [](ChuteForces<Law>& f) {
+    if (f.neighbour_builds() == 0) f.set_chunking(400, 40);
+  }, args...);
+  const Discs plain = run_with<Law, Integrator>(law, s, steps, true, [](ChuteForces<Law>&) {}, args...);
+  CHECK(far > 0);
+  CHECK(overlap > 0);  // discs were in contact at the end
+  for (auto member : {&Discs::x, &Discs::y, &Discs::vx, &Discs::vy, &Discs::omega})
+    CHECK(same_bits(chunked.*member, whole.*member));
+  double worst = 0;
+  for (std::size_t i = 0; i < plain.size(); ++i)
+    worst = std::max({worst, std::abs(plain.x[i] - chunked.x[i]), std::abs(plain.vx[i] - chunked.vx[i])});
+  CHECK(worst <= 1e-9);
+}
 }  // namespace
+
+TEST_CASE("the pair loop's chunks change no bit and far pairs no physics", "[oracle]") {
+  compare_chunkings<VelocityVerlet>(2e-4);
+  compare_chunkings<GearPredictorCorrector>(5e-5, 3.0 / 16.0);
+}
 
 TEST_CASE("pair-force threads: 1 and 2 threads give byte-identical states and energies", "[threads]") {
   // Discs thrown into each other over the rough bed, so contacts span many cells from the start.
