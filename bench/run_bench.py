@@ -404,15 +404,16 @@ def strip_templates(s):
 
 
 PHASES = [
-    "neighbour search (displacement check, neighbour-list and cell-list builds)",
-    "pair loop: distance test, kinematics, force law, accumulation, gravity and guard sampling "
-    "(one inlined function, ChuteForces::operator())",
-    "contact force law (when not inlined)",
+    "neighbour-list builds (cell list, pair lists)",
+    "pair responses: distances, kinematics and the law for every candidate pair "
+    "(ChuteForces::respond_block, SIMD)",
+    "per-disc pass and accumulation: the integrator's update, wrap, gravity, guard reductions and "
+    "displacement test in one loop, the responses added to the discs (ChuteForces::evaluate, inlined "
+    "into the kernel's step loop; fused, so not separable by symbol)",
     "split method: conservative pass and pairwise relaxation",
-    "integration (predictor/corrector or kicks/drift) + per-step guard checks",
     "observables (energies: extra neighbour pass for the elastic energy)",
     "output (HDF5 writing, compression)",
-    "memory traffic: memset/memmove (start-up, state snapshots every 200 steps)",
+    "memory traffic: memset/memmove (start-up)",
     "start-up and other",
 ]
 
@@ -426,27 +427,26 @@ def classify(report):
             continue
         pct, dso, _, sym = float(m.group(1)), m.group(2), m.group(3), m.group(4).strip()
         name = strip_templates(sym)
-        if "CellList" in name or "NeighbourList" in name or ("sort" in name and "CellList" in sym) \
-                or name.startswith("__fmod") or name.startswith("floor"):
+        if "respond_block" in name:
+            ph = PHASES[1]
+        elif "CellList" in name or "NeighbourList" in name or ("sort" in name and "CandidatePair" in sym) \
+                or ("sort" in name and "CellList" in sym):
             ph = PHASES[0]
         elif "elastic_energy" in name or "Engine::energy" in name:
-            ph = PHASES[5]
-        elif name.startswith("chute::ChuteForces::operator()") or name.startswith("chute::ChuteForces::for_each_contact") \
-                or name.startswith("chute::ChuteForces::pair_contact") or name.startswith("__nearbyint"):
-            ph = PHASES[1]
-        elif "ContactLaw" in name and "respond" in name:
-            ph = PHASES[2]
+            ph = PHASES[4]
         elif name.startswith("chute::ChuteForces::conservative") or name.startswith("chute::ChuteForces::relax"):
             ph = PHASES[3]
-        elif "verlet_kick" in name or "GearPredictorCorrector" in name or "VelocityVerlet" in name \
-                or "Kernel::advance" in name or "Engine::advance" in name or "relax" in name:
-            ph = PHASES[4]
+        elif "ChuteForces::evaluate" in name or "apply_block" in name or "begin_evaluation" in name \
+                or "ChuteForces::operator()" in name or "__gen_vtable_impl" in name or "Kernel::advance" in name \
+                or "Engine::advance" in name or "GearPredictorCorrector" in name or "VelocityVerlet" in name \
+                or "verlet_kick" in name:
+            ph = PHASES[2]
         elif "hdf5" in dso or "libz" in dso or "libsz" in dso or "RunWriter" in name or name.startswith("H5"):
-            ph = PHASES[6]
+            ph = PHASES[5]
         elif "memset" in name or "memmove" in name or "memcpy" in name:
-            ph = PHASES[7]
+            ph = PHASES[6]
         else:
-            ph = PHASES[8]
+            ph = PHASES[7]
         shares[ph] += pct
         if len(top) < 8:
             top.append((pct, name[:110]))
@@ -647,7 +647,7 @@ def main():
         a.work, a.reps, a.replicas, a.skin_reps = 3e7, 2, 3, 2
         a.big_steps, a.big_reps = 200, 1  # enough that the first neighbour build is a small part
         a.profile_runs = [(4000, "velocity-verlet", DT_VERLET, 10000), (4000, "gear-3/16", DT_GEAR, 10000),
-                          (1000000, "velocity-verlet", DT_VERLET, 20)]
+                          (1000000, "velocity-verlet", DT_VERLET, 100)]
     a.profile_energy_interval = 0
     t0 = time.time()
     meta = dict(date=datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:%M UTC"),
