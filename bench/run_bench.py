@@ -314,7 +314,7 @@ class Bench:
 
     def effects(self):
         n = self.a.effect_n
-        steps = max(100, int(self.a.work / 2 / n))
+        steps = max(100, int(self.a.work / n))  # runs of about a second: shorter ones scatter by 30 %
         variants = [
             ("frictionless", ["effects.friction=none"], 0, 0),
             ("frictional (Haff-Werner + rotation)", [], 0, 0),
@@ -331,7 +331,7 @@ class Bench:
               "profiles.interval=100", "profiles.average=50"], 100, 100),
         ]
         self.effect_rows = {name: [] for name, *_ in variants}
-        for rep in range(self.a.reps):
+        for rep in range(self.a.effect_reps):
             for name, extra, ei, ti in (variants if rep % 2 == 0 else variants[::-1]):
                 for integ, dt in (("velocity-verlet", DT_VERLET),):
                     tag = f"effect-{len(self.effect_rows[name])}-{abs(hash(name)) % 10000}-r{rep}"
@@ -578,7 +578,7 @@ def write_report(b, meta):
              "peak includes reading the start file.)\n")
 
     L.append(f"## 5. What each effect costs (chute-sim, N = {a.effect_n}, velocity Verlet, dt = 5e-4 s, "
-             f"{b.effect_steps} steps)\n")
+             f"{b.effect_steps} steps, median of {a.effect_reps} alternating repetitions)\n")
     L.append("| variant | particle-steps/s | vs frictional | output file |")
     L.append("|---|---|---|---|")
     base = median([r["pss"] for r in b.effect_rows["frictional (Haff-Werner + rotation)"]])
@@ -587,7 +587,8 @@ def write_report(b, meta):
         size = rs[0].get("output_bytes")
         L.append(f"| {name} | {fmt(v)} | {v / base:.2f} | {f'{size / 1e6:.1f} MB' if size else '-'} |")
     L.append("")
-    L.append(f"## 5b. Threads (chute-sim --threads, N = {max(a.sizes)}, pair forces only)\n")
+    L.append(f"## 5b. Threads (chute-sim --threads, N = {max(a.sizes)}: the pair responses in parallel, the "
+             f"per-disc pass and the accumulation serial)\n")
     L.append("| integrator | 1 thread | 2 threads | speed-up |")
     L.append("|---|---|---|---|")
     for integ in ("velocity-verlet", "gear-3/16"):
@@ -605,8 +606,10 @@ def write_report(b, meta):
             L.append(f"| {ph} | " + " | ".join(f"{b.profiles[k][0][0][ph]:.1f}%" for k in keys) + " |")
         for k in keys:
             L.append(f"\nTop symbols, N = {k[0]}, {k[1]}: " + "; ".join(f"{p:.1f}% {s}" for p, s in b.profiles[k][0][1]))
-        L.append("\nThe grouping is by symbol; inlining blurs it: the candidate-pair lambda holds the distance "
-                 "test and the loads of both discs, the force lambda the law itself.\n")
+        L.append("\nThe grouping is by symbol. The integrator's update, the guards and the accumulation run in "
+                 "one fused loop inlined into the kernel's step loop (the std::variant visit, or "
+                 "GearPredictorCorrector::run), so perf cannot split them further; the pair responses are a "
+                 "function of their own.\n")
     else:
         L.append("no profile: " + "; ".join(b.notes) + "\n")
     for note in b.notes:
@@ -640,11 +643,13 @@ def main():
     a.skins = [0.5, 1.0, 2.0, 4.0]
     if a.quick:
         a.work, a.reps, a.replicas, a.skin_reps = 3e6, 1, 2, 1
+        a.effect_reps = 1
         a.big_steps, a.big_reps = 3, 1
         a.skins = [1.0, 2.0]
         a.profile_runs = [(4000, "velocity-verlet", DT_VERLET, 1000)]
     else:
         a.work, a.reps, a.replicas, a.skin_reps = 3e7, 2, 3, 2
+        a.effect_reps = 3
         a.big_steps, a.big_reps = 200, 1  # enough that the first neighbour build is a small part
         a.profile_runs = [(4000, "velocity-verlet", DT_VERLET, 10000), (4000, "gear-3/16", DT_GEAR, 10000),
                           (1000000, "velocity-verlet", DT_VERLET, 100)]
