@@ -103,9 +103,9 @@ class ChuteForces {
   // discs that starts every evaluation (gravity, guards, the neighbour list's displacement
   // test), so an integrator's update of the positions costs no pass of its own. The pair loop
   // follows that pass chunk by chunk: a block of pairs is computed as soon as every disc it
-  // reaches has been prepared, while those discs are still in cache (beyond the cache, at
-  // 10^5 discs and more, this halves the traffic to memory). The contributions reach each disc
-  // in list order however the chunks fall: near pairs, far pairs, bed pairs, the wall.
+  // reaches has been prepared, while those discs are still in cache (at 10^6 discs, in
+  // alternating runs, it took the Gear step from 55 to 38 ns per disc). The contributions reach
+  // each disc in list order however the chunks fall: near pairs, far pairs, bed pairs, the wall.
   template <class Prepare>
   void evaluate(Discs& d, Prepare&& prepare) {
     const std::vector<CandidatePair>& near = list_.pairs();  // the same object after a rebuild
@@ -358,6 +358,7 @@ class ChuteForces {
     b.count = count;
 #pragma GCC ivdep  // the block's arrays are written only here and never read in this loop
     for (std::size_t k = 0; k < count; ++k) {
+      // separation() and touching_kinematics() again, on the local pointers the vectoriser needs.
       const std::size_t i = pair[k].i, j = pair[k].j;
       double dx = xi[i] - xj[j];  // both within a step of [0, L]: one image shift at most
       dx = dx > half ? dx - length : (dx < -half ? dx + length : dx);
