@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <bit>
+#include <omp.h>
 #include <cmath>
 #include <cstdint>
 #include <limits>
@@ -319,6 +320,9 @@ class ChuteForces {
     double fx[kSize], fy[kSize], torque_i[kSize], torque_j[kSize];
     double power_normal[kSize], power_tangential[kSize];
     double overlap[kSize], min_radius[kSize];
+    // The block's share of the tallies (block_tally), summed in a fixed order.
+    double power_normal_sum = 0, power_tangential_sum = 0, max_overlap_ratio = 0;
+    std::size_t max_at = 0;  // == count: no overlap in the block
   };
   template <class Each>
   static void for_each_block(std::size_t count, Each&& each) {
@@ -391,76 +395,127 @@ class ChuteForces {
       out_overlap[k] = overlap;
       out_min_radius[k] = std::min(ri[i], rj[j]);
     }
+    block_tally(b);
   }
 
+  // The loss rates summed over the block in eight lanes (lane k mod 8, then a fixed tree: the
+  // same bits whoever computes the block, and a sum the compiler can keep in vector registers),
+  // and the block's largest overlap ratio with its first pair.
+  static void block_tally(PairBlock& b) {
+    constexpr std::size_t kLanes = 8;
+    double normal[kLanes] = {}, tangential[kLanes] = {};
+    std::size_t k = 0;
+    for (; k + kLanes <= b.count; k += kLanes)
+      for (std::size_t l = 0; l < kLanes; ++l) normal[l] += b.power_normal[k + l], tangential[l] += b.power_tangential[k + l];
+    for (std::size_t l = 0; k < b.count; ++k, ++l) normal[l] += b.power_normal[k], tangential[l] += b.power_tangential[k];
+    auto tree = [](const double* v) { return ((v[0] + v[1]) + (v[2] + v[3])) + ((v[4] + v[5]) + (v[6] + v[7])); };
+    b.power_normal_sum = tree(normal);
+    b.power_tangential_sum = tree(tangential);
+    double max_ratio = 0;
+    std::size_t at = b.count;
+    for (k = 0; k < b.count; ++k)
+      if (b.overlap[k] > max_ratio * b.min_radius[k]) max_ratio = b.overlap[k] / b.min_radius[k], at = k;
+    b.max_overlap_ratio = max_ratio;
+    b.max_at = at;
+  }
+
+  // A block's tallies into the step's, in block order.
   template <class Partner>
-  void apply_block(Discs& d, const std::vector<CandidatePair>& pairs, std::size_t first, const PairBlock& b) {
-    const std::size_t n = d.size();
+  void add_block_tally(const Discs& d, const std::vector<CandidatePair>& pairs, std::size_t first, const PairBlock& b) {
+    tally_.power_normal += b.power_normal_sum;
+    tally_.power_tangential += b.power_tangential_sum;
+    if (b.max_at < b.count && b.max_overlap_ratio > tally_.max_overlap_ratio) {
+      const CandidatePair& p = pairs[first + b.max_at];
+      tally_.max_overlap_ratio = b.max_overlap_ratio;
+      tally_.overlap_i = p.i, tally_.overlap_j = Partner::moves ? p.j : d.size() + p.j;
+    }
+  }
+
+  // The block's responses added to its discs (to those in [own_from, own_to) only when Owned:
+  // each thread then writes its own discs, in the order the serial loop does), and its
+  // tallies to the step's (not when Owned: the caller adds them in block order).
+  template <class Partner, bool Owned = false>
+  void apply_block(Discs& d, const std::vector<CandidatePair>& pairs, std::size_t first, const PairBlock& b,
+                   std::size_t own_from = 0, std::size_t own_to = 0) {
     const CandidatePair* __restrict pair = pairs.data() + first;
     double* __restrict fx = d.fx.data();
     double* __restrict fy = d.fy.data();
     double* __restrict torque = d.torque.data();
-    // The sums in registers, not in tally_: a member would be stored and reloaded per pair.
-    double power_normal = tally_.power_normal, power_tangential = tally_.power_tangential;
-    double max_ratio = tally_.max_overlap_ratio;
-    std::size_t at = b.count;  // the pair of a new maximum, if any
+    auto own = [own_from, own_to](std::size_t disc) { return !Owned || (disc >= own_from && disc < own_to); };
     // The list is sorted by i: disc i's responses within the block are summed in registers
     // and added to it once, instead of a load-add-store chain through memory per pair.
     std::size_t run_i = b.count > 0 ? pair[0].i : 0;
     double run_fx = 0, run_fy = 0, run_torque = 0;
+    auto close_run = [&] {
+      if (!own(run_i)) return;
+      fx[run_i] += run_fx, fy[run_i] += run_fy;
+      if constexpr (Law::uses_rotation) torque[run_i] += run_torque;
+    };
     for (std::size_t k = 0; k < b.count; ++k) {
       const std::size_t i = pair[k].i, j = pair[k].j;
       if (i != run_i) {
-        fx[run_i] += run_fx, fy[run_i] += run_fy;
-        if constexpr (Law::uses_rotation) torque[run_i] += run_torque;
+        close_run();
         run_i = i, run_fx = 0, run_fy = 0, run_torque = 0;
       }
       run_fx += b.fx[k];
       run_fy += b.fy[k];
       if constexpr (Law::uses_rotation) run_torque += b.torque_i[k];
       if constexpr (Partner::moves) {
-        fx[j] -= b.fx[k];
-        fy[j] -= b.fy[k];
-        if constexpr (Law::uses_rotation) torque[j] += b.torque_j[k];
+        if (own(j)) {
+          fx[j] -= b.fx[k];
+          fy[j] -= b.fy[k];
+          if constexpr (Law::uses_rotation) torque[j] += b.torque_j[k];
+        }
       }
-      power_normal += b.power_normal[k];
-      power_tangential += b.power_tangential[k];
-      if (b.overlap[k] > max_ratio * b.min_radius[k]) max_ratio = b.overlap[k] / b.min_radius[k], at = k;
     }
-    if (b.count > 0) {
-      fx[run_i] += run_fx, fy[run_i] += run_fy;
-      if constexpr (Law::uses_rotation) torque[run_i] += run_torque;
-    }
-    tally_.power_normal = power_normal, tally_.power_tangential = power_tangential;
-    if (at < b.count) {
-      tally_.max_overlap_ratio = max_ratio;
-      tally_.overlap_i = pair[at].i, tally_.overlap_j = Partner::moves ? pair[at].j : n + pair[at].j;
-    }
+    if (b.count > 0) close_run();
+    if constexpr (!Owned) add_block_tally<Partner>(d, pairs, first, b);
   }
 
-  // Threads compute blocks (stages 1-2) in parallel, a batch of blocks at a time; stage 3 runs
-  // serially over the batch in list order. Every disc thus sums the same responses in the same
-  // order as the serial loop, so every thread count gives identical bits.
+  // Threads: every near block's responses in parallel, then each thread adds them to its own
+  // range of discs, scanning the blocks that reach it in list order; the tallies are added in
+  // block order after. Every disc thus receives the same responses in the same order as in the
+  // serial loop, so every thread count gives identical bits. The responses of a whole step are
+  // held at once: 64 B per candidate pair. Far and bed pairs (few) follow serially.
   void threaded_pairs(Discs& d) {
-    const std::size_t batch = 8 * static_cast<std::size_t>(threads_);
-    if (blocks_.size() < batch) blocks_.resize(batch);
-    auto run = [&](auto partner, const std::vector<CandidatePair>& pairs) {
-      using Partner = decltype(partner);
-      const std::size_t blocks = (pairs.size() + PairBlock::kSize - 1) / PairBlock::kSize;
-      for (std::size_t b0 = 0; b0 < blocks; b0 += batch) {
-        const std::size_t b1 = std::min(blocks, b0 + batch);
-#pragma omp parallel for schedule(static) num_threads(threads_)
-        for (long k = static_cast<long>(b0); k < static_cast<long>(b1); ++k) {
-          const std::size_t first = static_cast<std::size_t>(k) * PairBlock::kSize;
-          respond_block<Partner>(d, pairs, first, std::min(pairs.size(), first + PairBlock::kSize),
-                                 blocks_[static_cast<std::size_t>(k) - b0]);
-        }
-        for (std::size_t k = b0; k < b1; ++k) apply_block<Partner>(d, pairs, k * PairBlock::kSize, blocks_[k - b0]);
+    const std::vector<CandidatePair>& near = list_.pairs();
+    const std::size_t n = d.size();
+    const std::size_t blocks = (near.size() + PairBlock::kSize - 1) / PairBlock::kSize;
+    if (blocks_.size() < std::max<std::size_t>(blocks, 1)) blocks_.resize(std::max<std::size_t>(blocks, 1));
+    const std::size_t lag = list_.lag();
+#pragma omp parallel num_threads(threads_)
+    {
+#pragma omp for schedule(static)
+      for (long k = 0; k < static_cast<long>(blocks); ++k) {
+        const std::size_t first = static_cast<std::size_t>(k) * PairBlock::kSize;
+        respond_block<FlowPartner>(d, near, first, std::min(near.size(), first + PairBlock::kSize),
+                                   blocks_[static_cast<std::size_t>(k)]);
       }
-    };
-    run(FlowPartner{}, list_.pairs());
-    run(FlowPartner{}, list_.far_pairs());
-    run(BedPartner{}, list_.bed_pairs());
+      const auto team = static_cast<std::size_t>(omp_get_num_threads());
+      const auto me = static_cast<std::size_t>(omp_get_thread_num());
+      const std::size_t own_from = n * me / team, own_to = n * (me + 1) / team;
+      // Pairs reaching disc own_from have i >= own_from - lag; those of own_to and beyond
+      // start at the first pair with i >= own_to.
+      auto first_pair_at = [&](std::size_t disc) {
+        return static_cast<std::size_t>(
+            std::lower_bound(near.begin(), near.end(), disc,
+                             [](const CandidatePair& p, std::size_t v) { return p.i < v; }) - near.begin());
+      };
+      const std::size_t from_block = first_pair_at(own_from > lag ? own_from - lag : 0) / PairBlock::kSize;
+      const std::size_t to_block = (first_pair_at(own_to) + PairBlock::kSize - 1) / PairBlock::kSize;
+      for (std::size_t k = from_block; k < std::min(blocks, to_block); ++k)
+        apply_block<FlowPartner, true>(d, near, k * PairBlock::kSize, blocks_[k], own_from, own_to);
+    }
+    for (std::size_t k = 0; k < blocks; ++k) add_block_tally<FlowPartner>(d, near, k * PairBlock::kSize, blocks_[k]);
+    PairBlock& b = blocks_.front();
+    for_each_block(list_.far_pairs().size(), [&](std::size_t first, std::size_t last) {
+      respond_block<FlowPartner>(d, list_.far_pairs(), first, last, b);
+      apply_block<FlowPartner>(d, list_.far_pairs(), first, b);
+    });
+    for_each_block(list_.bed_pairs().size(), [&](std::size_t first, std::size_t last) {
+      respond_block<BedPartner>(d, list_.bed_pairs(), first, last, b);
+      apply_block<BedPartner>(d, list_.bed_pairs(), first, b);
+    });
   }
 
   void refresh_list(const Discs& d) { list_.update(d, bed_, setup_.length); }
@@ -540,6 +595,10 @@ class ChuteForces {
     const double move_limit_sq = 0.25 * list_.skin() * list_.skin();
     std::uint64_t max_speed_bits = 0;  // speeds^2 >= 0 order as their bit patterns do
     int non_finite = 0, below_bed = 0, moved_far = !has_origin;
+    // With threads, chunks in parallel (the reductions are integer max and or: no order to
+    // keep); without, in order, the pair loop following (threads run it after the pass).
+#pragma omp parallel for schedule(static) num_threads(threads_) if (threads_ > 1) \
+    reduction(max : max_speed_bits) reduction(| : non_finite, below_bed, moved_far)
     for (std::size_t from = 0; from < n; from += chunk_) {
       const std::size_t to = std::min(n, from + chunk_);
       int unwrapped = 0;

@@ -202,8 +202,16 @@ void compare_chunkings(double dt, Args... args) {
   const Discs whole = run_with<Law, Integrator>(law, s, steps, true, [](ChuteForces<Law>& f) {
     if (f.neighbour_builds() == 0) f.set_chunking(400, 40);
   }, args...);
+  // Eight threads, each adding the responses to its own range of 50 discs: pairs reach up to
+  // about 40 discs back across every range boundary, and the boundaries fall at all places
+  // relative to the blocks of 256 pairs.
+  const Discs threaded = run_with<Law, Integrator>(law, s, steps, true, [](ChuteForces<Law>& f) {
+    if (f.neighbour_builds() == 0) f.set_chunking(400, 40), f.set_threads(8);
+  }, args...);
   const Discs plain = run_with<Law, Integrator>(law, s, steps, true, [](ChuteForces<Law>&) {}, args...);
   CHECK(far > 0);
+  for (auto member : {&Discs::x, &Discs::y, &Discs::vx, &Discs::vy, &Discs::omega})
+    CHECK(same_bits(threaded.*member, whole.*member));
   CHECK(overlap > 0);  // discs were in contact at the end
   for (auto member : {&Discs::x, &Discs::y, &Discs::vx, &Discs::vy, &Discs::omega})
     CHECK(same_bits(chunked.*member, whole.*member));
@@ -214,7 +222,7 @@ void compare_chunkings(double dt, Args... args) {
 }
 }  // namespace
 
-TEST_CASE("the pair loop's chunks change no bit and far pairs no physics", "[oracle]") {
+TEST_CASE("the pair loop's chunks and threads change no bit and far pairs no physics", "[oracle]") {
   compare_chunkings<VelocityVerlet>(2e-4);
   compare_chunkings<GearPredictorCorrector>(5e-5, 3.0 / 16.0);
 }
