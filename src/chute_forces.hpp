@@ -133,14 +133,7 @@ class ChuteForces {
       threaded_pairs(d);
     } else {
       follow(d.size());
-      for_each_block(list_.far_pairs().size(), [&](std::size_t first, std::size_t last) {
-        respond_block<FlowPartner>(d, list_.far_pairs(), first, last, b);
-        apply_block<FlowPartner>(d, list_.far_pairs(), first, b);
-      });
-      for_each_block(list_.bed_pairs().size(), [&](std::size_t first, std::size_t last) {
-        respond_block<BedPartner>(d, list_.bed_pairs(), first, last, b);
-        apply_block<BedPartner>(d, list_.bed_pairs(), first, b);
-      });
+      far_and_bed_pairs(d, b);
     }
     for_each_wall_contact(d, [&](std::size_t i, std::size_t, const ContactKinematics& c) {
       const ContactResponse r = law_.respond(c);
@@ -507,7 +500,11 @@ class ChuteForces {
         apply_block<FlowPartner, true>(d, near, k * PairBlock::kSize, blocks_[k], own_from, own_to);
     }
     for (std::size_t k = 0; k < blocks; ++k) add_block_tally<FlowPartner>(d, near, k * PairBlock::kSize, blocks_[k]);
-    PairBlock& b = blocks_.front();
+    far_and_bed_pairs(d, blocks_.front());
+  }
+
+  // The far pairs and the bed pairs (few), serially, after the near ones.
+  void far_and_bed_pairs(Discs& d, PairBlock& b) {
     for_each_block(list_.far_pairs().size(), [&](std::size_t first, std::size_t last) {
       respond_block<FlowPartner>(d, list_.far_pairs(), first, last, b);
       apply_block<FlowPartner>(d, list_.far_pairs(), first, b);
