@@ -576,6 +576,14 @@ class ChuteForces {
   // max and or); which disc holds an extreme is looked up only when a guard trips
   // (locate_extremes). Locals throughout: stores into the force arrays could alias the members
   // as far as the compiler knows.
+  struct PassGuards {
+    std::uint64_t max_speed_bits = 0;
+    int non_finite = 0, below_bed = 0, moved_far = 0;
+    void merge(const PassGuards& o) {
+      max_speed_bits = std::max(max_speed_bits, o.max_speed_bits);
+      non_finite |= o.non_finite, below_bed |= o.below_bed, moved_far |= o.moved_far;
+    }
+  };
   template <bool ResetTorque, class Prepare, class Follow>
   bool begin_evaluation(Discs& d, Prepare&& prepare, Follow&& follow) {
     tally_ = {};
@@ -590,15 +598,12 @@ class ChuteForces {
     const double gx = setup_.gravity_x, gy = setup_.gravity_y;
     const double length = setup_.length;
     const double move_limit_sq = 0.25 * list_.skin() * list_.skin();
-    std::uint64_t max_speed_bits = 0;  // speeds^2 >= 0 order as their bit patterns do
-    int non_finite = 0, below_bed = 0, moved_far = !has_origin;
-    // With threads, chunks in parallel (the reductions are integer max and or: no order to
-    // keep); without, in order, the pair loop following (threads run it after the pass).
-#pragma omp parallel for schedule(static) num_threads(threads_) if (threads_ > 1) \
-    reduction(max : max_speed_bits) reduction(| : non_finite, below_bed, moved_far)
-    for (std::size_t from = 0; from < n; from += chunk_) {
+    // One chunk of the pass, its guard quantities in local reductions (integer max and or, so
+    // that chunks can merge in any order) merged into `into` at the end.
+    auto scan = [&](std::size_t from, PassGuards& into) {
       const std::size_t to = std::min(n, from + chunk_);
-      int unwrapped = 0;
+      std::uint64_t max_speed_bits = 0;  // speeds^2 >= 0 order as their bit patterns do
+      int non_finite = 0, below_bed = 0, moved_far = 0, unwrapped = 0;
 #pragma GCC ivdep  // every access is to disc i: no dependence between iterations
       for (std::size_t i = from; i < to; ++i) {
         prepare(i);
@@ -614,8 +619,28 @@ class ChuteForces {
       }
       if (unwrapped)  // moved a chute length or more in one step: already a guard trip
         for (std::size_t i = from; i < to; ++i) wrap_periodic(x[i], image[i], length);
-      if (!moved_far) follow(to);  // a stale list's pairs would only be dropped
+      into.merge({max_speed_bits, non_finite, below_bed, moved_far});
+      return to;
+    };
+    PassGuards all{0, 0, 0, !has_origin};
+    if (threads_ > 1) {  // chunks in parallel; the threads run the pair loop after the pass
+#pragma omp parallel num_threads(threads_)
+      {
+        PassGuards mine;
+#pragma omp for schedule(static)
+        for (long from = 0; from < static_cast<long>(n); from += static_cast<long>(chunk_))
+          scan(static_cast<std::size_t>(from), mine);
+#pragma omp critical(chute_pass_guards)
+        all.merge(mine);
+      }
+    } else {  // in order, the pair loop following (no parallel region: it costs even alone)
+      for (std::size_t from = 0; from < n;) {
+        from = scan(from, all);
+        if (!all.moved_far) follow(from);  // a stale list's pairs would only be dropped
+      }
     }
+    const std::uint64_t max_speed_bits = all.max_speed_bits;
+    const int non_finite = all.non_finite, below_bed = all.below_bed, moved_far = all.moved_far;
     tally_.finite = !non_finite;
     tally_.max_speed_per_radius_sq = std::bit_cast<double>(max_speed_bits);
     tally_.lowest_height = below_bed ? -1.0 : 0.0;  // the sign; locate_extremes gives the value
@@ -649,7 +674,7 @@ class ChuteForces {
 
  private:
   // Finite: neither infinite nor NaN, from the exponent bits (a test that vectorises).
-  static bool is_finite(double v) {
+  [[gnu::always_inline]] static bool is_finite(double v) {
     return (std::bit_cast<std::uint64_t>(v) & 0x7ff0000000000000ULL) != 0x7ff0000000000000ULL;
   }
 

@@ -10,10 +10,10 @@
 namespace chute {
 
 // Eq. 7: effective mass of a two-body contact.
-inline double effective_mass(double m_i, double m_j) { return m_i * m_j / (m_i + m_j); }
+[[gnu::always_inline]] inline double effective_mass(double m_i, double m_j) { return m_i * m_j / (m_i + m_j); }
 
 // Eq. 4, elastic part: Hertz's 3/2 law (a 3D exponent used in 2D "to mimic 3D behaviour").
-inline double hertz_elastic_force(double k_N, double overlap) {
+[[gnu::always_inline]] inline double hertz_elastic_force(double k_N, double overlap) {
   return k_N * overlap * std::sqrt(overlap);
 }
 
@@ -24,14 +24,14 @@ inline double hertz_elastic_energy(double k_N, double overlap) {
 
 // Eq. 4 with MODEL.md's reading: only the normal component of the relative velocity damps,
 // xi_dot = -(v_i - v_j).n is the overlap's growth rate. Positive = repulsive.
-inline double damped_hertz_normal_force(double k_N, double gamma_N, double m_eff, double overlap,
+[[gnu::always_inline]] inline double damped_hertz_normal_force(double k_N, double gamma_N, double m_eff, double overlap,
                                         double overlap_rate) {
   return hertz_elastic_force(k_N, overlap) + gamma_N * m_eff * overlap_rate;
 }
 
 // Eq. 5 with the sign made explicit: the force opposes the slip v_t and is capped by Coulomb's
 // mu |F_N| (|F_N| as the paper writes it, so the cap also holds while the damping attracts).
-inline double haff_werner_tangential_force(double gamma_S, double mu, double m_eff, double slip,
+[[gnu::always_inline]] inline double haff_werner_tangential_force(double gamma_S, double mu, double m_eff, double slip,
                                            double normal_force) {
   const double viscous = gamma_S * m_eff * std::abs(slip);
   const double coulomb = mu * std::abs(normal_force);
@@ -48,7 +48,7 @@ struct HertzElasticNormal {
   static constexpr bool damps() { return false; }
   static constexpr bool clamps() { return false; }
   static const char* name() { return "hertz-elastic"; }
-  double force(double, double overlap, double) const { return hertz_elastic_force(k_N, overlap); }
+  [[gnu::always_inline]] double force(double, double overlap, double) const { return hertz_elastic_force(k_N, overlap); }
 };
 
 // Normal part: Hertz spring with linear normal damping; Clamp removes the attraction that the
@@ -61,7 +61,7 @@ struct HertzDampedNormal {
   static constexpr bool clamps() { return Clamp; }
   static const char* name() { return Clamp ? "hertz-damped-clamped" : "hertz-damped"; }
 
-  double force(double m_eff, double overlap, double overlap_rate) const {
+  [[gnu::always_inline]] double force(double m_eff, double overlap, double overlap_rate) const {
     const double f = damped_hertz_normal_force(k_N, gamma_N, m_eff, overlap, overlap_rate);
     if constexpr (Clamp) return f > 0 ? f : 0.0;
     return f;
@@ -80,7 +80,7 @@ struct HaffWernerFriction {
   static constexpr bool has_tangential = true;
   static constexpr bool active() { return true; }
   static const char* name() { return "haff-werner"; }
-  double force(double m_eff, double slip, double normal_force) const {
+  [[gnu::always_inline]] double force(double m_eff, double slip, double normal_force) const {
     return haff_werner_tangential_force(gamma_S, mu, m_eff, slip, normal_force);
   }
 };
@@ -106,7 +106,7 @@ struct ContactResponse {
 // centre. The paper uses R; with R the tangential forces' torques would not balance the orbital
 // torque of the pair (lever sum 2R != |x_i - x_j|), so a free pair would not conserve angular
 // momentum. With r - xi/2 the two arms add up to the centre distance exactly.
-inline double contact_lever(double radius, double overlap) { return radius - 0.5 * overlap; }
+[[gnu::always_inline]] inline double contact_lever(double radius, double overlap) { return radius - 0.5 * overlap; }
 
 template <class Normal, class Friction>
 struct ContactLaw {
@@ -120,7 +120,8 @@ struct ContactLaw {
   //   v_t = (v_i - v_j).t - (l_i w_i + l_j w_j)
   // (the paper's eq. 6 writes R (w_i - w_j): a sign slip, since surface velocities of two discs
   // spinning the same way oppose each other at their contact).
-  ContactResponse respond(const ContactKinematics& c) const {
+  // Always inlined: the pair loop vectorises only with the law inside it.
+  [[gnu::always_inline]] ContactResponse respond(const ContactKinematics& c) const {
     ContactResponse out;
     const double overlap_rate = -(c.dvx * c.nx + c.dvy * c.ny);
     const double fn = normal.force(c.m_eff, c.overlap, overlap_rate);

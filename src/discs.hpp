@@ -72,7 +72,7 @@ inline void wrap_periodic(double& x, std::int32_t& image, double length) {
 // wrap_periodic for an x within one length of [0, L) (a disc that moved less than L since it
 // was last wrapped), with the same results, but as selects instead of branches so that a loop
 // over the discs vectorises. False if x is still outside [0, L): then wrap_periodic must follow.
-inline bool wrap_once(double& x, std::int32_t& image, double length) {
+[[gnu::always_inline]] inline bool wrap_once(double& x, std::int32_t& image, double length) {
   const double shifted = x < 0 ? x + length : (x >= length ? x - length : x);
   const std::int32_t images = x < 0 ? -1 : (x >= length ? 1 : 0);
   // x + L rounded up to L (x was a hair below 0): one more shift, as wrap_periodic makes.

@@ -15,7 +15,7 @@ namespace chute {
 
 // The displacement test of one disc since the build: beyond skin/2 (limit_sq = skin^2/4) along
 // the wrapped x, or not finite (NaN counts as far: the guards then see it).
-inline bool moved_beyond(double x, double y, double x0, double y0, double length, double limit_sq) {
+[[gnu::always_inline]] inline bool moved_beyond(double x, double y, double x0, double y0, double length, double limit_sq) {
   const double half = 0.5 * length;
   double dx = x - x0;
   dx = dx > half ? dx - length : (dx < -half ? dx + length : dx);  // wrapped x: |dx| < L
