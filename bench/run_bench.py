@@ -587,8 +587,8 @@ def write_report(b, meta):
         size = rs[0].get("output_bytes")
         L.append(f"| {name} | {fmt(v)} | {v / base:.2f} | {f'{size / 1e6:.1f} MB' if size else '-'} |")
     L.append("")
-    L.append(f"## 5b. Threads (chute-sim --threads, N = {max(a.sizes)}: the pair responses in parallel, the "
-             f"per-disc pass and the accumulation serial)\n")
+    L.append(f"## 5b. Threads (chute-sim --threads, N = {max(a.sizes)}: the per-disc pass, the pair responses "
+             f"and the accumulation by disc ranges in parallel; far and bed pairs serial)\n")
     L.append("| integrator | 1 thread | 2 threads | speed-up |")
     L.append("|---|---|---|---|")
     for integ in ("velocity-verlet", "gear-3/16"):
