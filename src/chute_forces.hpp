@@ -8,6 +8,7 @@
 #include <omp.h>
 #include <cmath>
 #include <cstdint>
+#include <cstring>
 #include <limits>
 #include <vector>
 
@@ -385,31 +386,56 @@ class ChuteForces {
       out_torque_j[k] = touching ? r.torque_j : 0.0;
       out_power_normal[k] = touching ? r.power_normal : 0.0;
       out_power_tangential[k] = touching ? r.power_tangential : 0.0;
-      out_overlap[k] = overlap;
+      out_overlap[k] = touching ? overlap : 0.0;
       out_min_radius[k] = std::min(ri[i], rj[j]);
     }
     block_tally(b);
   }
 
   // The loss rates summed over the block in eight lanes (lane k mod 8, then a fixed tree: the
-  // same bits whoever computes the block, and a sum the compiler can keep in vector registers),
-  // and the block's largest overlap ratio with its first pair.
+  // same bits whoever computes the block), and the block's largest overlap ratio with its first
+  // pair, also in lanes, comparing ratios cross-multiplied (radii > 0) to need no division.
+  // Written in GCC's vector types: the compiler does not vectorise the lanes as a loop.
   static void block_tally(PairBlock& b) {
     constexpr std::size_t kLanes = 8;
-    double normal[kLanes] = {}, tangential[kLanes] = {};
+    using Lanes = double __attribute__((vector_size(kLanes * sizeof(double))));
+    auto load = [](const double* from) {
+      Lanes v;
+      std::memcpy(&v, from, sizeof v);
+      return v;
+    };
+    Lanes normal{}, tangential{}, best_overlap{}, best_at{};
+    Lanes best_radius = Lanes{} + 1.0;
+    const Lanes lane_index = {0, 1, 2, 3, 4, 5, 6, 7};
+    best_at += static_cast<double>(b.count);
     std::size_t k = 0;
-    for (; k + kLanes <= b.count; k += kLanes)
-      for (std::size_t l = 0; l < kLanes; ++l) normal[l] += b.power_normal[k + l], tangential[l] += b.power_tangential[k + l];
-    for (std::size_t l = 0; k < b.count; ++k, ++l) normal[l] += b.power_normal[k], tangential[l] += b.power_tangential[k];
+    for (; k + kLanes <= b.count; k += kLanes) {
+      normal += load(b.power_normal + k);
+      tangential += load(b.power_tangential + k);
+      const Lanes overlap = load(b.overlap + k), radius = load(b.min_radius + k);
+      const auto larger = overlap * best_radius > best_overlap * radius;
+      best_overlap = larger ? overlap : best_overlap;
+      best_radius = larger ? radius : best_radius;
+      best_at = larger ? lane_index + static_cast<double>(k) : best_at;
+    }
+    double n[kLanes], t[kLanes], o[kLanes], r[kLanes], at[kLanes];
+    std::memcpy(n, &normal, sizeof n), std::memcpy(t, &tangential, sizeof t);
+    std::memcpy(o, &best_overlap, sizeof o), std::memcpy(r, &best_radius, sizeof r), std::memcpy(at, &best_at, sizeof at);
+    for (std::size_t l = 0; k < b.count; ++k, ++l) {
+      n[l] += b.power_normal[k], t[l] += b.power_tangential[k];
+      if (b.overlap[k] * r[l] > o[l] * b.min_radius[k]) o[l] = b.overlap[k], r[l] = b.min_radius[k], at[l] = static_cast<double>(k);
+    }
     auto tree = [](const double* v) { return ((v[0] + v[1]) + (v[2] + v[3])) + ((v[4] + v[5]) + (v[6] + v[7])); };
-    b.power_normal_sum = tree(normal);
-    b.power_tangential_sum = tree(tangential);
-    double max_ratio = 0;
-    std::size_t at = b.count;
-    for (k = 0; k < b.count; ++k)
-      if (b.overlap[k] > max_ratio * b.min_radius[k]) max_ratio = b.overlap[k] / b.min_radius[k], at = k;
-    b.max_overlap_ratio = max_ratio;
-    b.max_at = at;
+    b.power_normal_sum = tree(n);
+    b.power_tangential_sum = tree(t);
+    // The lanes' winners: the largest ratio, the earliest pair among equals.
+    std::size_t lane = 0;
+    for (std::size_t l = 1; l < kLanes; ++l) {
+      const double ahead = o[l] * r[lane] - o[lane] * r[l];
+      if (ahead > 0 || (ahead == 0 && at[l] < at[lane])) lane = l;
+    }
+    b.max_overlap_ratio = o[lane] / r[lane];
+    b.max_at = static_cast<std::size_t>(at[lane]);
   }
 
   // A block's tallies into the step's, in block order.

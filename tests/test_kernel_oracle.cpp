@@ -255,3 +255,81 @@ TEST_CASE("pair-force threads: 1 and 2 threads give byte-identical states and en
     CHECK(one.max_overlap_ratio() > 0);  // there were contacts
   }
 }
+
+namespace {
+// Discs of unequal radii and masses pressed into each other over the rough bed: many touching
+// pairs in several blocks of the pair loop, flow and bed partners, ratios that differ by radius.
+template <class Law>
+Discs squeezed_polydisperse(const Scene& s, double length) {
+  Discs d = moving_start(s, length);
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<double> u(0, 1);
+  for (std::size_t i = 0; i < d.size(); ++i) {
+    d.radius[i] = s.particles.radius * (u(rng) < 0.5 ? 0.8 : 1.45);  // two sizes on a 2.05 R lattice
+    d.mass[i] = s.particles.mass * d.radius[i] * d.radius[i] / (s.particles.radius * s.particles.radius);
+    d.inertia[i] = 0.5 * d.mass[i] * d.radius[i] * d.radius[i];
+    d.y[i] -= 0.08 * s.particles.radius * std::floor(d.y[i] / (2.05 * s.particles.radius));  // rows closer
+  }
+  // Two small discs half into each other: the largest overlap ratio, though not the deepest
+  // overlap (the large discs press deeper), so a search by overlap alone would miss it.
+  for (std::size_t k : {150, 151}) {
+    d.radius[k] = 0.8 * s.particles.radius;
+    d.mass[k] = 0.64 * s.particles.mass;
+    d.inertia[k] = 0.5 * d.mass[k] * d.radius[k] * d.radius[k];
+  }
+  d.x[151] = d.x[150] + 0.8 * s.particles.radius, d.y[151] = d.y[150];
+  if (d.x[151] >= length) d.x[151] -= length;
+  return d;
+}
+}  // namespace
+
+TEST_CASE("a step's tallies equal a brute-force pass over all pairs", "[oracle]") {
+  using Law = ContactLaw<HertzDampedNormal<false>, HaffWernerFriction>;
+  Scene s = oracle_scene({true, false, true});
+  s.particles.count = 400;
+  s.chute.length_R = 50;
+  const Chute chute = build_chute(s);
+  const Law law{{s.contact.k_N, s.contact.gamma_N}, {s.contact.gamma_S, s.contact.mu}};
+  ForceSetup setup = setup_of(s, chute);
+  setup.cell_size = 3.0 * s.particles.radius;
+  ChuteForces<Law> forces(law, chute.bed, setup);
+  Discs d = squeezed_polydisperse<Law>(s, chute.length);
+  forces(d);
+  const ForceTally& t = forces.tally();
+
+  // The oracle: every flow pair and every flow-bed pair, minimum image along x.
+  const std::size_t n = d.size();
+  double best = 0, deepest = 0, power_normal = 0, power_tangential = 0;
+  std::size_t best_i = 0, best_j = 0, deepest_i = 0, touching = 0;
+  auto visit = [&](std::size_t i, std::size_t j_id, double xj, double yj, double rj, double vxj, double vyj,
+                   double wj, double m_eff) {
+    const double dx = minimum_image(d.x[i] - xj, chute.length), dy = d.y[i] - yj;
+    const double dist = std::sqrt(dx * dx + dy * dy), overlap = d.radius[i] + rj - dist;
+    if (overlap <= 0) return;
+    ++touching;
+    const double ratio = overlap / std::min(d.radius[i], rj);
+    if (ratio > best) best = ratio, best_i = i, best_j = j_id;
+    if (overlap > deepest) deepest = overlap, deepest_i = i;
+    const ContactKinematics c{dx / dist, dy / dist, overlap, d.vx[i] - vxj, d.vy[i] - vyj, d.omega[i], wj,
+                              d.radius[i] - 0.5 * overlap, rj - 0.5 * overlap, m_eff};
+    const ContactResponse r = law.respond(c);
+    power_normal += r.power_normal;
+    power_tangential += r.power_tangential;
+  };
+  for (std::size_t i = 0; i < n; ++i) {
+    for (std::size_t j = i + 1; j < n; ++j)
+      visit(i, j, d.x[j], d.y[j], d.radius[j], d.vx[j], d.vy[j], d.omega[j], effective_mass(d.mass[i], d.mass[j]));
+    for (std::size_t k = 0; k < chute.bed.size(); ++k)
+      visit(i, n + k, chute.bed.x[k], chute.bed.y[k], chute.bed.radius[k], 0, 0, 0,
+            effective_mass(d.mass[i], setup.bed_mass));
+  }
+  INFO("touching pairs " << touching << " best " << best << " at " << best_i << "," << best_j << " deepest " << deepest << " at " << deepest_i);
+  REQUIRE(touching > 600);  // several blocks of 256 candidates
+  REQUIRE(deepest_i != best_i);  // the largest ratio is not at the deepest overlap
+  CHECK(t.max_overlap_ratio == Approx(best).epsilon(1e-12));
+  CHECK(std::min(t.overlap_i, t.overlap_j) == std::min(best_i, best_j));
+  CHECK(std::max(t.overlap_i, t.overlap_j) == std::max(best_i, best_j));
+  CHECK(t.power_normal == Approx(power_normal).epsilon(1e-12));
+  CHECK(t.power_tangential == Approx(power_tangential).epsilon(1e-12));
+  CHECK(power_normal != 0);
+}
