@@ -4,6 +4,7 @@
 
 #include <catch2/catch.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <random>
@@ -60,7 +61,7 @@ Scene oracle_scene(const Effects& e) {
   s.effects.normal_damping = e.damping;
   s.effects.clamp_normal_force = e.clamp;
   s.effects.friction = e.friction ? FrictionLaw::haff_werner : FrictionLaw::none;
-  s.initial.spacing_R = 2.05;  // dense: discs land together and form lasting contacts
+  s.initial.spacing_R = 1.97;  // overlapping: every neighbour pair in contact from the first step
   s.initial.disturbance_R = 0.02;
   return s;
 }
@@ -80,6 +81,10 @@ ForceSetup setup_of(const Scene& s, const Chute& chute) {
 // the first step.
 Discs moving_start(const Scene& s, double length) {
   Discs d = initial_discs(s, length);
+  // The lowest row lowered into the bed discs (centres 1.5 R above theirs), so that bed
+  // contacts act from the first step too.
+  const double lowest = *std::min_element(d.y.begin(), d.y.end());
+  for (double& y : d.y) y -= lowest - 1.5 * s.particles.radius;
   std::mt19937_64 rng(17);
   std::uniform_real_distribution<double> u(-1, 1);
   for (std::size_t i = 0; i < d.size(); ++i) {
@@ -96,6 +101,10 @@ void scramble(Discs& d) {
     const std::size_t a = 7 + 29 * k, b = d.size() - 1 - 31 * k;
     for (auto member : {&Discs::x, &Discs::y, &Discs::vx, &Discs::vy, &Discs::omega}) std::swap((d.*member)[a], (d.*member)[b]);
   }
+}
+
+bool same_bits(const std::vector<double>& a, const std::vector<double>& b) {
+  return a.size() == b.size() && std::memcmp(a.data(), b.data(), a.size() * sizeof(double)) == 0;
 }
 
 template <class Law, template <bool> class Integrator, class Configure, class... Args>
@@ -125,7 +134,12 @@ void compare(const Effects& e, Normal normal, Friction friction, double dt, Args
   Scene s = oracle_scene(e);
   s.integration.dt = dt;
   const long steps = 400;
-  const Discs special = run<ContactLaw<Normal, Friction>, Integrator>({normal, friction}, s, steps, args...);
+  using Law = ContactLaw<Normal, Friction>;
+  double overlap = 0;
+  const Discs special = run_with<Law, Integrator>({normal, friction}, s, steps, false, [&](ChuteForces<Law>& f) {
+    overlap = f.tally().max_overlap_ratio;
+  }, args...);
+  CHECK(overlap > 0.01);  // the discs were in contact at the end
   GeneralLaw general{{s.contact.k_N, s.contact.gamma_N, e.damping, e.clamp}, {s.contact.gamma_S, s.contact.mu, e.friction}};
   Discs reference = run<GeneralLaw, Integrator>(general, s, steps, args...);
   if (!e.friction)
@@ -173,12 +187,9 @@ TEST_CASE("every specialised split-damping kernel follows the general kernel", "
 }
 
 namespace {
-bool same_bits(const std::vector<double>& a, const std::vector<double>& b) {
-  return a.size() == b.size() && std::memcmp(a.data(), b.data(), a.size() * sizeof(double)) == 0;
-}
 
 // The pair loop trails the pass over the discs chunk by chunk (ChuteForces::evaluate). A row
-// of the lattice holds about 24 discs, so with pairs more than 40 indices apart sent to the far
+// of the lattice holds about 25 discs, so with pairs more than 40 indices apart sent to the far
 // list, neighbours in a row and in the next row are near (the loop trails the pass by about 25
 // discs) and those of a few scrambled discs far. Chunks of 8 discs against one chunk of all
 // discs: the same bits. Against the default split (no far pairs at this size): the same
