@@ -28,7 +28,9 @@ struct Kernel {
     std::string integrator_name = Integrator::name();
     if constexpr (requires { integrator.first_coefficient(); })
       integrator_name += integrator.first_coefficient() == 3.0 / 20.0 ? "(3/20)" : "(3/16)";
-    return integrator_name + " x " + Law::name();
+    // The pair loop's variant too (ChuteForces::note_materials), decided at the first force
+    // evaluation from the discs, which keep their radii and masses all run.
+    return integrator_name + " x " + Law::name() + (forces.uniform_discs() ? " x uniform-discs" : " x mixed-discs");
   }
 
   void start(Discs& d, DissipationLedger& ledger, double dt) {

@@ -86,7 +86,7 @@ class Engine {
   long neighbour_builds() const;       // neighbour-list builds since the engine was made
   bool state_is_finite() const;
 
-  std::string kernel_name() const;  // e.g. "gear-pc(3/16) x hertz-damped+haff-werner"
+  std::string kernel_name() const;  // e.g. "gear-pc(3/16) x hertz-damped+haff-werner x uniform-discs"
   std::string effect_set() const;   // human-readable list of the terms that exist
 
  private:

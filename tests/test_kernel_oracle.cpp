@@ -1,6 +1,7 @@
 // Specialisation can never change the physics: every specialised kernel (a law whose missing
 // effects are compiled out) follows the same trajectory as a general kernel that always has
-// rotation and decides each effect at run time, on a short run of a dense frictional flow.
+// rotation and decides each effect at run time, on a short run of a dense frictional flow. The
+// pair loop for discs of one radius and mass gives the same bits as the one for any discs.
 
 #include <catch2/catch.hpp>
 
@@ -135,11 +136,23 @@ void compare(const Effects& e, Normal normal, Friction friction, double dt, Args
   s.integration.dt = dt;
   const long steps = 400;
   using Law = ContactLaw<Normal, Friction>;
+  bool uniform = false, general_discs = true;
   double overlap = 0;
   const Discs special = run_with<Law, Integrator>({normal, friction}, s, steps, false, [&](ChuteForces<Law>& f) {
+    uniform = f.uniform_discs();
     overlap = f.tally().max_overlap_ratio;
   }, args...);
   CHECK(overlap > 0.01);  // the discs were in contact at the end
+  // The loop that gathers every disc's radius and mass: the same bits as the one that takes them
+  // as the constants they are here.
+  const Discs gathered = run_with<Law, Integrator>({normal, friction}, s, steps, false, [&](ChuteForces<Law>& f) {
+    f.set_uniform_kernel(false);
+    general_discs = !f.uniform_discs();
+  }, args...);
+  CHECK(uniform);
+  CHECK(general_discs);
+  for (auto member : {&Discs::x, &Discs::y, &Discs::vx, &Discs::vy, &Discs::omega})
+    CHECK(same_bits(special.*member, gathered.*member));
   GeneralLaw general{{s.contact.k_N, s.contact.gamma_N, e.damping, e.clamp}, {s.contact.gamma_S, s.contact.mu, e.friction}};
   Discs reference = run<GeneralLaw, Integrator>(general, s, steps, args...);
   if (!e.friction)
@@ -306,6 +319,7 @@ TEST_CASE("a step's tallies equal a brute-force pass over all pairs", "[oracle]"
   ChuteForces<Law> forces(law, chute.bed, setup);
   Discs d = squeezed_polydisperse<Law>(s, chute.length);
   forces(d);
+  CHECK_FALSE(forces.uniform_discs());  // the general pair loop ran
   const ForceTally& t = forces.tally();
 
   // The oracle: every flow pair and every flow-bed pair, minimum image along x.
@@ -343,4 +357,21 @@ TEST_CASE("a step's tallies equal a brute-force pass over all pairs", "[oracle]"
   CHECK(t.power_normal == Approx(power_normal).epsilon(1e-12));
   CHECK(t.power_tangential == Approx(power_tangential).epsilon(1e-12));
   CHECK(power_normal != 0);
+}
+
+TEST_CASE("the uniform-disc pair loop runs only when every disc has one radius and one mass", "[oracle]") {
+  using Law = ContactLaw<HertzDampedNormal<false>, HaffWernerFriction>;
+  const Scene s = oracle_scene({true, false, true});
+  const Chute chute = build_chute(s);
+  const Law law{{s.contact.k_N, s.contact.gamma_N}, {s.contact.gamma_S, s.contact.mu}};
+  auto uniform_after = [&](auto change) {
+    ChuteForces<Law> forces(law, chute.bed, setup_of(s, chute));
+    Discs d = moving_start(s, chute.length);
+    change(d);
+    forces(d);
+    return forces.uniform_discs();
+  };
+  CHECK(uniform_after([](Discs&) {}));
+  CHECK_FALSE(uniform_after([](Discs& d) { d.mass[d.size() - 1] *= 1.0 + 1e-12; }));
+  CHECK_FALSE(uniform_after([](Discs& d) { d.radius[0] *= 1.0 - 1e-12; }));
 }
