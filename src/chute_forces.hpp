@@ -115,14 +115,19 @@ class ChuteForces {
   // follows that pass chunk by chunk: a block of pairs is computed as soon as every disc it
   // reaches has been prepared, while those discs are still in cache (at 10^6 discs, in
   // alternating runs, it took the Gear step from 55 to 38 ns per disc). The contributions reach
-  // each disc in list order however the chunks fall: near pairs, far pairs, bed pairs, the wall.
+  // each disc in list order however the chunks fall: bed pairs, near pairs, far pairs, the wall.
+  // The bed pairs come first because they need no disc but their own: they are computed right
+  // after their discs' chunk, not in a pass of their own after all discs (at 10^6 discs that
+  // pass read every bed disc's flow partner from memory again: 9 % of the step).
   template <class Prepare>
   void evaluate(Discs& d, Prepare&& prepare) {
     const std::vector<CandidatePair>& near = list_.pairs();  // the same object after a rebuild
     std::size_t done_blocks = 0;
     PairBlock& b = blocks_.empty() ? blocks_.emplace_back() : blocks_.front();
+    bed_progress_ = {};
     auto follow = [&](std::size_t prepared) {  // discs [0, prepared) are ready
       if (threads_ > 1) return;  // the threaded loop runs after the pass
+      bed_pairs_before(d, prepared, b);
       const std::size_t blocks = (near.size() + PairBlock::kSize - 1) / PairBlock::kSize;
       for (; done_blocks < blocks; ++done_blocks) {
         const std::size_t first = done_blocks * PairBlock::kSize, last = std::min(near.size(), first + PairBlock::kSize);
@@ -136,14 +141,17 @@ class ChuteForces {
       rebuild_list(d);
       restart_forces(d);
       done_blocks = 0;
+      bed_progress_ = {};
       follow(d.size());
     }
     if (threads_ > 1) {
+      bed_pairs_before(d, d.size(), b);
       threaded_pairs(d);
     } else {
       follow(d.size());
-      far_and_bed_pairs(d, b);
+      far_pairs(d, b);
     }
+    add_bed_tally();
     for_each_wall_contact(d, [&](std::size_t i, std::size_t, const ContactKinematics& c) {
       const ContactResponse r = law_.respond(c);
       d.fx[i] += r.fx;
@@ -476,8 +484,9 @@ class ChuteForces {
 
   // The block's responses added to its discs (to those in [own_from, own_to) only when Owned:
   // each thread then writes its own discs, in the order the serial loop does), and its
-  // tallies to the step's (not when Owned: the caller adds them in block order).
-  template <class Partner, bool Owned = false>
+  // tallies to the step's when Tally (not when Owned: the caller adds them in block order; nor
+  // for the bed pairs, which keep their own: bed_pairs_before).
+  template <class Partner, bool Owned = false, bool Tally = !Owned>
   void apply_block(Discs& d, const std::vector<CandidatePair>& pairs, std::size_t first, const PairBlock& b,
                    std::size_t own_from = 0, std::size_t own_to = 0) {
     const CandidatePair* __restrict pair = pairs.data() + first;
@@ -512,7 +521,7 @@ class ChuteForces {
       }
     }
     if (b.count > 0) close_run();
-    if constexpr (!Owned) add_block_tally<Partner>(d, pairs, first, b);
+    if constexpr (Tally) add_block_tally<Partner>(d, pairs, first, b);
   }
 
   // Threads: every near block's responses in parallel, then each thread adds them to its own
@@ -550,19 +559,55 @@ class ChuteForces {
         apply_block<FlowPartner, true>(d, near, k * PairBlock::kSize, blocks_[k], own_from, own_to);
     }
     for (std::size_t k = 0; k < blocks; ++k) add_block_tally<FlowPartner>(d, near, k * PairBlock::kSize, blocks_[k]);
-    far_and_bed_pairs(d, blocks_.front());
+    far_pairs(d, blocks_.front());
   }
 
-  // The far pairs and the bed pairs (few), serially, after the near ones.
-  void far_and_bed_pairs(Discs& d, PairBlock& b) {
+  // The far pairs (few), serially, after the near ones.
+  void far_pairs(Discs& d, PairBlock& b) {
     for_each_block(list_.far_pairs().size(), [&](std::size_t first, std::size_t last) {
       respond_pairs<FlowPartner>(d, list_.far_pairs(), first, last, b);
       apply_block<FlowPartner>(d, list_.far_pairs(), first, b);
     });
-    for_each_block(list_.bed_pairs().size(), [&](std::size_t first, std::size_t last) {
-      respond_pairs<BedPartner>(d, list_.bed_pairs(), first, last, b);
-      apply_block<BedPartner>(d, list_.bed_pairs(), first, b);
-    });
+  }
+
+  // The bed pairs of discs [.., prepared) not yet done, in list order, in blocks cut where the
+  // chunks of the pass end. So that the tallies do not depend on where that is, their loss
+  // rates go into eight lanes by the pair's place in the whole list (lane q mod 8, each summed
+  // in list order), and their largest overlap is kept at its first pair; add_bed_tally adds
+  // them to the step's at one fixed place, after the far pairs.
+  struct BedProgress {
+    std::size_t next = 0;  // first bed pair not yet done
+    double normal[8] = {}, tangential[8] = {};
+    double max_overlap_ratio = 0;
+    std::size_t overlap_i = 0, overlap_j = 0;
+  };
+  void bed_pairs_before(Discs& d, std::size_t prepared, PairBlock& b) {
+    const std::vector<CandidatePair>& bed = list_.bed_pairs();
+    BedProgress& g = bed_progress_;
+    std::size_t end = g.next;
+    while (end < bed.size() && bed[end].i < prepared) ++end;
+    while (g.next < end) {
+      const std::size_t first = g.next, last = std::min(end, first + PairBlock::kSize);
+      respond_pairs<BedPartner>(d, bed, first, last, b);
+      for (std::size_t q = first; q < last; ++q) {
+        g.normal[q % 8] += b.power_normal[q - first];
+        g.tangential[q % 8] += b.power_tangential[q - first];
+      }
+      if (b.max_at < b.count && b.max_overlap_ratio > g.max_overlap_ratio) {
+        g.max_overlap_ratio = b.max_overlap_ratio;
+        g.overlap_i = bed[first + b.max_at].i, g.overlap_j = d.size() + bed[first + b.max_at].j;
+      }
+      apply_block<BedPartner, false, false>(d, bed, first, b);
+      g.next = last;
+    }
+  }
+  void add_bed_tally() {
+    const BedProgress& g = bed_progress_;
+    auto tree = [](const double* v) { return ((v[0] + v[1]) + (v[2] + v[3])) + ((v[4] + v[5]) + (v[6] + v[7])); };
+    tally_.power_normal += tree(g.normal);
+    tally_.power_tangential += tree(g.tangential);
+    if (g.max_overlap_ratio > tally_.max_overlap_ratio)
+      tally_.max_overlap_ratio = g.max_overlap_ratio, tally_.overlap_i = g.overlap_i, tally_.overlap_j = g.overlap_j;
   }
 
   void refresh_list(const Discs& d) {
@@ -756,6 +801,7 @@ class ChuteForces {
   ForceTally tally_;
   std::vector<ContactRecord> contacts_;
   std::vector<PairBlock> blocks_;
+  BedProgress bed_progress_;
   bool uniform_allowed_ = true, uniform_ = false;
   double uniform_radius_ = 0, uniform_mass_ = 0;
   std::size_t chunk_ = 2048;  // one per block in flight (threads: a batch)

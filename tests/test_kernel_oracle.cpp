@@ -218,14 +218,23 @@ void compare_chunkings(double dt, Args... args) {
   const long steps = 3000;  // long enough for the rows to press into each other
   std::size_t far = 0;
   double overlap = 0;
+  ForceTally chunked_tally, whole_tally;
   const Discs chunked = run_with<Law, Integrator>(law, s, steps, true, [&](ChuteForces<Law>& f) {
     if (f.neighbour_builds() == 0) f.set_chunking(8, 40);
     far = f.far_pairs();
     overlap = f.tally().max_overlap_ratio;
+    chunked_tally = f.tally();
   }, args...);
-  const Discs whole = run_with<Law, Integrator>(law, s, steps, true, [](ChuteForces<Law>& f) {
+  const Discs whole = run_with<Law, Integrator>(law, s, steps, true, [&](ChuteForces<Law>& f) {
     if (f.neighbour_builds() == 0) f.set_chunking(400, 40);
+    whole_tally = f.tally();
   }, args...);
+  // The loss rates and the largest overlap too (the energy ledger integrates the former).
+  CHECK(std::memcmp(&chunked_tally.power_normal, &whole_tally.power_normal, sizeof(double)) == 0);
+  CHECK(std::memcmp(&chunked_tally.power_tangential, &whole_tally.power_tangential, sizeof(double)) == 0);
+  CHECK(chunked_tally.max_overlap_ratio == whole_tally.max_overlap_ratio);
+  CHECK(chunked_tally.overlap_i == whole_tally.overlap_i);
+  CHECK(chunked_tally.overlap_j == whole_tally.overlap_j);
   // Eight threads, each adding the responses to its own range of 50 discs: pairs reach up to
   // about 40 discs back across every range boundary, and the boundaries fall at all places
   // relative to the blocks of 256 pairs.
@@ -245,6 +254,42 @@ void compare_chunkings(double dt, Args... args) {
   CHECK(worst <= 1e-9);
 }
 }  // namespace
+
+TEST_CASE("one force evaluation's forces and tallies do not depend on the chunks", "[oracle]") {
+  // The start: the lowest row pressed into the bed, every pair moving, so that the bed pairs'
+  // blocks are cut at many chunk ends and every lane of their loss rates holds several values.
+  // With the rows apart (pitch 2.5 R), the bed pairs alone make the tallies.
+  using Law = ContactLaw<HertzDampedNormal<false>, HaffWernerFriction>;
+  const double pitch = GENERATE(1.97, 2.5);
+  Scene s = oracle_scene({true, false, true});
+  s.particles.count = 400;
+  s.chute.length_R = 50;
+  s.initial.spacing_R = pitch;
+  const Chute chute = build_chute(s);
+  const Law law{{s.contact.k_N, s.contact.gamma_N}, {s.contact.gamma_S, s.contact.mu}};
+  auto evaluate = [&](std::size_t chunk, int threads) {
+    ChuteForces<Law> forces(law, chute.bed, setup_of(s, chute));
+    forces.set_chunking(chunk, 40);
+    forces.set_threads(threads);
+    Discs d = moving_start(s, chute.length);
+    scramble(d);
+    forces(d);  // builds the neighbour list, then computes every pair after the pass
+    forces(d);  // at the same positions: the pairs now follow the pass chunk by chunk
+    return std::make_pair(d, forces.tally());
+  };
+  const auto [whole, whole_tally] = evaluate(400, 1);
+  for (auto [chunk, threads] : {std::pair<std::size_t, int>{8, 1}, {3, 1}, {8, 3}}) {
+    const auto [cut, cut_tally] = evaluate(chunk, threads);
+    INFO("pitch " << pitch << ", chunk " << chunk << ", threads " << threads);
+    for (auto member : {&Discs::fx, &Discs::fy, &Discs::torque}) CHECK(same_bits(cut.*member, whole.*member));
+    CHECK(std::memcmp(&cut_tally.power_normal, &whole_tally.power_normal, sizeof(double)) == 0);
+    CHECK(std::memcmp(&cut_tally.power_tangential, &whole_tally.power_tangential, sizeof(double)) == 0);
+    CHECK(cut_tally.max_overlap_ratio == whole_tally.max_overlap_ratio);
+    CHECK(cut_tally.overlap_i == whole_tally.overlap_i);
+    CHECK(cut_tally.overlap_j == whole_tally.overlap_j);
+  }
+  CHECK(whole_tally.power_normal > 0);
+}
 
 TEST_CASE("the pair loop's chunks and threads change no bit and far pairs no physics", "[oracle]") {
   compare_chunkings<VelocityVerlet>(2e-4);
