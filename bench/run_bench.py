@@ -405,11 +405,12 @@ def strip_templates(s):
 
 PHASES = [
     "neighbour-list builds (cell list, pair lists)",
-    "pair responses: distances, kinematics and the law for every candidate pair "
-    "(ChuteForces::respond_block, SIMD)",
-    "per-disc pass and accumulation: the integrator's update, wrap, gravity, guard reductions and "
-    "displacement test in one loop, the responses added to the discs (ChuteForces::evaluate, inlined "
-    "into the kernel's step loop; fused, so not separable by symbol)",
+    "pair responses: distances, kinematics and the law for every candidate pair, and the block's "
+    "tallies (ChuteForces::respond_pairs / respond_block, SIMD; block_tally; bed_pairs_before; far "
+    "pairs in for_each_block)",
+    "accumulation: the responses added to both discs of each pair in list order (ChuteForces::apply_block)",
+    "per-disc pass: the integrator's update, wrap, gravity, guard reductions and displacement test in "
+    "one loop (ChuteForces::begin_evaluation, inlined into the kernel's step loop)",
     "split method: conservative pass and pairwise relaxation",
     "observables (energies: extra neighbour pass for the elastic energy)",
     "output (HDF5 writing, compression)",
@@ -427,26 +428,29 @@ def classify(report):
             continue
         pct, dso, _, sym = float(m.group(1)), m.group(2), m.group(3), m.group(4).strip()
         name = strip_templates(sym)
-        if "respond_block" in name:
+        if "respond_block" in name or "respond_pairs" in name or "block_tally" in name \
+                or "bed_pairs_before" in name or "for_each_block" in name:
             ph = PHASES[1]
+        elif "apply_block" in name:
+            ph = PHASES[2]
         elif "CellList" in name or "NeighbourList" in name or ("sort" in name and "CandidatePair" in sym) \
                 or ("sort" in name and "CellList" in sym):
             ph = PHASES[0]
         elif "elastic_energy" in name or "Engine::energy" in name:
-            ph = PHASES[4]
+            ph = PHASES[5]
         elif name.startswith("chute::ChuteForces::conservative") or name.startswith("chute::ChuteForces::relax"):
-            ph = PHASES[3]
-        elif "ChuteForces::evaluate" in name or "apply_block" in name or "begin_evaluation" in name \
+            ph = PHASES[4]
+        elif "ChuteForces::evaluate" in name or "begin_evaluation" in name \
                 or "ChuteForces::operator()" in name or "__gen_vtable_impl" in name or "Kernel::advance" in name \
                 or "Engine::advance" in name or "GearPredictorCorrector" in name or "VelocityVerlet" in name \
                 or "verlet_kick" in name:
-            ph = PHASES[2]
+            ph = PHASES[3]
         elif "hdf5" in dso or "libz" in dso or "libsz" in dso or "RunWriter" in name or name.startswith("H5"):
-            ph = PHASES[5]
-        elif "memset" in name or "memmove" in name or "memcpy" in name:
             ph = PHASES[6]
-        else:
+        elif "memset" in name or "memmove" in name or "memcpy" in name:
             ph = PHASES[7]
+        else:
+            ph = PHASES[8]
         shares[ph] += pct
         if len(top) < 8:
             top.append((pct, name[:110]))
@@ -606,10 +610,10 @@ def write_report(b, meta):
             L.append(f"| {ph} | " + " | ".join(f"{b.profiles[k][0][0][ph]:.1f}%" for k in keys) + " |")
         for k in keys:
             L.append(f"\nTop symbols, N = {k[0]}, {k[1]}: " + "; ".join(f"{p:.1f}% {s}" for p, s in b.profiles[k][0][1]))
-        L.append("\nThe grouping is by symbol. The integrator's update, the guards and the accumulation run in "
-                 "one fused loop inlined into the kernel's step loop (the std::variant visit, or "
-                 "GearPredictorCorrector::run), so perf cannot split them further; the pair responses are a "
-                 "function of their own.\n")
+        L.append("\nThe grouping is by symbol. The integrator's update and the guards run in one loop inlined "
+                 "into the kernel's step loop (the std::variant visit, or GearPredictorCorrector::run), so perf "
+                 "cannot split them further; the pair responses and the accumulation are functions of their "
+                 "own.\n")
     else:
         L.append("no profile: " + "; ".join(b.notes) + "\n")
     for note in b.notes:
@@ -648,7 +652,7 @@ def main():
         a.skins = [1.0, 2.0]
         a.profile_runs = [(4000, "velocity-verlet", DT_VERLET, 1000)]
     else:
-        a.work, a.reps, a.replicas, a.skin_reps = 3e7, 2, 3, 2
+        a.work, a.reps, a.replicas, a.skin_reps = 3e7, 3, 3, 2
         a.effect_reps = 3
         a.big_steps, a.big_reps = 200, 1  # enough that the first neighbour build is a small part
         a.profile_runs = [(4000, "velocity-verlet", DT_VERLET, 10000), (4000, "gear-3/16", DT_GEAR, 10000),
