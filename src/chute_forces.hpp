@@ -10,6 +10,7 @@
 #include <cstdint>
 #include <cstring>
 #include <limits>
+#include <span>
 #include <vector>
 
 #include "bed.hpp"
@@ -119,8 +120,10 @@ class ChuteForces {
   // The bed pairs come first because they need no disc but their own: they are computed right
   // after their discs' chunk, not in a pass of their own after all discs (at 10^6 discs that
   // pass read every bed disc's flow partner from memory again: 9 % of the step).
+  // prepare_streams: the integrator's own per-disc arrays that prepare(i) reads and writes at i
+  // (Gear's scaled derivatives), prefetched a chunk ahead with the discs' arrays (begin_evaluation).
   template <class Prepare>
-  void evaluate(Discs& d, Prepare&& prepare) {
+  void evaluate(Discs& d, Prepare&& prepare, std::span<double* const> prepare_streams = {}) {
     const std::vector<CandidatePair>& near = list_.pairs();  // the same object after a rebuild
     std::size_t done_blocks = 0;
     PairBlock& b = blocks_.empty() ? blocks_.emplace_back() : blocks_.front();
@@ -136,7 +139,7 @@ class ChuteForces {
         apply_block<FlowPartner>(d, near, first, b);
       }
     };
-    if (begin_evaluation<Law::uses_rotation>(d, prepare, follow)) {
+    if (begin_evaluation<Law::uses_rotation>(d, prepare, follow, prepare_streams)) {
       // Some disc moved too far: what the stale list gave is dropped, the pairs start over.
       rebuild_list(d);
       restart_forces(d);
@@ -700,8 +703,13 @@ class ChuteForces {
       non_finite |= o.non_finite, below_bed |= o.below_bed, moved_far |= o.moved_far;
     }
   };
+  // Discs beyond which the pass prefetches the next chunk's arrays while the pair loop works on
+  // the current one. Alternating runs: Gear's step at 10^6 discs (about 380 B of state per disc,
+  // far more than the caches) took 15 % less time; at 40 000 discs it gained nothing, and at 4000
+  // (all in cache) the prefetches cost 4 %.
+  static constexpr std::size_t kPrefetchFrom = 100000;
   template <bool ResetTorque, class Prepare, class Follow>
-  bool begin_evaluation(Discs& d, Prepare&& prepare, Follow&& follow) {
+  bool begin_evaluation(Discs& d, Prepare&& prepare, Follow&& follow, std::span<double* const> prepare_streams = {}) {
     tally_ = {};
     const std::size_t n = d.size();
     const DiscPointers p(d);
@@ -750,8 +758,10 @@ class ChuteForces {
         all.merge(mine);
       }
     } else {  // in order, the pair loop following (no parallel region: it costs even alone)
+      const bool prefetch = n >= kPrefetchFrom;
       for (std::size_t from = 0; from < n;) {
         from = scan(from, all);
+        if (prefetch && from < n) prefetch_chunk(d, from, std::min(n, from + chunk_), x0, y0, prepare_streams);
         if (!all.moved_far) follow(from);  // a stale list's pairs would only be dropped
       }
     }
@@ -761,6 +771,23 @@ class ChuteForces {
     tally_.max_speed_per_radius_sq = std::bit_cast<double>(max_speed_bits);
     tally_.lowest_height = below_bed ? -1.0 : 0.0;  // the sign; locate_extremes gives the value
     return moved_far;
+  }
+
+  // Every array the pass reads or writes, for discs [from, to), towards the L2 cache.
+  static void prefetch_chunk(const Discs& d, std::size_t from, std::size_t to, const double* x0, const double* y0,
+                             std::span<double* const> prepare_streams) {
+    auto ahead = [from, to](const void* array, std::size_t element_size) {
+      const char* line = static_cast<const char*>(array) + from * element_size;
+      const char* end = static_cast<const char*>(array) + to * element_size;
+      for (; line < end; line += 64) __builtin_prefetch(line, 1, 2);
+    };
+    for (const std::vector<double>* v : {&d.x, &d.y, &d.vx, &d.vy, &d.omega, &d.fx, &d.fy, &d.torque, &d.mass,
+                                         &d.inertia, &d.radius})
+      ahead(v->data(), sizeof(double));
+    ahead(x0, sizeof(double));
+    ahead(y0, sizeof(double));
+    ahead(d.image.data(), sizeof(std::int32_t));
+    for (const double* v : prepare_streams) ahead(v, sizeof(double));
   }
 
   // Back to gravity alone and no contact tallies, keeping the guard quantities of the pass.

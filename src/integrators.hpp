@@ -4,6 +4,7 @@
 // fx, fy (and torque when Rotation) from the current x, y, vx, vy, omega.
 
 #include <array>
+#include <span>
 #include <stdexcept>
 #include <vector>
 
@@ -15,9 +16,10 @@ namespace chute {
 // fused into the force evaluation's own pass over the discs when it has one
 // (ChuteForces::evaluate), else as a loop of its own (any callable force, as in the tests).
 template <class Force, class Prepare>
-void evaluate_after(Discs& d, Force& force, double length, Prepare&& prepare) {
-  if constexpr (requires { force.evaluate(d, prepare); }) {
-    force.evaluate(d, prepare);
+void evaluate_after(Discs& d, Force& force, double length, Prepare&& prepare,
+                    std::span<double* const> prepare_streams = {}) {
+  if constexpr (requires { force.evaluate(d, prepare, prepare_streams); }) {
+    force.evaluate(d, prepare, prepare_streams);
   } else {
     for (std::size_t i = 0; i < d.size(); ++i) {
       prepare(i);
@@ -133,12 +135,16 @@ class GearPredictorCorrector {
       if constexpr (Rotation) predict3(omega[i], w1[i], w2[i], w3[i]);
     };
     auto velocity = [=](std::size_t i) { vx[i] = x1[i] * inv_dt, vy[i] = y1[i] * inv_dt; };
+    // The arrays correct and predict touch besides the discs', for the force pass to prefetch.
+    double* const streams[] = {x1, x2, x3, x4, x5, y1, y2, y3, y4, y5, w1, w2, w3};
+    const std::span<double* const> prepare_streams(streams, Rotation ? 13 : 10);
     long done = 0;
     while (done < steps) {
       if (done == 0)
-        evaluate_after(d, force, length, [=](std::size_t i) { predict(i), velocity(i); });
+        evaluate_after(d, force, length, [=](std::size_t i) { predict(i), velocity(i); }, prepare_streams);
       else
-        evaluate_after(d, force, length, [=](std::size_t i) { correct(i), predict(i), velocity(i); });
+        evaluate_after(d, force, length, [=](std::size_t i) { correct(i), predict(i), velocity(i); },
+                       prepare_streams);
       ++done;
       if (after_step()) break;
     }
