@@ -583,13 +583,18 @@ def write_report(b, meta):
 
     L.append(f"## 5. What each effect costs (chute-sim, N = {a.effect_n}, velocity Verlet, dt = 5e-4 s, "
              f"{b.effect_steps} steps, median of {a.effect_reps} alternating repetitions)\n")
-    L.append("| variant | particle-steps/s | vs frictional | output file |")
-    L.append("|---|---|---|---|")
-    base = median([r["pss"] for r in b.effect_rows["frictional (Haff-Werner + rotation)"]])
+    L.append("| variant | particle-steps/s | vs frictional (median of the repetitions' ratios) | per repetition | "
+             "output file |")
+    L.append("|---|---|---|---|---|")
+    frictional = b.effect_rows["frictional (Haff-Werner + rotation)"]
     for name, rs in b.effect_rows.items():
         v = median([r["pss"] for r in rs])
+        # each repetition's run against the frictional run of the same repetition: the machine's
+        # speed drifts over minutes, much less within one repetition
+        ratios = [r["pss"] / f["pss"] for r, f in zip(rs, frictional)]
         size = rs[0].get("output_bytes")
-        L.append(f"| {name} | {fmt(v)} | {v / base:.2f} | {f'{size / 1e6:.1f} MB' if size else '-'} |")
+        L.append(f"| {name} | {fmt(v)} | {median(ratios):.2f} | {', '.join(f'{x:.2f}' for x in ratios)} | "
+                 f"{f'{size / 1e6:.1f} MB' if size else '-'} |")
     L.append("")
     L.append(f"## 5b. Threads (chute-sim --threads, N = {max(a.sizes)}: the per-disc pass, the pair responses "
              f"and the accumulation by disc ranges in parallel; far and bed pairs serial)\n")
@@ -634,7 +639,7 @@ def write_report(b, meta):
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--quick", action="store_true", help="small workloads, one repetition (about 2 minutes)")
+    ap.add_argument("--quick", action="store_true", help="small workloads, one repetition (under a minute)")
     ap.add_argument("--out", default="/tmp/chute-bench")
     ap.add_argument("--chute-sim", default=os.path.join(ROOT, "build", "chute-sim"))
     ap.add_argument("--lmp", default=shutil.which("lmp") or "lmp")
@@ -653,7 +658,7 @@ def main():
         a.profile_runs = [(4000, "velocity-verlet", DT_VERLET, 1000)]
     else:
         a.work, a.reps, a.replicas, a.skin_reps = 3e7, 3, 3, 2
-        a.effect_reps = 3
+        a.effect_reps = 5
         a.big_steps, a.big_reps = 200, 1  # enough that the first neighbour build is a small part
         a.profile_runs = [(4000, "velocity-verlet", DT_VERLET, 10000), (4000, "gear-3/16", DT_GEAR, 10000),
                           (1000000, "velocity-verlet", DT_VERLET, 100)]
