@@ -119,7 +119,7 @@ class ChuteForces {
   // each disc in list order however the chunks fall: bed pairs, near pairs, far pairs, the wall.
   // The bed pairs come first because they need no disc but their own: they are computed right
   // after their discs' chunk, not in a pass of their own after all discs (at 10^6 discs that
-  // pass read every bed disc's flow partner from memory again: 9 % of the step).
+  // pass read every bed disc's flow partner from memory again: about 8 % of a Verlet step).
   // prepare_streams: the integrator's own per-disc arrays that prepare(i) reads and writes at i
   // (Gear's scaled derivatives), prefetched a chunk ahead with the discs' arrays (begin_evaluation).
   template <class Prepare>

@@ -29,7 +29,9 @@ struct Kernel {
     if constexpr (requires { integrator.first_coefficient(); })
       integrator_name += integrator.first_coefficient() == 3.0 / 20.0 ? "(3/20)" : "(3/16)";
     // The pair loop's variant too (ChuteForces::note_materials), decided at the first force
-    // evaluation from the discs, which keep their radii and masses all run.
+    // evaluation from the discs, which keep their radii and masses all run. The split method's
+    // pairwise relaxation has one loop for all discs.
+    if constexpr (requires { Integrator::relaxes_contacts; }) return integrator_name + " x " + Law::name();
     return integrator_name + " x " + Law::name() + (forces.uniform_discs() ? " x uniform-discs" : " x mixed-discs");
   }
 
