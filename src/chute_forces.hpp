@@ -427,6 +427,9 @@ class ChuteForces {
     block_tally(b);
   }
 
+  // Eight lanes' sums added in a fixed tree: the same bits whoever summed the lanes.
+  static double lane_sum(const double* v) { return ((v[0] + v[1]) + (v[2] + v[3])) + ((v[4] + v[5]) + (v[6] + v[7])); }
+
   // The loss rates summed over the block in eight lanes (lane k mod 8, then a fixed tree: the
   // same bits whoever computes the block), and the block's largest overlap ratio with its first
   // pair, also in lanes, comparing ratios cross-multiplied (radii > 0) to need no division.
@@ -460,9 +463,8 @@ class ChuteForces {
       n[l] += b.power_normal[k], t[l] += b.power_tangential[k];
       if (b.overlap[k] * r[l] > o[l] * b.min_radius[k]) o[l] = b.overlap[k], r[l] = b.min_radius[k], at[l] = static_cast<double>(k);
     }
-    auto tree = [](const double* v) { return ((v[0] + v[1]) + (v[2] + v[3])) + ((v[4] + v[5]) + (v[6] + v[7])); };
-    b.power_normal_sum = tree(n);
-    b.power_tangential_sum = tree(t);
+    b.power_normal_sum = lane_sum(n);
+    b.power_tangential_sum = lane_sum(t);
     // The lanes' winners: the largest ratio, the earliest pair among equals.
     std::size_t lane = 0;
     for (std::size_t l = 1; l < kLanes; ++l) {
@@ -606,16 +608,14 @@ class ChuteForces {
   }
   void add_bed_tally() {
     const BedProgress& g = bed_progress_;
-    auto tree = [](const double* v) { return ((v[0] + v[1]) + (v[2] + v[3])) + ((v[4] + v[5]) + (v[6] + v[7])); };
-    tally_.power_normal += tree(g.normal);
-    tally_.power_tangential += tree(g.tangential);
+    tally_.power_normal += lane_sum(g.normal);
+    tally_.power_tangential += lane_sum(g.tangential);
     if (g.max_overlap_ratio > tally_.max_overlap_ratio)
       tally_.max_overlap_ratio = g.max_overlap_ratio, tally_.overlap_i = g.overlap_i, tally_.overlap_j = g.overlap_j;
   }
 
   void refresh_list(const Discs& d) {
-    list_.update(d, bed_, setup_.length);
-    note_materials(d);
+    if (list_.update(d, bed_, setup_.length)) note_materials(d);
   }
   void rebuild_list(const Discs& d) {
     list_.rebuild(d, bed_, setup_.length);
