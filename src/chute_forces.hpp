@@ -704,8 +704,9 @@ class ChuteForces {
     }
   };
   // Discs beyond which the pass prefetches the next chunk's arrays while the pair loop works on
-  // the current one. Alternating runs: Gear's step at 10^6 discs (about 380 B of state per disc,
-  // far more than the caches) took 15 % less time; at 40 000 discs it gained nothing, and at 4000
+  // the current one, where the state (about 380 B per disc for Gear) is far larger than the
+  // caches. Alternating runs at 10^6 discs, Gear: 15 % less time in one set, within the noise in
+  // a second (best of five: 5 %); Verlet unchanged. At 40 000 discs it gained nothing, and at 4000
   // (all in cache) the prefetches cost 4 %.
   static constexpr std::size_t kPrefetchFrom = 100000;
   template <bool ResetTorque, class Prepare, class Follow>
