@@ -19,8 +19,9 @@ What it does (every number it prints is measured in this run):
   5. energy check: kinetic energy (translational + rotational) sampled at the same steps in both
      codes; run means compared against the seed-to-seed scatter (the scene settled from lattices
      with other seeds, same run; N = 400).
-  6. chute-sim alone: N = 10^6, cost per particle-step vs N, peak RSS per disc (getrusage of the
-     child), per-effect costs, and a profile by phase (perf, when it works here).
+  6. chute-sim alone: N = 10^6, each run right after an N = 4000 run (their ratio is the
+     flatness, median over the pairs), cost per particle-step vs N, peak RSS per disc (getrusage
+     of the child), per-effect costs, and a profile by phase (perf, when it works here).
 Outputs: report.md and results.csv in --out (default /tmp/chute-bench), plus every log/file.
 """
 import argparse
@@ -300,14 +301,22 @@ class Bench:
         self.starts[n] = saved
 
     def chute_alone(self):
-        # N = 10^6 (and cost per particle-step vs N from the comparison runs)
+        # N = 10^6, each run paired with an N = 4000 run just before it (same integrator, no
+        # energies in either): the flatness is the median of the pairs' ratios, so that a change
+        # of the machine's speed between the comparisons and these runs does not enter it.
         n = self.a.big_n
+        ref_n = 4000
+        ref_steps = max(100, int(self.a.work / ref_n))
         for integ, dt in (("velocity-verlet", DT_VERLET), ("gear-3/16", DT_GEAR)):
             for rep in range(self.a.big_reps):
+                row, h5 = self.run_chute(ref_n, integ, dt, ref_steps, f"N{ref_n}-{integ.replace('/', '')}-flat-r{rep}")
+                row["group"] = "flat-ref"
+                self.rows.append(row)
                 row, _ = self.run_chute(n, integ, dt, self.a.big_steps, f"N{n}-{integ.replace('/', '')}-r{rep}")
                 row["group"] = "big"
                 self.rows.append(row)
-                log(f"  N={n} {integ}: {row['pss']:.3g} particle-steps/s, peak RSS {row['rss_bytes'] / n:.0f} B/disc")
+                log(f"  N={n} {integ}: {row['pss']:.3g} particle-steps/s, peak RSS {row['rss_bytes'] / n:.0f} B/disc; "
+                    f"N={ref_n} just before: {self.rows[-2]['pss']:.3g}")
         # baseline RSS: the smallest run of the same binary
         row, _ = self.run_chute(400, "velocity-verlet", DT_VERLET, 10, "rss-baseline-400")
         self.rss_baseline = row["rss_bytes"]
@@ -560,14 +569,20 @@ def write_report(b, meta):
         ref, _ = med(group="compare", N=4000, dt=dt, code="chute-sim")
         for n in list(a.sizes) + [a.big_n]:
             grp = "big" if n == a.big_n else "compare"
-            v, _ = med(group=grp, N=n, dt=dt, code="chute-sim")
+            v, vs = med(group=grp, N=n, dt=dt, code="chute-sim")
             steps = next((r["steps"] for r in rows if r.get("group") == grp and r["N"] == n and r["dt"] == dt
                           and r["code"] == "chute-sim"), 0)
-            L.append(f"| {n} | {integ} | {dt:g} | {steps} | {fmt(v)} | {1e9 / v:.0f} | {ref / v:.2f}x |")
             if n == a.big_n:
-                flat[integ] = ref / v
-    L.append("\nTarget: cost flat within 1.5x from N = 4000 to N = 10^6: " + "; ".join(
-        f"{k}: {v:.2f}x ({'met' if v <= 1.5 else 'NOT met'})" for k, v in flat.items()) + ".\n")
+                _, refs = med(group="flat-ref", dt=dt, code="chute-sim")
+                pr = [x / y for x, y in zip(refs, vs)]
+                flat[integ] = median(pr)
+                vs_txt = (f"{flat[integ]:.2f}x (median of {len(pr)} pairs with an N = 4000 run just before: "
+                          f"{', '.join(f'{x:.2f}' for x in pr)})")
+            else:
+                vs_txt = f"{ref / v:.2f}x"
+            L.append(f"| {n} | {integ} | {dt:g} | {steps} | {fmt(v)} | {1e9 / v:.0f} | {vs_txt} |")
+    L.append("\nTarget: cost flat within 1.5x from N = 4000 to N = 10^6, as the median of the paired ratios: " +
+             "; ".join(f"{k}: {v:.2f}x ({'met' if v <= 1.5 else 'NOT met'})" for k, v in flat.items()) + ".\n")
 
     L.append("## 4. Peak memory at N = 10^6 (VmHWM of the chute-sim process, polled every 20 ms)\n")
     L.append("| integrator | peak RSS (VmHWM) / MB | bytes per disc | target < 300 B | same binary at N = 400 / MB |")
@@ -657,9 +672,11 @@ def main():
         a.skins = [1.0, 2.0]
         a.profile_runs = [(4000, "velocity-verlet", DT_VERLET, 1000)]
     else:
-        a.work, a.reps, a.replicas, a.skin_reps = 3e7, 3, 3, 2
+        # 5 repetitions: the machine's speed changes by up to 1.4x for seconds to minutes, and with
+        # 3 one slow run could set the median (docs/performance.md)
+        a.work, a.reps, a.replicas, a.skin_reps = 3e7, 5, 3, 2
         a.effect_reps = 5
-        a.big_steps, a.big_reps = 200, 1  # enough that the first neighbour build is a small part
+        a.big_steps, a.big_reps = 200, 3  # enough that the first neighbour build is a small part
         a.profile_runs = [(4000, "velocity-verlet", DT_VERLET, 10000), (4000, "gear-3/16", DT_GEAR, 10000),
                           (1000000, "velocity-verlet", DT_VERLET, 100)]
     a.profile_energy_interval = 0
