@@ -11,6 +11,7 @@
 #include <cstring>
 #include <limits>
 #include <span>
+#include <type_traits>
 #include <vector>
 
 #include "bed.hpp"
@@ -83,9 +84,12 @@ class ChuteForces {
   std::size_t far_pairs() const { return list_.far_pairs().size(); }  // at the last build
 
   long neighbour_builds() const { return list_.builds(); }
-  // True when the pair loop takes radius and mass as constants (note_materials), as of the
-  // last neighbour-list build; set_uniform_kernel(false) forbids it (tests compare the two).
+  // True when the pair loop, the per-disc pass and the integrators take radius, mass and moment
+  // of inertia as constants (note_materials), as of the last neighbour-list build;
+  // set_uniform_kernel(false) forbids it (tests compare the two).
   bool uniform_discs() const { return uniform_; }
+  double uniform_mass() const { return uniform_mass_; }
+  double uniform_inertia() const { return uniform_inertia_; }
   void set_uniform_kernel(bool allowed) {
     uniform_allowed_ = allowed;
     uniform_ = uniform_ && allowed;
@@ -139,7 +143,7 @@ class ChuteForces {
         apply_block<FlowPartner>(d, near, first, b);
       }
     };
-    if (begin_evaluation<Law::uses_rotation>(d, prepare, follow, prepare_streams)) {
+    if (pass_over_discs<Law::uses_rotation>(d, prepare, follow, prepare_streams)) {
       // Some disc moved too far: what the stale list gave is dropped, the pairs start over.
       rebuild_list(d);
       restart_forces(d);
@@ -169,7 +173,7 @@ class ChuteForces {
   // for relax(); used by the split integrator, which treats the dissipative parts exactly.
   void conservative(Discs& d) {
     const std::size_t n = d.size();
-    if (begin_evaluation<false>(d, [](std::size_t) {}, [](std::size_t) {})) rebuild_list(d);
+    if (pass_over_discs<false>(d, [](std::size_t) {}, [](std::size_t) {})) rebuild_list(d);
     // The split method changes the state again before its guards are checked: locate now.
     locate_extremes(d);
     contacts_.clear();
@@ -621,19 +625,24 @@ class ChuteForces {
     list_.rebuild(d, bed_, setup_.length);
     note_materials(d);
   }
-  // Whether every flow disc has one radius and one mass (the paper's scenes): then the pair
-  // loop takes them as constants instead of gathering four values per pair and dividing for
-  // eq. 7's M_eff, which took 15-20 % off the time per step (N = 4000 and 40 000, Verlet and
-  // Gear, alternating runs). The same arithmetic on the same values: the same bits as the
-  // general loop (tests/test_kernel_oracle.cpp). Radii and masses are fixed during a run;
-  // checked again at every neighbour-list build all the same, which costs one pass.
+  // Whether every flow disc has one radius, one mass and one moment of inertia (the paper's
+  // scenes): then the pair loop takes them as constants instead of gathering four values per
+  // pair and dividing for eq. 7's M_eff, which took 15-20 % off the time per step (N = 4000 and
+  // 40 000, Verlet and Gear, alternating runs), and the per-disc pass and the integrators'
+  // updates neither read them nor divide by them per disc, which took 7 % (Verlet) and 3 %
+  // (Gear) off a step at 10^6 discs, where the pass streams the state from memory (alternating
+  // runs; no change at 4000, in cache). The same arithmetic on the same values: the same bits as
+  // the general loops (tests/test_kernel_oracle.cpp). Materials are fixed during a run; checked
+  // again at every neighbour-list build all the same, which costs one pass.
   void note_materials(const Discs& d) {
     const std::size_t n = d.size();
     bool same = uniform_allowed_ && n > 0;
-    for (std::size_t i = 1; i < n && same; ++i) same = d.radius[i] == d.radius[0] && d.mass[i] == d.mass[0];
+    for (std::size_t i = 1; i < n && same; ++i)
+      same = d.radius[i] == d.radius[0] && d.mass[i] == d.mass[0] && d.inertia[i] == d.inertia[0];
     uniform_ = same;
     uniform_radius_ = same ? d.radius[0] : 0.0;
     uniform_mass_ = same ? d.mass[0] : 0.0;
+    uniform_inertia_ = same ? d.inertia[0] : 0.0;
   }
 
   double bed_effective_mass(double m_i) const {
@@ -709,13 +718,24 @@ class ChuteForces {
   // a second (best of five: 5 %); Verlet unchanged. At 40 000 discs it gained nothing, and at 4000
   // (all in cache) the prefetches cost 4 %.
   static constexpr std::size_t kPrefetchFrom = 100000;
+  // The pass with the discs' masses and radii as constants when they are (note_materials).
   template <bool ResetTorque, class Prepare, class Follow>
-  bool begin_evaluation(Discs& d, Prepare&& prepare, Follow&& follow, std::span<double* const> prepare_streams = {}) {
+  bool pass_over_discs(Discs& d, Prepare&& prepare, Follow&& follow, std::span<double* const> prepare_streams = {}) {
+    if (uniform_)
+      return begin_evaluation<ResetTorque>(d, prepare, follow, prepare_streams, SharedByAll{uniform_mass_},
+                                           SharedByAll{uniform_radius_});
+    return begin_evaluation<ResetTorque>(d, prepare, follow, prepare_streams, PerDisc{d.mass.data()},
+                                         PerDisc{d.radius.data()});
+  }
+  template <bool ResetTorque, class Prepare, class Follow, class Mass, class Radius>
+  bool begin_evaluation(Discs& d, Prepare& prepare, Follow& follow, std::span<double* const> prepare_streams, Mass m,
+                        Radius r) {
+    constexpr bool kPerDiscMaterials = std::is_same_v<Mass, PerDisc>;
     tally_ = {};
     const std::size_t n = d.size();
     const DiscPointers p(d);
     double *x = p.x, *fx = p.fx, *fy = p.fy, *torque = p.torque;
-    const double *y = p.y, *vx = p.vx, *vy = p.vy, *m = p.mass, *r = p.radius;
+    const double *y = p.y, *vx = p.vx, *vy = p.vy;
     std::int32_t* image = p.image;
     const bool has_origin = list_.origin_x().size() == n;
     const double* x0 = has_origin ? list_.origin_x().data() : x;
@@ -733,11 +753,11 @@ class ChuteForces {
       for (std::size_t i = from; i < to; ++i) {
         prepare(i);
         unwrapped |= !wrap_once(x[i], image[i], length);
-        fx[i] = m[i] * gx;
-        fy[i] = m[i] * gy;
+        fx[i] = m(i) * gx;
+        fy[i] = m(i) * gy;
         if constexpr (ResetTorque) torque[i] = 0;
         non_finite |= !is_finite(x[i]) | !is_finite(y[i]) | !is_finite(vx[i]) | !is_finite(vy[i]);
-        const double speed2 = (vx[i] * vx[i] + vy[i] * vy[i]) / (r[i] * r[i]);
+        const double speed2 = (vx[i] * vx[i] + vy[i] * vy[i]) / (r(i) * r(i));
         max_speed_bits = std::max(max_speed_bits, std::bit_cast<std::uint64_t>(speed2));
         below_bed |= y[i] < 0;
         moved_far |= moved_beyond(x[i], y[i], x0[i], y0[i], length, move_limit_sq);
@@ -762,7 +782,8 @@ class ChuteForces {
       const bool prefetch = n >= kPrefetchFrom;
       for (std::size_t from = 0; from < n;) {
         from = scan(from, all);
-        if (prefetch && from < n) prefetch_chunk(d, from, std::min(n, from + chunk_), x0, y0, prepare_streams);
+        if (prefetch && from < n)
+          prefetch_chunk(d, from, std::min(n, from + chunk_), x0, y0, prepare_streams, kPerDiscMaterials);
         if (!all.moved_far) follow(from);  // a stale list's pairs would only be dropped
       }
     }
@@ -774,17 +795,19 @@ class ChuteForces {
     return moved_far;
   }
 
-  // Every array the pass reads or writes, for discs [from, to), towards the L2 cache.
+  // Every array the pass reads or writes, for discs [from, to), towards the L2 cache; the
+  // materials only when they are read per disc.
   static void prefetch_chunk(const Discs& d, std::size_t from, std::size_t to, const double* x0, const double* y0,
-                             std::span<double* const> prepare_streams) {
+                             std::span<double* const> prepare_streams, bool materials) {
     auto ahead = [from, to](const void* array, std::size_t element_size) {
       const char* line = static_cast<const char*>(array) + from * element_size;
       const char* end = static_cast<const char*>(array) + to * element_size;
       for (; line < end; line += 64) __builtin_prefetch(line, 1, 2);
     };
-    for (const std::vector<double>* v : {&d.x, &d.y, &d.vx, &d.vy, &d.omega, &d.fx, &d.fy, &d.torque, &d.mass,
-                                         &d.inertia, &d.radius})
+    for (const std::vector<double>* v : {&d.x, &d.y, &d.vx, &d.vy, &d.omega, &d.fx, &d.fy, &d.torque})
       ahead(v->data(), sizeof(double));
+    if (materials)
+      for (const std::vector<double>* v : {&d.mass, &d.inertia, &d.radius}) ahead(v->data(), sizeof(double));
     ahead(x0, sizeof(double));
     ahead(y0, sizeof(double));
     ahead(d.image.data(), sizeof(std::int32_t));
@@ -831,7 +854,7 @@ class ChuteForces {
   std::vector<PairBlock> blocks_;
   BedProgress bed_progress_;
   bool uniform_allowed_ = true, uniform_ = false;
-  double uniform_radius_ = 0, uniform_mass_ = 0;
+  double uniform_radius_ = 0, uniform_mass_ = 0, uniform_inertia_ = 0;
   std::size_t chunk_ = 2048;  // one per block in flight (threads: a batch)
   int threads_ = 1;
   RelaxationLosses losses_;

@@ -38,6 +38,19 @@ struct DiscPointers {
         inertia(d.inertia.data()), image(d.image.data()) {}
 };
 
+// A material property (mass, moment of inertia, radius) as the hot loops read it: per disc, or
+// as the one value that every disc has (ChuteForces::uniform_discs). The loops take either type,
+// so with the shared value they neither stream the array from memory nor divide by it per disc
+// (the division by a loop constant is hoisted). Both read the same value: the same bits.
+struct PerDisc {
+  const double* values;
+  [[gnu::always_inline]] double operator()(std::size_t i) const { return values[i]; }
+};
+struct SharedByAll {
+  double value;
+  [[gnu::always_inline]] double operator()(std::size_t) const { return value; }
+};
+
 // One per-disc array of an integrator's internal state, by name (checkpoints, engine.hpp).
 // A named per-disc array: owned `values`, or (for writing a checkpoint without copying the
 // state) a `view` of an array that outlives it. data() is whichever is set. The int32 images

@@ -29,6 +29,18 @@ void evaluate_after(Discs& d, Force& force, double length, Prepare&& prepare,
   }
 }
 
+// Calls body(mass_of, inertia_of) with the discs' masses and moments of inertia as the force
+// evaluation has found them: one value shared by all discs when it says so (ChuteForces::
+// uniform_discs, fixed for a run), else per disc. A force without that notion (tests) gets the
+// arrays.
+template <class Force, class Body>
+auto with_materials(const Discs& d, const Force& force, Body&& body) {
+  if constexpr (requires { force.uniform_discs(); force.uniform_mass(); force.uniform_inertia(); }) {
+    if (force.uniform_discs()) return body(SharedByAll{force.uniform_mass()}, SharedByAll{force.uniform_inertia()});
+  }
+  return body(PerDisc{d.mass.data()}, PerDisc{d.inertia.data()});
+}
+
 // Gear predictor-corrector in Nordsieck form (Allen & Tildesley, "Computer Simulation of
 // Liquids", §3.2 and appendix E; the method the paper uses, §1): 6 values for translation
 // (second-order ODE), 4 values for the angular velocity (first-order ODE w' = tau/I).
@@ -105,24 +117,33 @@ class GearPredictorCorrector {
   // that outputs read.
   template <class Force, class AfterStep>
   long run(Discs& d, Force& force, double dt, double length, long steps, AfterStep&& after_step) {
+    return with_materials(d, force, [&](auto mass, auto inertia) {
+      return run_with(d, force, dt, length, steps, after_step, mass, inertia);
+    });
+  }
+
+ private:
+  template <class Force, class AfterStep, class Mass, class Inertia>
+  long run_with(Discs& d, Force& force, double dt, double length, long steps, AfterStep& after_step, Mass mass,
+                Inertia inertia) {
     const std::size_t n = d.size();
     const double inv_dt = 1.0 / dt;
     const double h2 = 0.5 * dt * dt;
     const std::array<double, 6> c = translation_;
     const DiscPointers p(d);
     double *x = p.x, *y = p.y, *vx = p.vx, *vy = p.vy, *omega = p.omega;
-    const double *fx = p.fx, *fy = p.fy, *torque = p.torque, *mass = p.mass, *inertia = p.inertia;
+    const double *fx = p.fx, *fy = p.fy, *torque = p.torque;
     std::int32_t* image = p.image;
     double *x1 = x1_.data(), *x2 = x2_.data(), *x3 = x3_.data(), *x4 = x4_.data(), *x5 = x5_.data();
     double *y1 = y1_.data(), *y2 = y2_.data(), *y3 = y3_.data(), *y4 = y4_.data(), *y5 = y5_.data();
     double *w1 = w1_.data(), *w2 = w2_.data(), *w3 = w3_.data();
     auto correct = [=](std::size_t i) {
-      const double inv_m = 1.0 / mass[i];
+      const double inv_m = 1.0 / mass(i);
       correct5(c, h2 * fx[i] * inv_m - x2[i], x[i], x1[i], x2[i], x3[i], x4[i], x5[i]);
       correct5(c, h2 * fy[i] * inv_m - y2[i], y[i], y1[i], y2[i], y3[i], y4[i], y5[i]);
       if constexpr (Rotation) {
         // Gear's 4-value corrector for the first-order equation w' = tau / I: 3/8, 1, 3/4, 1/6.
-        const double delta = dt * torque[i] / inertia[i] - w1[i];
+        const double delta = dt * torque[i] / inertia(i) - w1[i];
         omega[i] += (3.0 / 8.0) * delta;
         w1[i] += delta;
         w2[i] += 0.75 * delta;
@@ -158,7 +179,6 @@ class GearPredictorCorrector {
     return done;
   }
 
- private:
   // The carried arrays by name, const or not as `self` is.
   template <class Self>
   static auto carried(Self& self) {
@@ -255,15 +275,24 @@ class VelocityVerlet {
   // velocities are the synchronous v(t) that outputs and observers read.
   template <class Force, class AfterStep>
   long run(Discs& d, Force& force, double dt, double length, long steps, AfterStep&& after_step) {
+    return with_materials(d, force, [&](auto mass, auto inertia) {
+      return run_with(d, force, dt, length, steps, after_step, mass, inertia);
+    });
+  }
+
+ private:
+  template <class Force, class AfterStep, class Mass, class Inertia>
+  long run_with(Discs& d, Force& force, double dt, double length, long steps, AfterStep& after_step, Mass mass,
+                Inertia inertia) {
     const double half = 0.5 * dt;
     const DiscPointers p(d);
     double *x = p.x, *y = p.y, *vx = p.vx, *vy = p.vy, *omega = p.omega;
-    const double *fx = p.fx, *fy = p.fy, *torque = p.torque, *mass = p.mass, *inertia = p.inertia;
+    const double *fx = p.fx, *fy = p.fy, *torque = p.torque;
     auto kick = [=](std::size_t i) {
-      const double k = half / mass[i];
+      const double k = half / mass(i);
       vx[i] += k * fx[i];
       vy[i] += k * fy[i];
-      if constexpr (Rotation) omega[i] += half * torque[i] / inertia[i];
+      if constexpr (Rotation) omega[i] += half * torque[i] / inertia(i);
     };
     auto drift = [=](std::size_t i) {  // evaluate_after wraps x
       x[i] += dt * vx[i];

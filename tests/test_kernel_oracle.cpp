@@ -143,8 +143,9 @@ void compare(const Effects& e, Normal normal, Friction friction, double dt, Args
     overlap = f.tally().max_overlap_ratio;
   }, args...);
   CHECK(overlap > 0.01);  // the discs were in contact at the end
-  // The loop that gathers every disc's radius and mass: the same bits as the one that takes them
-  // as the constants they are here.
+  // The loops that read every disc's radius, mass and moment of inertia (the pair loop, the
+  // per-disc pass, the integrator's update): the same bits as the ones that take them as the
+  // constants they are here.
   const Discs gathered = run_with<Law, Integrator>({normal, friction}, s, steps, false, [&](ChuteForces<Law>& f) {
     f.set_uniform_kernel(false);
     general_discs = !f.uniform_discs();
@@ -404,7 +405,7 @@ TEST_CASE("a step's tallies equal a brute-force pass over all pairs", "[oracle]"
   CHECK(power_normal != 0);
 }
 
-TEST_CASE("the uniform-disc pair loop runs only when every disc has one radius and one mass", "[oracle]") {
+TEST_CASE("the uniform-disc loops run only when every disc has one radius and one mass and one moment of inertia", "[oracle]") {
   using Law = ContactLaw<HertzDampedNormal<false>, HaffWernerFriction>;
   const Scene s = oracle_scene({true, false, true});
   const Chute chute = build_chute(s);
@@ -419,4 +420,5 @@ TEST_CASE("the uniform-disc pair loop runs only when every disc has one radius a
   CHECK(uniform_after([](Discs&) {}));
   CHECK_FALSE(uniform_after([](Discs& d) { d.mass[d.size() - 1] *= 1.0 + 1e-12; }));
   CHECK_FALSE(uniform_after([](Discs& d) { d.radius[0] *= 1.0 - 1e-12; }));
+  CHECK_FALSE(uniform_after([](Discs& d) { d.inertia[d.size() / 2] *= 1.0 + 1e-12; }));
 }
