@@ -323,6 +323,12 @@ TEST_CASE("faults: SIGKILL at random moments leaves a readable file with every f
     const fs::path out = dir / ("killed-" + std::to_string(kill) + ".h5");
     Child child({"run", kQuickScene, "--set", "integration.end_time=1000", "-q", "-o", out.string()},
                 dir / "killed.log");
+    // The delay counts from the file's creation, not from the launch: on a loaded machine (ctest
+    // -j2 beside other tests) a kill 200 ms after the launch may come before the file exists or
+    // holds its first frame, which is not what this test is about (one unexplained failure so
+    // far, in session 4, may have been that).
+    for (int waited = 0; !fs::exists(out) && waited < 3000; ++waited) std::this_thread::sleep_for(10ms);
+    REQUIRE(fs::exists(out));
     std::this_thread::sleep_for(delay);
     child.signal(SIGKILL);
     const auto status = child.wait_for(5s);
