@@ -203,17 +203,17 @@ const std::vector<double>& Engine::neighbour_origin_y() const {
                     kernel_->kernel);
 }
 
-void Engine::restore(const EngineState& s) {
+void Engine::restore(EngineState&& s) {
   const std::size_t n = discs_.size();
-  const Discs& d = s.discs;
+  Discs& d = s.discs;
   for (const auto* v : {&d.x, &d.y, &d.vx, &d.vy, &d.omega, &d.fx, &d.fy, &d.torque})
     if (v->size() != n) throw std::invalid_argument("Engine::restore: the state holds another number of discs");
   if (d.image.size() != n) throw std::invalid_argument("Engine::restore: the state holds another number of discs");
   // Material (radius, mass, inertia) stays as built; only what changes in time is restored.
-  discs_.x = d.x, discs_.y = d.y, discs_.image = d.image;
-  discs_.vx = d.vx, discs_.vy = d.vy, discs_.omega = d.omega;
-  discs_.fx = d.fx, discs_.fy = d.fy, discs_.torque = d.torque;
-  std::visit([&](auto& k) { k.integrator.set_state(s.integrator); }, kernel_->kernel);
+  discs_.x = std::move(d.x), discs_.y = std::move(d.y), discs_.image = std::move(d.image);
+  discs_.vx = std::move(d.vx), discs_.vy = std::move(d.vy), discs_.omega = std::move(d.omega);
+  discs_.fx = std::move(d.fx), discs_.fy = std::move(d.fy), discs_.torque = std::move(d.torque);
+  std::visit([&](auto& k) { k.integrator.set_state(std::move(s.integrator)); }, kernel_->kernel);
   if (s.neighbour_x0.size() == n && s.neighbour_y0.size() == n)
     std::visit([&](auto& k) { k.forces.restore_neighbours(discs_, s.neighbour_x0, s.neighbour_y0); }, kernel_->kernel);
   ledger_ = s.ledger;
@@ -425,16 +425,16 @@ CheckpointRecord checkpoint_of(const Engine& engine, const LoopState& loop) {
   return r;
 }
 
-// Splits a checkpoint back into the engine's state and the loop's; `material` gives the discs'
-// radius, mass and inertia (from the file's static data). Throws IoError if anything is missing.
-std::pair<EngineState, LoopState> states_of(const CheckpointRecord& r, const Discs& material, const std::string& path) {
+// Splits a checkpoint back into the engine's state and the loop's, moving its arrays (at 10^6
+// discs a copy would cost 190 MB more at the resume's peak); `material` gives the discs' radius,
+// mass and inertia (from the file's static data). Throws IoError if anything is missing.
+std::pair<EngineState, LoopState> states_of(CheckpointRecord&& r, Discs&& material, const std::string& path) {
   auto missing = [&](const std::string& name) {
     return IoError(path + ": checkpoint at step " + std::to_string(r.step) + " lacks " + name);
   };
-  std::vector<const NamedArray*> rest;
-  auto take = [&](const std::string& name) -> const std::vector<double>& {
-    for (const NamedArray& a : r.arrays)
-      if (a.name == name) return a.values;
+  auto take = [&](const std::string& name) -> std::vector<double> {
+    for (NamedArray& a : r.arrays)
+      if (a.name == name) return std::move(a.values);
     throw missing("array " + name);
   };
   auto images = [&](const std::string& name) {
@@ -448,13 +448,15 @@ std::pair<EngineState, LoopState> states_of(const CheckpointRecord& r, const Dis
   };
   EngineState e;
   e.step = r.step;
-  e.discs = material;
+  const std::size_t n = material.radius.size();
+  e.discs.radius = std::move(material.radius), e.discs.mass = std::move(material.mass);
+  e.discs.inertia = std::move(material.inertia);
   e.discs.x = take("x"), e.discs.y = take("y"), e.discs.image = images("image");
   e.discs.vx = take("vx"), e.discs.vy = take("vy"), e.discs.omega = take("omega");
   e.discs.fx = take("fx"), e.discs.fy = take("fy"), e.discs.torque = take("torque");
   e.neighbour_x0 = take("neighbour_x0"), e.neighbour_y0 = take("neighbour_y0");
-  for (const NamedArray& a : r.arrays)
-    if (a.name.rfind("gear_", 0) == 0) e.integrator.push_back(a);
+  for (NamedArray& a : r.arrays)
+    if (a.name.rfind("gear_", 0) == 0) e.integrator.push_back(std::move(a));
   e.ledger = {scalar("dissipated_normal"), scalar("dissipated_tangential"), scalar("last_power_normal"),
               scalar("last_power_tangential")};
   e.limits = {scalar("guard_max_overlap"), scalar("guard_max_step_fraction"), scalar("guard_bed_below") != 0};
@@ -465,7 +467,7 @@ std::pair<EngineState, LoopState> states_of(const CheckpointRecord& r, const Dis
   loop.warnings = r.warnings;
   for (const auto* v : {&e.discs.x, &e.discs.y, &e.discs.vx, &e.discs.vy, &e.discs.omega, &e.discs.fx, &e.discs.fy,
                         &e.discs.torque})
-    if (v->size() != material.size()) throw missing("arrays of " + std::to_string(material.size()) + " discs");
+    if (v->size() != n) throw missing("arrays of " + std::to_string(n) + " discs");
   return {std::move(e), std::move(loop)};
 }
 
@@ -634,7 +636,7 @@ RunSummary run_scene(const LoadedScene& loaded, const RunOptions& options) {
 }
 
 RunSummary resume_run(const std::string& path, const RunOptions& options) {
-  const StoredRun stored = read_stored_run(path);
+  StoredRun stored = read_stored_run(path);
   if (stored.status == "completed")
     throw UsageError(path + ": the run already completed (" + stored.message + "); nothing to resume");
   if (stored.status == "numerical_failure")
@@ -669,13 +671,13 @@ RunSummary resume_run(const std::string& path, const RunOptions& options) {
   }
   if (from == nullptr) throw UsageError(no_checkpoint);
   Discs material;
-  material.resize(stored.flow_radius.size());
-  material.radius = stored.flow_radius, material.mass = stored.flow_mass, material.inertia = stored.flow_inertia;
-  auto [engine_state, loop] = states_of(*from, material, path);
+  material.radius = std::move(stored.flow_radius), material.mass = std::move(stored.flow_mass);
+  material.inertia = std::move(stored.flow_inertia);
+  auto [engine_state, loop] = states_of(read_checkpoint(path, *from), std::move(material), path);
   // Built at the checkpoint's positions, so the first force evaluation (and the split method's
-  // contact list) is the one the interrupted run had; then every carried value is restored.
+  // contact list) is the one the interrupted run had; then every carried value is moved in.
   Engine engine(s, std::move(chute), engine_state.discs);
-  engine.restore(engine_state);
+  engine.restore(std::move(engine_state));
   engine.set_threads(options.threads);
   auto writer = RunWriter::reopen(path, static_cast<std::size_t>(energy_rows), static_cast<std::size_t>(frame_rows),
                                   from->slot);

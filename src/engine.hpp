@@ -72,7 +72,7 @@ class Engine {
   const std::vector<double>& neighbour_origin_x() const;
   const std::vector<double>& neighbour_origin_y() const;
   // Throws std::invalid_argument when the state does not fit this engine's discs or kernel.
-  void restore(const EngineState& state);
+  void restore(EngineState&& state);  // moves the state's arrays in
 
   long step() const { return step_; }
   double time() const { return static_cast<double>(step_) * dt_; }

@@ -399,19 +399,29 @@ void add_values(Checksum& sum, const NamedArray& a) {
   }
 }
 
-std::int64_t checksum_of(const CheckpointRecord& r) {
-  Checksum sum;
-  const std::int64_t step = r.step;
-  sum.add(&step, sizeof step);
-  for (const NamedArray& a : r.arrays) {
-    sum.add(a.name);
-    add_values(sum, a);
-  }
+// A checkpoint's checksum in three parts, in this order: the step, each array (name, values),
+// the scalars and warnings. A reader can then add the arrays one at a time as it reads them.
+void add_step(Checksum& sum, long step) {
+  const std::int64_t value = step;
+  sum.add(&value, sizeof value);
+}
+void add_array(Checksum& sum, const NamedArray& a) {
+  sum.add(a.name);
+  add_values(sum, a);
+}
+void add_scalars_and_warnings(Checksum& sum, const CheckpointRecord& r) {
   for (const auto& [name, v] : r.scalars) {
     sum.add(name);
     sum.add(&v, sizeof v);
   }
   for (const std::string& w : r.warnings) sum.add(w);
+}
+
+std::int64_t checksum_of(const CheckpointRecord& r) {
+  Checksum sum;
+  add_step(sum, r.step);
+  for (const NamedArray& a : r.arrays) add_array(sum, a);
+  add_scalars_and_warnings(sum, r);
   return sum.value();
 }
 
@@ -1490,8 +1500,11 @@ std::vector<long> read_steps(const Ctx& c, hid_t file, const std::string& name) 
   return out;
 }
 
-// One checkpoint slot, or nullopt when it is missing, unfinished or fails its checksum.
-std::optional<CheckpointRecord> read_checkpoint_slot(const Ctx& c, hid_t file, int slot) {
+// One checkpoint slot, or nullopt when it is missing, unfinished or fails its checksum. The
+// arrays are read one at a time into their own vectors, and kept only when `keep_arrays`: a
+// slot at 10^6 Gear discs holds 190 MB, which a resume needs once, not twice (both slots) nor
+// with a staging copy.
+std::optional<CheckpointRecord> read_checkpoint_slot(const Ctx& c, hid_t file, int slot, bool keep_arrays) {
   const std::string name = "/checkpoint/slot" + std::to_string(slot);
   if (!object_exists(c, file, name)) return std::nullopt;
   Handle g = own_group(c, H5Gopen2(file, name.c_str(), H5P_DEFAULT), "opening " + name);
@@ -1509,14 +1522,27 @@ std::optional<CheckpointRecord> read_checkpoint_slot(const Ctx& c, hid_t file, i
   r.warnings = read_attr_strings(c, g.get(), "warnings");
   OpenDataset arrays = open_numeric(c, file, name + "/arrays");
   if (arrays.dims.size() != 2 || arrays.dims[0] != names.size()) bad_shape(c, name + "/arrays", arrays.dims, "(arrays, N)");
-  const std::vector<double> flat = read_all(c, arrays, name + "/arrays");
-  const std::size_t n = arrays.dims[1];
-  for (std::size_t k = 0; k < names.size(); ++k)
-    r.arrays.push_back({names[k], std::vector<double>(flat.begin() + static_cast<std::ptrdiff_t>(k * n),
-                                                      flat.begin() + static_cast<std::ptrdiff_t>((k + 1) * n))});
   const std::vector<double> scalars = read_vector(c, file, name + "/scalars", scalar_names.size());
   for (std::size_t k = 0; k < scalar_names.size(); ++k) r.scalars.emplace_back(scalar_names[k], scalars[k]);
-  if (read_attr_int64(c, g.get(), "checksum") != checksum_of(r)) return std::nullopt;
+  Checksum sum;
+  add_step(sum, r.step);
+  const hsize_t n = arrays.dims[1];
+  Handle fspace = own_space(c, H5Dget_space(arrays.ds.get()), "getting the dataspace of " + name + "/arrays");
+  Handle mspace = own_space(c, H5Screate_simple(1, &n, nullptr), "creating a memory dataspace");
+  for (std::size_t k = 0; k < names.size(); ++k) {
+    NamedArray a{names[k], std::vector<double>(n)};
+    if (n > 0) {
+      const hsize_t start[2] = {k, 0}, count[2] = {1, n};
+      c.check(H5Sselect_hyperslab(fspace.get(), H5S_SELECT_SET, start, nullptr, count, nullptr),
+              "selecting array " + names[k] + " of " + name);
+      c.check(H5Dread(arrays.ds.get(), H5T_NATIVE_DOUBLE, mspace.get(), fspace.get(), H5P_DEFAULT, a.values.data()),
+              "reading array " + names[k] + " of " + name);
+    }
+    add_array(sum, a);
+    if (keep_arrays) r.arrays.push_back(std::move(a));
+  }
+  add_scalars_and_warnings(sum, r);
+  if (read_attr_int64(c, g.get(), "checksum") != sum.value()) return std::nullopt;
   return r;
 }
 
@@ -1555,10 +1581,20 @@ StoredRun read_stored_run(const std::string& path) {
   run.energy_steps = read_steps(c, f, std::string("/observables/energy/") + kEnergies[0].name + "/step");
   run.frame_steps = read_steps(c, f, "/particles/flow/position/step");
   for (int slot : {0, 1})
-    if (auto r = read_checkpoint_slot(c, f, slot)) run.checkpoints.push_back(std::move(*r));
+    if (auto r = read_checkpoint_slot(c, f, slot, false)) run.checkpoints.push_back(std::move(*r));
   std::sort(run.checkpoints.begin(), run.checkpoints.end(),
             [](const CheckpointRecord& a, const CheckpointRecord& b) { return a.step > b.step; });
   return run;
+}
+
+CheckpointRecord read_checkpoint(const std::string& path, const CheckpointRecord& header) {
+  const Ctx c(path);
+  Handle file = open_for_reading(c, path);
+  std::optional<CheckpointRecord> r = read_checkpoint_slot(c, file.get(), header.slot, true);
+  if (!r || r->step != header.step)
+    c.fail("checkpoint slot " + std::to_string(header.slot) + " (step " + std::to_string(header.step) +
+           ") changed while it was being read");
+  return std::move(*r);
 }
 
 std::vector<double> read_dataset_doubles(const std::string& path, const std::string& dataset) {

@@ -94,13 +94,13 @@ class GearPredictorCorrector {
     for (const auto& [name, v] : carried(*this)) out.push_back({name, {}, std::span<const double>(*v)});
     return out;
   }
-  void set_state(const std::vector<NamedArray>& arrays) {
+  void set_state(std::vector<NamedArray> arrays) {  // moved from when the caller gives it up
     const auto slots = carried(*this);
     if (arrays.size() != slots.size()) throw std::invalid_argument("gear-pc state: wrong number of arrays");
     for (std::size_t k = 0; k < slots.size(); ++k) {
       if (arrays[k].name != slots[k].first || arrays[k].values.size() != slots[k].second->size())
         throw std::invalid_argument("gear-pc state: array " + arrays[k].name + " does not fit");
-      *slots[k].second = arrays[k].values;
+      *slots[k].second = std::move(arrays[k].values);
     }
   }
 
@@ -255,7 +255,7 @@ class VelocityVerlet {
   // Nothing beyond the discs: the forces of the last evaluation (made with the half-step
   // velocities, so not recomputable from the state) stay in Discs::fx, fy, torque.
   std::vector<NamedArray> state_views() const { return {}; }
-  void set_state(const std::vector<NamedArray>&) {}
+  void set_state(std::vector<NamedArray>) {}
 
   template <class Force>
   void start(Discs& d, Force& force, double) {
@@ -331,7 +331,7 @@ class VerletExactDamping {
   // Nothing beyond the discs: the conservative forces and the contact list depend on the
   // positions only, so start() recomputes them bit for bit (and Discs::fx, fy keep them too).
   std::vector<NamedArray> state_views() const { return {}; }
-  void set_state(const std::vector<NamedArray>&) {}
+  void set_state(std::vector<NamedArray>) {}
 
   template <class Force>
   void start(Discs& d, Force& force, double) {
