@@ -53,18 +53,23 @@ def log(msg):
     print(msg, file=sys.stderr, flush=True)
 
 
-def run_child(cmd, stdout_path=None, cwd=None):
+def run_child(cmd, stdout_path=None, cwd=None, sigterm_after=None):
     """Runs cmd; returns (returncode, wall s, cpu s, peak RSS bytes).
 
     Peak RSS is the child's VmHWM from /proc, polled every 20 ms (the last reading before it
     exits). getrusage's ru_maxrss is not used: on Linux a child starts from its parent's
-    high-water mark (here a Python process with numpy and h5py, ~50 MB).
+    high-water mark (here a Python process with numpy and h5py, ~50 MB). sigterm_after: seconds
+    after which the child gets SIGTERM (chute-sim then checkpoints and exits 5).
     """
     out = open(stdout_path, "w") if stdout_path else subprocess.DEVNULL
     t0 = time.perf_counter()
     p = subprocess.Popen(cmd, stdout=out, stderr=subprocess.STDOUT, cwd=cwd)
     hwm = 0
+    signalled = False
     while True:
+        if sigterm_after is not None and not signalled and time.perf_counter() - t0 > sigterm_after:
+            p.send_signal(15)
+            signalled = True
         pid, status, ru = os.wait4(p.pid, os.WNOHANG)
         if pid != 0:
             break
@@ -317,9 +322,35 @@ class Bench:
                 self.rows.append(row)
                 log(f"  N={n} {integ}: {row['pss']:.3g} particle-steps/s, peak RSS {row['rss_bytes'] / n:.0f} B/disc; "
                     f"N={ref_n} just before: {self.rows[-2]['pss']:.3g}")
+        if self.a.resume_memory:
+            self.resume_memory()
         # baseline RSS: the smallest run of the same binary
         row, _ = self.run_chute(400, "velocity-verlet", DT_VERLET, 10, "rss-baseline-400")
         self.rss_baseline = row["rss_bytes"]
+
+    def resume_memory(self):
+        # Peak RSS of `run --resume` at N = 10^6: a run checkpointing every 50 steps is stopped
+        # by SIGTERM (it writes a checkpoint and exits 5), then resumed to its end.
+        n = self.a.big_n
+        self.resume_rows = []
+        for integ, dt in (("velocity-verlet", DT_VERLET), ("gear-3/16", DT_GEAR)):
+            tag = f"N{n}-{integ.replace('/', '')}-resume"
+            out_h5 = os.path.join(self.out, "runs", f"{tag}.h5")
+            cmd = self.chute_cmd(n, integ, dt, 400, out_h5, extra=("output.flush_interval=50",))
+            rc, wall, _, rss_run = run_child(cmd, os.path.join(self.out, "runs", f"{tag}-stopped.log"),
+                                             sigterm_after=self.a.resume_stop_after)
+            row = dict(variant=integ, stopped_rc=rc, rss_stopped=rss_run, rss_resume=None, resume_rc=None)
+            if rc == 5:
+                rc2, wall2, _, rss = run_child([self.chute, "run", "--resume", out_h5, "-q"],
+                                               os.path.join(self.out, "runs", f"{tag}-resumed.log"))
+                row.update(resume_rc=rc2, rss_resume=rss)
+                log(f"  N={n} {integ} resume: exit {rc2}, peak RSS {rss / n:.0f} B/disc "
+                    f"(the stopped run: {rss_run / n:.0f} B/disc)")
+            else:
+                log(f"  N={n} {integ}: the run to resume exited {rc}, not 5; resume not measured")
+            self.resume_rows.append(row)
+            if os.path.exists(out_h5):
+                os.remove(out_h5)
 
     def effects(self):
         n = self.a.effect_n
@@ -595,6 +626,21 @@ def write_report(b, meta):
                  f"{b.rss_baseline / 1e6:.1f} |")
     L.append(f"\n(the 10^6 runs: {a.big_steps} steps from the tiled start, no energies, no trajectories; the "
              "peak includes reading the start file.)\n")
+    if getattr(b, "resume_rows", None):
+        L.append("Resuming at N = 10^6 (no target): a run of the same scene with a checkpoint every 50 steps, "
+                 f"stopped by SIGTERM after {a.resume_stop_after:g} s, then `chute-sim run --resume` to its end "
+                 "(400 steps).\n")
+        L.append("| integrator | stopped run: peak RSS / B per disc | resumed run: exit code | resumed run: peak RSS / "
+                 "B per disc |")
+        L.append("|---|---|---|---|")
+        for r in b.resume_rows:
+            if r["rss_resume"] is None:
+                L.append(f"| {r['variant']} | {r['rss_stopped'] / a.big_n:.0f} | - (the run exited {r['stopped_rc']}, "
+                         "not 5) | - |")
+            else:
+                L.append(f"| {r['variant']} | {r['rss_stopped'] / a.big_n:.0f} | {r['resume_rc']} | "
+                         f"{r['rss_resume'] / a.big_n:.0f} |")
+        L.append("")
 
     L.append(f"## 5. What each effect costs (chute-sim, N = {a.effect_n}, velocity Verlet, dt = 5e-4 s, "
              f"{b.effect_steps} steps, median of {a.effect_reps} alternating repetitions)\n")
@@ -669,6 +715,7 @@ def main():
         a.work, a.reps, a.replicas, a.skin_reps = 3e6, 1, 2, 1
         a.effect_reps = 1
         a.big_steps, a.big_reps = 3, 1
+        a.resume_memory, a.resume_stop_after = False, 0
         a.skins = [1.0, 2.0]
         a.profile_runs = [(4000, "velocity-verlet", DT_VERLET, 1000)]
     else:
@@ -677,6 +724,7 @@ def main():
         a.work, a.reps, a.replicas, a.skin_reps = 3e7, 5, 3, 2
         a.effect_reps = 5
         a.big_steps, a.big_reps = 200, 3  # enough that the first neighbour build is a small part
+        a.resume_memory, a.resume_stop_after = True, 8.0
         a.profile_runs = [(4000, "velocity-verlet", DT_VERLET, 10000), (4000, "gear-3/16", DT_GEAR, 10000),
                           (1000000, "velocity-verlet", DT_VERLET, 100)]
     a.profile_energy_interval = 0
