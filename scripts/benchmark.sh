@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # chute-sim vs LAMMPS on the paper's smooth-bed chute (issue 6): runs bench/run_bench.py and prints
 # its markdown tables (also written, with a CSV and every log, to --out, default /tmp/chute-bench).
-#   scripts/benchmark.sh            # full benchmark, about 4.5 minutes on 2 quiet cores
+#   scripts/benchmark.sh            # full benchmark, about 6 minutes on 2 quiet cores
 #   scripts/benchmark.sh --quick    # small workloads, one repetition, under a minute
 # From a clean clone: installs chute-sim's dependencies and Debian's lammps package when missing
 # (apt-get, as root or with sudo) and builds chute-sim (Release) when build/chute-sim is missing.

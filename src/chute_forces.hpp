@@ -629,9 +629,9 @@ class ChuteForces {
   // scenes): then the pair loop takes them as constants instead of gathering four values per
   // pair and dividing for eq. 7's M_eff, which took 15-20 % off the time per step (N = 4000 and
   // 40 000, Verlet and Gear, alternating runs), and the per-disc pass and the integrators'
-  // updates neither read them nor divide by them per disc, which took 7 % (Verlet) and 3 %
-  // (Gear) off a step at 10^6 discs, where the pass streams the state from memory (alternating
-  // runs; no change at 4000, in cache). The same arithmetic on the same values: the same bits as
+  // updates neither read them nor divide by them per disc, which took about 8 % (Verlet) and
+  // 4 % (Gear) off a step at 10^6 discs, where the pass streams the state from memory (3
+  // alternating runs; no change at 4000, in cache). The same arithmetic on the same values: the same bits as
   // the general loops (tests/test_kernel_oracle.cpp). Materials are fixed during a run; checked
   // again at every neighbour-list build all the same, which costs one pass.
   void note_materials(const Discs& d) {
