@@ -631,9 +631,9 @@ class ChuteForces {
   // 40 000, Verlet and Gear, alternating runs), and the per-disc pass and the integrators'
   // updates neither read them nor divide by them per disc, which took about 8 % (Verlet) and
   // 4 % (Gear) off a step at 10^6 discs, where the pass streams the state from memory (3
-  // alternating runs; no change at 4000, in cache). The same arithmetic on the same values: the same bits as
-  // the general loops (tests/test_kernel_oracle.cpp). Materials are fixed during a run; checked
-  // again at every neighbour-list build all the same, which costs one pass.
+  // alternating runs; no change at 4000, in cache). The same arithmetic on the same values: the
+  // same bits as the general loops (tests/test_kernel_oracle.cpp). Materials are fixed during a
+  // run; checked again at every neighbour-list build all the same, which costs one pass.
   void note_materials(const Discs& d) {
     const std::size_t n = d.size();
     bool same = uniform_allowed_ && n > 0;
