@@ -41,13 +41,27 @@ auto with_materials(const Discs& d, const Force& force, Body&& body) {
   return body(PerDisc{d.mass.data()}, PerDisc{d.inertia.data()});
 }
 
+// run() for an integrator whose steps take the materials as with_materials gives them: it
+// calls Integrator::run_with(d, force, dt, length, steps, after_step, mass_of, inertia_of).
+template <class Integrator>
+struct RunWithMaterials {
+  template <class Force, class AfterStep>
+  long run(Discs& d, Force& force, double dt, double length, long steps, AfterStep&& after_step) {
+    return with_materials(d, force, [&](auto mass, auto inertia) {
+      return static_cast<Integrator&>(*this).run_with(d, force, dt, length, steps, after_step, mass, inertia);
+    });
+  }
+};
+
 // Gear predictor-corrector in Nordsieck form (Allen & Tildesley, "Computer Simulation of
 // Liquids", §3.2 and appendix E; the method the paper uses, §1): 6 values for translation
 // (second-order ODE), 4 values for the angular velocity (first-order ODE w' = tau/I).
 // The scaled values are r_k = dt^k/k! d^k r/dt^k. One force evaluation per step, at the
 // predicted state, so velocity-dependent forces see the predicted velocity.
 template <bool Rotation>
-class GearPredictorCorrector {
+class GearPredictorCorrector : public RunWithMaterials<GearPredictorCorrector<Rotation>> {
+  friend RunWithMaterials<GearPredictorCorrector>;
+
  public:
   // first_coefficient: 3/16 (Gear's value for position-dependent forces) or 3/20 (his
   // recommendation when forces depend on velocity).
@@ -106,7 +120,7 @@ class GearPredictorCorrector {
 
   template <class Force>
   void step(Discs& d, Force& force, double dt, double length) {
-    run(d, force, dt, length, 1, [] { return false; });
+    this->run(d, force, dt, length, 1, [] { return false; });
   }
 
   // Up to `steps` steps, calling after_step() after each force evaluation (true: stop). A step
@@ -115,13 +129,6 @@ class GearPredictorCorrector {
   // (ChuteForces::evaluate, which also wraps the predicted x), so a step reads the 13 Gear
   // arrays once. The run ends on a corrector: between runs the state is the corrected one
   // that outputs read.
-  template <class Force, class AfterStep>
-  long run(Discs& d, Force& force, double dt, double length, long steps, AfterStep&& after_step) {
-    return with_materials(d, force, [&](auto mass, auto inertia) {
-      return run_with(d, force, dt, length, steps, after_step, mass, inertia);
-    });
-  }
-
  private:
   template <class Force, class AfterStep, class Mass, class Inertia>
   long run_with(Discs& d, Force& force, double dt, double length, long steps, AfterStep& after_step, Mass mass,
@@ -249,7 +256,9 @@ void verlet_kick(Discs& d, double dt) {
 // forces; with velocity-dependent damping the force sees v(t + dt/2) in place of v(t + dt),
 // which makes the velocity first order (measured in tests/test_integrators.cpp).
 template <bool Rotation>
-class VelocityVerlet {
+class VelocityVerlet : public RunWithMaterials<VelocityVerlet<Rotation>> {
+  friend RunWithMaterials<VelocityVerlet>;
+
  public:
   static const char* name() { return "velocity-verlet"; }
   // Nothing beyond the discs: the forces of the last evaluation (made with the half-step
@@ -264,7 +273,7 @@ class VelocityVerlet {
 
   template <class Force>
   void step(Discs& d, Force& force, double dt, double length) {
-    run(d, force, dt, length, 1, [] { return false; });
+    this->run(d, force, dt, length, 1, [] { return false; });
   }
 
   // Up to `steps` steps, calling after_step() after each force evaluation (true: stop). The
@@ -273,13 +282,6 @@ class VelocityVerlet {
   // one loop (ChuteForces::evaluate), so each step reads the discs twice (that loop and the
   // pair loop) instead of four times. The run ends on a closing half kick: between runs the
   // velocities are the synchronous v(t) that outputs and observers read.
-  template <class Force, class AfterStep>
-  long run(Discs& d, Force& force, double dt, double length, long steps, AfterStep&& after_step) {
-    return with_materials(d, force, [&](auto mass, auto inertia) {
-      return run_with(d, force, dt, length, steps, after_step, mass, inertia);
-    });
-  }
-
  private:
   template <class Force, class AfterStep, class Mass, class Inertia>
   long run_with(Discs& d, Force& force, double dt, double length, long steps, AfterStep& after_step, Mass mass,
