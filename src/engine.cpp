@@ -659,9 +659,9 @@ RunSummary resume_run(const std::string& path, const RunOptions& options) {
       chute.bed.radius != stored.bed_radius)
     throw IoError(path + ": the bed rebuilt from the stored scene differs from the file's (written by another "
                          "version of chute-sim?); the run cannot continue bit for bit");
-  const CheckpointRecord* from = nullptr;
+  CheckpointRecord* from = nullptr;
   long energy_rows = 0, frame_rows = 0;
-  for (const CheckpointRecord& c : stored.checkpoints) {
+  for (CheckpointRecord& c : stored.checkpoints) {
     energy_rows = rows_needed(stored.energy_steps, s.output.energy_interval, c.step);
     frame_rows = rows_needed(stored.frame_steps, s.output.trajectory_interval, c.step);
     if (energy_rows >= 0 && frame_rows >= 0 && c.step <= s.integration.steps) {
@@ -673,16 +673,19 @@ RunSummary resume_run(const std::string& path, const RunOptions& options) {
   Discs material;
   material.radius = std::move(stored.flow_radius), material.mass = std::move(stored.flow_mass);
   material.inertia = std::move(stored.flow_inertia);
-  auto [engine_state, loop] = states_of(read_checkpoint(path, *from), std::move(material), path);
+  const int slot = from->slot;
+  const long from_step = from->step;
+  auto [engine_state, loop] = states_of(from->arrays.empty() ? read_checkpoint(path, *from) : std::move(*from),
+                                        std::move(material), path);
   // Built at the checkpoint's positions, so the first force evaluation (and the split method's
   // contact list) is the one the interrupted run had; then every carried value is moved in.
   Engine engine(s, std::move(chute), engine_state.discs);
   engine.restore(std::move(engine_state));
   engine.set_threads(options.threads);
   auto writer = RunWriter::reopen(path, static_cast<std::size_t>(energy_rows), static_cast<std::size_t>(frame_rows),
-                                  from->slot);
+                                  slot);
   RunSummary summary = finish_run(engine, *writer, s, options, loop, observers, false,
-                                  "; resumed from the checkpoint at step " + std::to_string(from->step));
+                                  "; resumed from the checkpoint at step " + std::to_string(from_step));
   summary.output_path = path;
   return summary;
 }

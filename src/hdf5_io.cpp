@@ -1504,7 +1504,8 @@ std::vector<long> read_steps(const Ctx& c, hid_t file, const std::string& name) 
 // arrays are read one at a time into their own vectors, and kept only when `keep_arrays`: a
 // slot at 10^6 Gear discs holds 190 MB, which a resume needs once, not twice (both slots) nor
 // with a staging copy.
-std::optional<CheckpointRecord> read_checkpoint_slot(const Ctx& c, hid_t file, int slot, bool keep_arrays) {
+// A slot's group when the writer finished its attributes (the last thing it writes), else nullopt.
+std::optional<Handle> open_finished_slot(const Ctx& c, hid_t file, int slot) {
   const std::string name = "/checkpoint/slot" + std::to_string(slot);
   if (!object_exists(c, file, name)) return std::nullopt;
   Handle g = own_group(c, H5Gopen2(file, name.c_str(), H5P_DEFAULT), "opening " + name);
@@ -1513,6 +1514,20 @@ std::optional<CheckpointRecord> read_checkpoint_slot(const Ctx& c, hid_t file, i
     c.check(has, "checking for attribute " + std::string(attr));
     if (has == 0) return std::nullopt;
   }
+  return g;
+}
+
+// The step a finished slot holds (nothing is checked but its attributes), else -1.
+long slot_step(const Ctx& c, hid_t file, int slot) {
+  const std::optional<Handle> g = open_finished_slot(c, file, slot);
+  return g ? static_cast<long>(read_attr_int64(c, g->get(), "step")) : -1;
+}
+
+std::optional<CheckpointRecord> read_checkpoint_slot(const Ctx& c, hid_t file, int slot, bool keep_arrays) {
+  const std::string name = "/checkpoint/slot" + std::to_string(slot);
+  const std::optional<Handle> finished = open_finished_slot(c, file, slot);
+  if (!finished) return std::nullopt;
+  const Handle& g = *finished;
   CheckpointRecord r;
   r.slot = slot;
   r.step = read_attr_int64(c, g.get(), "step");
@@ -1580,8 +1595,16 @@ StoredRun read_stored_run(const std::string& path) {
   run.bed_radius = read_vector(c, f, "/particles/bed/radius", bed.dims[0]);
   run.energy_steps = read_steps(c, f, std::string("/observables/energy/") + kEnergies[0].name + "/step");
   run.frame_steps = read_steps(c, f, "/particles/flow/position/step");
-  for (int slot : {0, 1})
-    if (auto r = read_checkpoint_slot(c, f, slot, false)) run.checkpoints.push_back(std::move(*r));
+  // Newest slot first. The first whose checksum holds keeps its arrays (a resume nearly always
+  // continues from it: it is read once); the other is only checked.
+  std::array<int, 2> slots = {0, 1};
+  if (slot_step(c, f, 1) > slot_step(c, f, 0)) slots = {1, 0};
+  bool kept = false;
+  for (int slot : slots)
+    if (auto r = read_checkpoint_slot(c, f, slot, !kept)) {
+      kept = true;
+      run.checkpoints.push_back(std::move(*r));
+    }
   std::sort(run.checkpoints.begin(), run.checkpoints.end(),
             [](const CheckpointRecord& a, const CheckpointRecord& b) { return a.step > b.step; });
   return run;

@@ -188,10 +188,11 @@ struct StoredRun {
   double chute_length = 0;
   std::vector<double> flow_radius, flow_mass, flow_inertia, bed_x, bed_y, bed_radius;
   std::vector<long> energy_steps, frame_steps;  // as stored (may run past the checkpoints)
-  std::vector<CheckpointRecord> checkpoints;    // slots whose checksum holds, newest first; arrays not kept
+  // Slots whose checksum holds, newest first; only the newest holds its arrays.
+  std::vector<CheckpointRecord> checkpoints;
 };
 StoredRun read_stored_run(const std::string& path);
-// The checkpoint of read_stored_run's `header` with its arrays (checksum checked again).
+// A checkpoint of read_stored_run's without its arrays, read again with them (checksum checked).
 CheckpointRecord read_checkpoint(const std::string& path, const CheckpointRecord& header);
 
 // A whole numeric dataset of any file, converted to double (tests compare runs bit for bit).

@@ -129,6 +129,36 @@ TEST_CASE("resume: a damaged newest checkpoint falls back to the older slot and 
   require_identical_series(full, cut);
 }
 
+TEST_CASE("resume: a newest checkpoint whose rows are not all in the file falls back to the older slot", "[resume]") {
+  // What a kill between the rows and the flush leaves: the newest slot is sound, but energy rows
+  // up to its step are missing. read_stored_run keeps the arrays of the newest slot only, so the
+  // older one is read from the file again.
+  if (shell(std::string(CHUTE_PYTHON) + " -c 'import h5py'").code != 0) {
+    WARN("h5py missing: missing-rows case not run");
+    return;
+  }
+  const fs::path dir = fresh_dir("rows");
+  const LoadedScene loaded = load_scene_text(scene_yaml("gear-3/16", 1e-4, 1000), "resume-test");
+  const fs::path full = dir / "full.h5", cut = dir / "cut.h5";
+  REQUIRE(run_to(loaded, full).status == "completed");
+  const RunSummary stopped = run_to(loaded, cut, 730);  // slots: the flush at 600, the stop after 730
+  REQUIRE(stopped.status == "interrupted");
+  const StoredRun before = read_stored_run(cut.string());
+  REQUIRE(before.checkpoints.size() == 2);
+  REQUIRE(before.checkpoints[1].step == 600);
+  CHECK_FALSE(before.checkpoints[0].arrays.empty());
+  CHECK(before.checkpoints[1].arrays.empty());
+  // Energy rows every 10 steps: 61 up to step 600, more for the newest slot; keep 65.
+  const auto cut_rows = shell(std::string(CHUTE_PYTHON) + " -c \"import h5py; f = h5py.File('" + cut.string() +
+                              "', 'r+'); g = f['observables/energy']; [g[k][s].resize(65, axis=0) for k in g for s in "
+                              "g[k] if isinstance(g[k][s], h5py.Dataset)]\"");
+  INFO(cut_rows.output);
+  REQUIRE(cut_rows.code == 0);
+  const RunSummary resumed = resume_run(cut.string(), {});
+  CHECK(resumed.first_step == 600);
+  require_identical_series(full, cut);
+}
+
 TEST_CASE("resume: a completed run and a file without checkpoint are refused with a clear message", "[resume]") {
   const fs::path dir = fresh_dir("refuse");
   const LoadedScene loaded = load_scene_text(scene_yaml("verlet-exact-damping", 2e-3, 500), "resume-test");
