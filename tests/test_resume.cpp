@@ -66,6 +66,35 @@ RunSummary run_to(const LoadedScene& loaded, const fs::path& out, long stop_at =
   return run_scene(loaded, options);
 }
 
+// A completed run of the test scene and the same scene stopped after step 730, with its two
+// checkpoints (the flush at 600 and the stop), for the cases that alter the stopped file with
+// h5py before resuming it.
+struct FullAndStopped {
+  fs::path full, cut;
+  StoredRun stored;  // the stopped file as read before any change
+};
+FullAndStopped full_and_stopped(const std::string& name, const std::string& integrator, double dt) {
+  const fs::path dir = fresh_dir(name);
+  const LoadedScene loaded = load_scene_text(scene_yaml(integrator, dt, 1000), "resume-test");
+  FullAndStopped f{dir / "full.h5", dir / "cut.h5", {}};
+  REQUIRE(run_to(loaded, f.full).status == "completed");
+  const RunSummary stopped = run_to(loaded, f.cut, 730);
+  REQUIRE(stopped.status == "interrupted");
+  f.stored = read_stored_run(f.cut.string());
+  REQUIRE(f.stored.checkpoints.size() == 2);
+  REQUIRE(f.stored.checkpoints[0].step == stopped.steps_done);
+  REQUIRE(f.stored.checkpoints[1].step == 600);
+  return f;
+}
+
+// Runs a Python statement on the file `path`, opened read-write with h5py as f.
+void alter_with_h5py(const fs::path& path, const std::string& statement) {
+  const auto r = shell(std::string(CHUTE_PYTHON) + " -c \"import h5py; f = h5py.File('" + path.string() + "', 'r+'); " +
+                       statement + "\"");
+  INFO(r.output);
+  REQUIRE(r.code == 0);
+}
+
 }  // namespace
 
 TEST_CASE("resume: every integrator continues bit for bit after a stop between checkpoints", "[resume]") {
@@ -103,30 +132,18 @@ TEST_CASE("resume: a damaged newest checkpoint falls back to the older slot and 
     WARN("h5py missing: damaged-checkpoint case not run");
     return;
   }
-  const fs::path dir = fresh_dir("damaged");
-  const LoadedScene loaded = load_scene_text(scene_yaml("verlet-exact-damping", 2e-3, 1000), "resume-test");
-  const fs::path full = dir / "full.h5", cut = dir / "cut.h5";
-  REQUIRE(run_to(loaded, full).status == "completed");
-  const RunSummary stopped = run_to(loaded, cut, 730);  // slots: the flush at 600, the stop at 740
-  REQUIRE(stopped.status == "interrupted");
-  const StoredRun before = read_stored_run(cut.string());
-  REQUIRE(before.checkpoints.size() == 2);
-  REQUIRE(before.checkpoints[0].step == stopped.steps_done);
-  REQUIRE(before.checkpoints[1].step == 600);
-  const auto damage = shell(std::string(CHUTE_PYTHON) + " -c \"import h5py; f = h5py.File('" + cut.string() +
-                            "', 'r+'); a = f['checkpoint/slot" + std::to_string(before.checkpoints[0].slot) +
-                            "/arrays']; v = a[()]; v[0, 0] += 1e-9; a[...] = v\"");
-  INFO(damage.output);
-  REQUIRE(damage.code == 0);
-  const StoredRun after = read_stored_run(cut.string());
+  const FullAndStopped f = full_and_stopped("damaged", "verlet-exact-damping", 2e-3);
+  alter_with_h5py(f.cut, "a = f['checkpoint/slot" + std::to_string(f.stored.checkpoints[0].slot) +
+                             "/arrays']; v = a[()]; v[0, 0] += 1e-9; a[...] = v");
+  const StoredRun after = read_stored_run(f.cut.string());
   REQUIRE(after.checkpoints.size() == 1);
   CHECK(after.checkpoints[0].step == 600);
   // Rows past step 600 exist (energy samples and frames up to the stop) and must go.
   CHECK(after.energy_steps.back() > 600);
   CHECK(after.frame_steps.back() > 600);
-  const RunSummary resumed = resume_run(cut.string(), {});
+  const RunSummary resumed = resume_run(f.cut.string(), {});
   CHECK(resumed.first_step == 600);
-  require_identical_series(full, cut);
+  require_identical_series(f.full, f.cut);
 }
 
 TEST_CASE("resume: a newest checkpoint whose rows are not all in the file falls back to the older slot", "[resume]") {
@@ -137,26 +154,15 @@ TEST_CASE("resume: a newest checkpoint whose rows are not all in the file falls 
     WARN("h5py missing: missing-rows case not run");
     return;
   }
-  const fs::path dir = fresh_dir("rows");
-  const LoadedScene loaded = load_scene_text(scene_yaml("gear-3/16", 1e-4, 1000), "resume-test");
-  const fs::path full = dir / "full.h5", cut = dir / "cut.h5";
-  REQUIRE(run_to(loaded, full).status == "completed");
-  const RunSummary stopped = run_to(loaded, cut, 730);  // slots: the flush at 600, the stop after 730
-  REQUIRE(stopped.status == "interrupted");
-  const StoredRun before = read_stored_run(cut.string());
-  REQUIRE(before.checkpoints.size() == 2);
-  REQUIRE(before.checkpoints[1].step == 600);
-  CHECK_FALSE(before.checkpoints[0].arrays.empty());
-  CHECK(before.checkpoints[1].arrays.empty());
+  const FullAndStopped f = full_and_stopped("rows", "gear-3/16", 1e-4);
+  CHECK_FALSE(f.stored.checkpoints[0].arrays.empty());
+  CHECK(f.stored.checkpoints[1].arrays.empty());
   // Energy rows every 10 steps: 61 up to step 600, more for the newest slot; keep 65.
-  const auto cut_rows = shell(std::string(CHUTE_PYTHON) + " -c \"import h5py; f = h5py.File('" + cut.string() +
-                              "', 'r+'); g = f['observables/energy']; [g[k][s].resize(65, axis=0) for k in g for s in "
-                              "g[k] if isinstance(g[k][s], h5py.Dataset)]\"");
-  INFO(cut_rows.output);
-  REQUIRE(cut_rows.code == 0);
-  const RunSummary resumed = resume_run(cut.string(), {});
+  alter_with_h5py(f.cut, "g = f['observables/energy']; [g[k][s].resize(65, axis=0) for k in g for s in g[k] "
+                         "if isinstance(g[k][s], h5py.Dataset)]");
+  const RunSummary resumed = resume_run(f.cut.string(), {});
   CHECK(resumed.first_step == 600);
-  require_identical_series(full, cut);
+  require_identical_series(f.full, f.cut);
 }
 
 TEST_CASE("resume: a completed run and a file without checkpoint are refused with a clear message", "[resume]") {
