@@ -337,11 +337,11 @@ class Bench:
             tag = f"N{n}-{integ.replace('/', '')}-resume"
             out_h5 = os.path.join(self.out, "runs", f"{tag}.h5")
             cmd = self.chute_cmd(n, integ, dt, 400, out_h5, extra=("output.flush_interval=50",))
-            rc, wall, _, rss_run = run_child(cmd, os.path.join(self.out, "runs", f"{tag}-stopped.log"),
+            rc, _, _, rss_run = run_child(cmd, os.path.join(self.out, "runs", f"{tag}-stopped.log"),
                                              sigterm_after=self.a.resume_stop_after)
             row = dict(variant=integ, stopped_rc=rc, rss_stopped=rss_run, rss_resume=None, resume_rc=None)
             if rc == 5:
-                rc2, wall2, _, rss = run_child([self.chute, "run", "--resume", out_h5, "-q"],
+                rc2, _, _, rss = run_child([self.chute, "run", "--resume", out_h5, "-q"],
                                                os.path.join(self.out, "runs", f"{tag}-resumed.log"))
                 row.update(resume_rc=rc2, rss_resume=rss)
                 log(f"  N={n} {integ} resume: exit {rc2}, peak RSS {rss / n:.0f} B/disc "

@@ -673,6 +673,10 @@ RunSummary resume_run(const std::string& path, const RunOptions& options) {
   Discs material;
   material.radius = std::move(stored.flow_radius), material.mass = std::move(stored.flow_mass);
   material.inertia = std::move(stored.flow_inertia);
+  // The newest slot's arrays, when the resume falls back to the older one, would only hold
+  // memory for the whole run (190 MB at 10^6 Gear discs).
+  for (CheckpointRecord& c : stored.checkpoints)
+    if (&c != from) c.arrays = {};
   const int slot = from->slot;
   const long from_step = from->step;
   auto [engine_state, loop] = states_of(from->arrays.empty() ? read_checkpoint(path, *from) : std::move(*from),
