@@ -4,6 +4,7 @@
 // terms exist.
 
 #include <algorithm>
+#include <array>
 #include <bit>
 #include <omp.h>
 #include <cmath>
@@ -114,7 +115,8 @@ class ChuteForces {
     evaluate(d, [](std::size_t) {});
   }
 
-  // The forces at the state that prepare(i) leaves disc i in. prepare runs in the pass over the
+  // The forces at the state that prepare(i) leaves disc i in (prepare takes the index, or the
+  // DiscLane when the integrator's state is interleaved). prepare runs in the pass over the
   // discs that starts every evaluation (gravity, guards, the neighbour list's displacement
   // test), so an integrator's update of the positions costs no pass of its own. The pair loop
   // follows that pass chunk by chunk: a block of pairs is computed as soon as every disc it
@@ -125,9 +127,9 @@ class ChuteForces {
   // after their discs' chunk, not in a pass of their own after all discs (at 10^6 discs that
   // pass read every bed disc's flow partner from memory again: about 8 % of a Verlet step).
   // prepare_streams: the integrator's own per-disc arrays that prepare(i) reads and writes at i
-  // (Gear's scaled derivatives), prefetched a chunk ahead with the discs' arrays (begin_evaluation).
+  // (Gear's groups), prefetched ahead of the pass with the discs' arrays (begin_evaluation).
   template <class Prepare>
-  void evaluate(Discs& d, Prepare&& prepare, std::span<double* const> prepare_streams = {}) {
+  void evaluate(Discs& d, Prepare&& prepare, std::span<const PreparedStream> prepare_streams = {}) {
     const std::vector<CandidatePair>& near = list_.pairs();  // the same object after a rebuild
     std::size_t done_blocks = 0;
     PairBlock& b = blocks_.empty() ? blocks_.emplace_back() : blocks_.front();
@@ -439,8 +441,8 @@ class ChuteForces {
   // pair, also in lanes, comparing ratios cross-multiplied (radii > 0) to need no division.
   // Written in GCC's vector types: the compiler does not vectorise the lanes as a loop.
   static void block_tally(PairBlock& b) {
-    constexpr std::size_t kLanes = 8;
-    using Lanes = double __attribute__((vector_size(kLanes * sizeof(double))));
+    constexpr std::size_t kTallyLanes = 8;
+    using Lanes = double __attribute__((vector_size(kTallyLanes * sizeof(double))));
     auto load = [](const double* from) {
       Lanes v;
       std::memcpy(&v, from, sizeof v);
@@ -451,7 +453,7 @@ class ChuteForces {
     const Lanes lane_index = {0, 1, 2, 3, 4, 5, 6, 7};
     best_at += static_cast<double>(b.count);
     std::size_t k = 0;
-    for (; k + kLanes <= b.count; k += kLanes) {
+    for (; k + kTallyLanes <= b.count; k += kTallyLanes) {
       normal += load(b.power_normal + k);
       tangential += load(b.power_tangential + k);
       const Lanes overlap = load(b.overlap + k), radius = load(b.min_radius + k);
@@ -460,7 +462,7 @@ class ChuteForces {
       best_radius = larger ? radius : best_radius;
       best_at = larger ? lane_index + static_cast<double>(k) : best_at;
     }
-    double n[kLanes], t[kLanes], o[kLanes], r[kLanes], at[kLanes];
+    double n[kTallyLanes], t[kTallyLanes], o[kTallyLanes], r[kTallyLanes], at[kTallyLanes];
     std::memcpy(n, &normal, sizeof n), std::memcpy(t, &tangential, sizeof t);
     std::memcpy(o, &best_overlap, sizeof o), std::memcpy(r, &best_radius, sizeof r), std::memcpy(at, &best_at, sizeof at);
     for (std::size_t l = 0; k < b.count; ++k, ++l) {
@@ -471,7 +473,7 @@ class ChuteForces {
     b.power_tangential_sum = lane_sum(t);
     // The lanes' winners: the largest ratio, the earliest pair among equals.
     std::size_t lane = 0;
-    for (std::size_t l = 1; l < kLanes; ++l) {
+    for (std::size_t l = 1; l < kTallyLanes; ++l) {
       const double ahead = o[l] * r[lane] - o[lane] * r[l];
       if (ahead > 0 || (ahead == 0 && at[l] < at[lane])) lane = l;
     }
@@ -712,15 +714,36 @@ class ChuteForces {
       non_finite |= o.non_finite, below_bed |= o.below_bed, moved_far |= o.moved_far;
     }
   };
-  // Discs beyond which the pass prefetches the next chunk's arrays while the pair loop works on
-  // the current one, where the state (about 380 B per disc for Gear) is far larger than the
-  // caches. Alternating runs at 10^6 discs, Gear: 15 % less time in one set, within the noise in
-  // a second (best of five: 5 %); Verlet unchanged. At 40 000 discs it gained nothing, and at 4000
-  // (all in cache) the prefetches cost 4 %.
+  // Discs from which the pass prefetches every array it streams, kAheadDiscs discs ahead of
+  // itself (StreamsAhead), where the state (about 360 B per disc for Gear) is far larger than
+  // the caches and the pass is bound by memory. It replaced a burst of prefetches for each next
+  // chunk issued after the pass (which had gained 3 % for Gear over none): with Gear's state
+  // interleaved as well, 7 % (Gear) and 2.5 % (Verlet) less time per step at 10^6 discs
+  // (alternating runs, 5 repetitions, session 6). Prefetching during the pair loop instead
+  // slowed it by as much as it sped the pass up.
   static constexpr std::size_t kPrefetchFrom = 100000;
+  // The arrays one pass reads and writes, each with its bytes per disc, for a group's lines
+  // kAheadDiscs discs ahead of the pass to be fetched while it works on the group.
+  struct StreamsAhead {
+    static constexpr std::size_t kAheadDiscs = 96;
+    std::array<const char*, 32> first{};
+    std::array<std::size_t, 32> bytes_per_disc{};
+    std::size_t count = 0;
+    void add(const void* array, std::size_t bytes) {
+      if (count == first.size()) return;  // the rest left to the hardware prefetcher
+      first[count] = static_cast<const char*>(array), bytes_per_disc[count++] = bytes;
+    }
+    [[gnu::always_inline]] void group_ahead_of(std::size_t disc) const {
+      for (std::size_t k = 0; k < count; ++k) {
+        const char* line = first[k] + (disc + kAheadDiscs) * bytes_per_disc[k];
+        for (std::size_t b = 0; b < bytes_per_disc[k] * kLanes; b += 64) __builtin_prefetch(line + b, 1, 3);
+      }
+    }
+  };
   // The pass with the discs' masses and radii as constants when they are (note_materials).
   template <bool ResetTorque, class Prepare, class Follow>
-  bool pass_over_discs(Discs& d, Prepare&& prepare, Follow&& follow, std::span<double* const> prepare_streams = {}) {
+  bool pass_over_discs(Discs& d, Prepare&& prepare, Follow&& follow,
+                       std::span<const PreparedStream> prepare_streams = {}) {
     if (uniform_)
       return begin_evaluation<ResetTorque>(d, prepare, follow, prepare_streams, SharedByAll{uniform_mass_},
                                            SharedByAll{uniform_radius_});
@@ -728,7 +751,7 @@ class ChuteForces {
                                          PerDisc{d.radius.data()});
   }
   template <bool ResetTorque, class Prepare, class Follow, class Mass, class Radius>
-  bool begin_evaluation(Discs& d, Prepare& prepare, Follow& follow, std::span<double* const> prepare_streams, Mass m,
+  bool begin_evaluation(Discs& d, Prepare& prepare, Follow& follow, std::span<const PreparedStream> prepare_streams, Mass m,
                         Radius r) {
     constexpr bool kPerDiscMaterials = std::is_same_v<Mass, PerDisc>;
     tally_ = {};
@@ -743,15 +766,33 @@ class ChuteForces {
     const double gx = setup_.gravity_x, gy = setup_.gravity_y;
     const double length = setup_.length;
     const double move_limit_sq = 0.25 * list_.skin() * list_.skin();
+    // Groups of kLanes discs when prepare's state is interleaved (DiscLane) or the pass
+    // prefetches (a group's lines at a time); else one flat loop, which runs 9 % faster than
+    // groups for Verlet at 4000 discs (in cache; alternating runs, session 6).
+    constexpr bool kLaned = std::is_invocable_v<Prepare&, DiscLane>;
+    const bool stream_ahead = n >= kPrefetchFrom && threads_ == 1;
+    StreamsAhead ahead;
+    if (stream_ahead) {
+      for (const double* a : std::initializer_list<const double*>{p.x, p.y, p.vx, p.vy, p.fx, p.fy, x0, y0})
+        ahead.add(a, sizeof(double));
+      if constexpr (ResetTorque) ahead.add(p.omega, sizeof(double)), ahead.add(p.torque, sizeof(double));
+      if constexpr (kPerDiscMaterials)
+        for (const double* a : {p.mass, p.radius, p.inertia}) ahead.add(a, sizeof(double));
+      ahead.add(p.image, sizeof(std::int32_t));
+      for (const PreparedStream& s : prepare_streams) ahead.add(s.first, s.bytes_per_disc);
+    }
     // One chunk of the pass, its guard quantities in local reductions (integer max and or, so
     // that chunks can merge in any order) merged into `into` at the end.
     auto scan = [&](std::size_t from, PassGuards& into) {
       const std::size_t to = std::min(n, from + chunk_);
       std::uint64_t max_speed_bits = 0;  // speeds^2 >= 0 order as their bit patterns do
       int non_finite = 0, below_bed = 0, moved_far = 0, unwrapped = 0;
-#pragma GCC ivdep  // every access is to disc i: no dependence between iterations
-      for (std::size_t i = from; i < to; ++i) {
-        prepare(i);
+      auto disc = [&](DiscLane s) __attribute__((always_inline)) {
+        const std::size_t i = s.i;
+        if constexpr (kLaned)
+          prepare(s);
+        else
+          prepare(i);
         unwrapped |= !wrap_once(x[i], image[i], length);
         fx[i] = m(i) * gx;
         fy[i] = m(i) * gy;
@@ -761,6 +802,26 @@ class ChuteForces {
         max_speed_bits = std::max(max_speed_bits, std::bit_cast<std::uint64_t>(speed2));
         below_bed |= y[i] < 0;
         moved_far |= moved_beyond(x[i], y[i], x0[i], y0[i], length, move_limit_sq);
+      };
+      // The lanes of a group are one vector; a chunk's ends need not fall on a group's.
+      auto groups = [&](auto prefetching) __attribute__((always_inline)) {
+        std::size_t next = from;
+        for (; next < to && next % kLanes != 0; ++next) disc({next, next / kLanes, next % kLanes});
+        for (; next + kLanes <= to; next += kLanes) {
+          if constexpr (decltype(prefetching)::value) ahead.group_ahead_of(next);
+          const std::size_t group = next / kLanes;
+#pragma GCC ivdep  // every access is to disc i: no dependence between lanes
+          for (std::size_t lane = 0; lane < kLanes; ++lane) disc({next + lane, group, lane});
+        }
+        for (; next < to; ++next) disc({next, next / kLanes, next % kLanes});
+      };
+      if (stream_ahead) {
+        groups(std::true_type{});
+      } else if constexpr (kLaned) {
+        groups(std::false_type{});
+      } else {
+#pragma GCC ivdep  // every access is to disc i: no dependence between iterations
+        for (std::size_t i = from; i < to; ++i) disc({i, 0, 0});  // prepare takes i alone
       }
       if (unwrapped)  // moved a chute length or more in one step: already a guard trip
         for (std::size_t i = from; i < to; ++i) wrap_periodic(x[i], image[i], length);
@@ -779,11 +840,8 @@ class ChuteForces {
         all.merge(mine);
       }
     } else {  // in order, the pair loop following (no parallel region: it costs even alone)
-      const bool prefetch = n >= kPrefetchFrom;
       for (std::size_t from = 0; from < n;) {
         from = scan(from, all);
-        if (prefetch && from < n)
-          prefetch_chunk(d, from, std::min(n, from + chunk_), x0, y0, prepare_streams, kPerDiscMaterials);
         if (!all.moved_far) follow(from);  // a stale list's pairs would only be dropped
       }
     }
@@ -793,25 +851,6 @@ class ChuteForces {
     tally_.max_speed_per_radius_sq = std::bit_cast<double>(max_speed_bits);
     tally_.lowest_height = below_bed ? -1.0 : 0.0;  // the sign; locate_extremes gives the value
     return moved_far;
-  }
-
-  // Every array the pass reads or writes, for discs [from, to), towards the L2 cache; the
-  // materials only when they are read per disc.
-  static void prefetch_chunk(const Discs& d, std::size_t from, std::size_t to, const double* x0, const double* y0,
-                             std::span<double* const> prepare_streams, bool materials) {
-    auto ahead = [from, to](const void* array, std::size_t element_size) {
-      const char* line = static_cast<const char*>(array) + from * element_size;
-      const char* end = static_cast<const char*>(array) + to * element_size;
-      for (; line < end; line += 64) __builtin_prefetch(line, 1, 2);
-    };
-    for (const std::vector<double>* v : {&d.x, &d.y, &d.vx, &d.vy, &d.omega, &d.fx, &d.fy, &d.torque})
-      ahead(v->data(), sizeof(double));
-    if (materials)
-      for (const std::vector<double>* v : {&d.mass, &d.inertia, &d.radius}) ahead(v->data(), sizeof(double));
-    ahead(x0, sizeof(double));
-    ahead(y0, sizeof(double));
-    ahead(d.image.data(), sizeof(std::int32_t));
-    for (const double* v : prepare_streams) ahead(v, sizeof(double));
   }
 
   // Back to gravity alone and no contact tallies, keeping the guard quantities of the pass.

@@ -51,19 +51,58 @@ struct SharedByAll {
   [[gnu::always_inline]] double operator()(std::size_t) const { return value; }
 };
 
+// Per-disc state kept interleaved (Gear's scaled derivatives): disc i is lane i % kLanes of
+// group i / kLanes, and a group holds each of its arrays' kLanes values side by side, so that a
+// pass over the discs streams one array for all of them instead of one per array (13 for
+// Gear). The pass goes group by group and hands prepare a DiscLane, so that the lanes of a
+// group are one vector. Measured (docs/performance.md, session 6): Gear 5 % less time per
+// step at 4000 discs; at 10^6 only together with the pass's prefetching (7 %).
+inline constexpr std::size_t kLanes = 8;
+struct DiscLane {
+  std::size_t i, group, lane;  // i == group * kLanes + lane
+};
+
+// An array that an integrator's prepare(disc) reads and writes besides the discs' (Gear's
+// groups), for the force pass to prefetch: disc i's values start bytes_per_disc * i bytes in
+// when i is a multiple of kLanes.
+struct PreparedStream {
+  const void* first;
+  std::size_t bytes_per_disc;
+};
+
+// One of the interleaved arrays, read-only: element i is at
+// first_group[(i / kLanes) * group_stride + i % kLanes].
+struct InterleavedView {
+  const double* first_group = nullptr;
+  std::size_t group_stride = 0, count = 0;
+  double operator[](std::size_t i) const { return first_group[(i / kLanes) * group_stride + i % kLanes]; }
+};
+
 // One per-disc array of an integrator's internal state, by name (checkpoints, engine.hpp).
 // A named per-disc array: owned `values`, or (for writing a checkpoint without copying the
-// state) a `view` of an array that outlives it. data() is whichever is set. The int32 images
-// have their own view, `int32_view`, so they are not copied into doubles to be written (they
-// are stored as doubles, which hold them exactly); data() is then empty.
+// state) a view of an array that outlives it: `view` (contiguous doubles), `int32_view` (the
+// images, stored as doubles, which hold them exactly) or `interleaved`. data() is the
+// contiguous doubles, empty for the other two; copy_out() reads any of them.
 struct NamedArray {
   std::string name;
   std::vector<double> values;
   std::span<const double> view = {};
   std::span<const std::int32_t> int32_view = {};
+  InterleavedView interleaved = {};
   std::span<const double> data() const { return values.empty() ? view : std::span<const double>(values); }
   bool is_int32() const { return !int32_view.empty(); }
-  std::size_t size() const { return is_int32() ? int32_view.size() : data().size(); }
+  bool is_interleaved() const { return interleaved.count > 0; }
+  bool is_contiguous() const { return !is_int32() && !is_interleaved(); }
+  std::size_t size() const { return is_int32() ? int32_view.size() : is_interleaved() ? interleaved.count : data().size(); }
+  // Elements [first, first + count) as doubles into out.
+  void copy_out(std::size_t first, std::size_t count, double* out) const {
+    if (is_int32())
+      for (std::size_t k = 0; k < count; ++k) out[k] = int32_view[first + k];
+    else if (is_interleaved())
+      for (std::size_t k = 0; k < count; ++k) out[k] = interleaved[first + k];
+    else
+      for (std::size_t k = 0; k < count; ++k) out[k] = data()[first + k];
+  }
 };
 
 // Fixed bed discs (never integrated).

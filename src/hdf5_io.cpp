@@ -384,17 +384,18 @@ class Checksum {
   std::uint64_t hash_ = 14695981039346656037ULL;
 };
 
-// Adds an array's values as the doubles the file stores; int32 values are converted a block
-// at a time, so the sum equals the one over the doubles read back and needs no copy of the array.
+// Adds an array's values as the doubles the file stores; int32 and interleaved values are
+// gathered a block at a time, so the sum equals the one over the doubles read back and needs no
+// copy of the array.
 void add_values(Checksum& sum, const NamedArray& a) {
-  if (!a.is_int32()) {
+  if (a.is_contiguous()) {
     sum.add(a.data().data(), a.data().size() * sizeof(double));
     return;
   }
   std::array<double, 4096> block;
   for (std::size_t first = 0; first < a.size(); first += block.size()) {
     const std::size_t count = std::min(block.size(), a.size() - first);
-    std::copy_n(a.int32_view.begin() + static_cast<std::ptrdiff_t>(first), count, block.begin());
+    a.copy_out(first, count, block.data());
     sum.add(block.data(), count * sizeof(double));
   }
 }
@@ -1020,10 +1021,29 @@ class Hdf5RunWriter final : public RunWriter {
       ctx_.check(H5Sselect_hyperslab(space.get(), H5S_SELECT_SET, start, nullptr, count, nullptr),
                  "selecting row " + std::to_string(k) + " of " + name);
       const NamedArray& a = arrays[k];
+      if (a.is_interleaved()) {
+        write_row_in_blocks(ds.get(), space.get(), k, a, name);
+        continue;
+      }
       ctx_.check(a.is_int32() ? H5Dwrite(ds.get(), H5T_NATIVE_INT32, row_space.get(), space.get(), H5P_DEFAULT,
                                          a.int32_view.data())
                               : H5Dwrite(ds.get(), H5T_NATIVE_DOUBLE, row_space.get(), space.get(), H5P_DEFAULT,
                                          a.data().data()),
+                 "writing row " + std::to_string(k) + " of " + name);
+    }
+  }
+
+  // Row k of a checkpoint dataset from an interleaved array, gathered a block at a time.
+  void write_row_in_blocks(hid_t ds, hid_t space, hsize_t k, const NamedArray& a, const std::string& name) {
+    std::vector<double> block(std::min<std::size_t>(a.size(), 65536));
+    for (std::size_t first = 0; first < a.size(); first += block.size()) {
+      const hsize_t count = std::min(block.size(), a.size() - first);
+      a.copy_out(first, count, block.data());
+      const hsize_t start[2] = {k, first}, extent[2] = {1, count};
+      ctx_.check(H5Sselect_hyperslab(space, H5S_SELECT_SET, start, nullptr, extent, nullptr),
+                 "selecting part of row " + std::to_string(k) + " of " + name);
+      Handle memory = own_space(ctx_, H5Screate_simple(1, &count, nullptr), "creating a block dataspace");
+      ctx_.check(H5Dwrite(ds, H5T_NATIVE_DOUBLE, memory.get(), space, H5P_DEFAULT, block.data()),
                  "writing row " + std::to_string(k) + " of " + name);
     }
   }

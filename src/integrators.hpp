@@ -6,23 +6,28 @@
 #include <array>
 #include <span>
 #include <stdexcept>
+#include <type_traits>
 #include <vector>
 
 #include "discs.hpp"
 
 namespace chute {
 
-// prepare(i) for every disc, then the periodic wrap and the forces at the state that leaves:
-// fused into the force evaluation's own pass over the discs when it has one
-// (ChuteForces::evaluate), else as a loop of its own (any callable force, as in the tests).
+// prepare(i) for every disc (prepare(DiscLane) for an integrator whose state is interleaved),
+// then the periodic wrap and the forces at the state that leaves: fused into the force
+// evaluation's own pass over the discs when it has one (ChuteForces::evaluate), else as a loop
+// of its own (any callable force, as in the tests).
 template <class Force, class Prepare>
 void evaluate_after(Discs& d, Force& force, double length, Prepare&& prepare,
-                    std::span<double* const> prepare_streams = {}) {
+                    std::span<const PreparedStream> prepare_streams = {}) {
   if constexpr (requires { force.evaluate(d, prepare, prepare_streams); }) {
     force.evaluate(d, prepare, prepare_streams);
   } else {
     for (std::size_t i = 0; i < d.size(); ++i) {
-      prepare(i);
+      if constexpr (std::is_invocable_v<Prepare&, DiscLane>)
+        prepare(DiscLane{i, i / kLanes, i % kLanes});
+      else
+        prepare(i);
       wrap_periodic(d.x[i], d.image[i], length);
     }
     force(d);
@@ -61,6 +66,16 @@ struct RunWithMaterials {
 template <bool Rotation>
 class GearPredictorCorrector : public RunWithMaterials<GearPredictorCorrector<Rotation>> {
   friend RunWithMaterials<GearPredictorCorrector>;
+  // The carried values of a disc by their place in its group (DiscLane, discs.hpp): the scaled
+  // derivatives x1..x5, y1..y5 and, with rotation, w1..w3, read by the pass as one stream.
+  enum Field : std::size_t { X1, X2, X3, X4, X5, Y1, Y2, Y3, Y4, Y5, W1, W2, W3 };
+  static constexpr std::size_t kFields = Rotation ? 13 : 10;
+  struct alignas(64) Group {
+    double v[kFields][kLanes];
+  };
+  static constexpr const char* kNames[13] = {"gear_x1", "gear_x2", "gear_x3", "gear_x4", "gear_x5",
+                                             "gear_y1", "gear_y2", "gear_y3", "gear_y4", "gear_y5",
+                                             "gear_w1", "gear_w2", "gear_w3"};
 
  public:
   // first_coefficient: 3/16 (Gear's value for position-dependent forces) or 3/20 (his
@@ -73,18 +88,16 @@ class GearPredictorCorrector : public RunWithMaterials<GearPredictorCorrector<Ro
 
   template <class Force>
   void start(Discs& d, Force& force, double dt) {
-    const std::size_t n = d.size();
-    for (auto* v : {&x1_, &x2_, &x3_, &x4_, &x5_, &y1_, &y2_, &y3_, &y4_, &y5_}) v->assign(n, 0.0);
-    if constexpr (Rotation)
-      for (auto* v : {&w1_, &w2_, &w3_}) v->assign(n, 0.0);
+    discs_ = d.size();
+    groups_.assign((discs_ + kLanes - 1) / kLanes, Group{});
     force(d);
     const double h2 = 0.5 * dt * dt;
-    for (std::size_t i = 0; i < n; ++i) {
-      x1_[i] = dt * d.vx[i];
-      y1_[i] = dt * d.vy[i];
-      x2_[i] = h2 * d.fx[i] / d.mass[i];
-      y2_[i] = h2 * d.fy[i] / d.mass[i];
-      if constexpr (Rotation) w1_[i] = dt * d.torque[i] / d.inertia[i];
+    for (std::size_t i = 0; i < discs_; ++i) {
+      at(X1, i) = dt * d.vx[i];
+      at(Y1, i) = dt * d.vy[i];
+      at(X2, i) = h2 * d.fx[i] / d.mass[i];
+      at(Y2, i) = h2 * d.fy[i] / d.mass[i];
+      if constexpr (Rotation) at(W1, i) = dt * d.torque[i] / d.inertia[i];
     }
   }
 
@@ -95,26 +108,35 @@ class GearPredictorCorrector : public RunWithMaterials<GearPredictorCorrector<Ro
   void set_higher_derivatives(std::size_t i, double dt, const std::array<double, 3>& x_d,
                               const std::array<double, 3>& y_d, const std::array<double, 2>& w_d) {
     const double h3 = dt * dt * dt / 6, h4 = h3 * dt / 4, h5 = h4 * dt / 5;
-    x3_[i] = h3 * x_d[0], x4_[i] = h4 * x_d[1], x5_[i] = h5 * x_d[2];
-    y3_[i] = h3 * y_d[0], y4_[i] = h4 * y_d[1], y5_[i] = h5 * y_d[2];
-    if constexpr (Rotation) w2_[i] = 0.5 * dt * dt * w_d[0], w3_[i] = h3 * w_d[1];
+    at(X3, i) = h3 * x_d[0], at(X4, i) = h4 * x_d[1], at(X5, i) = h5 * x_d[2];
+    at(Y3, i) = h3 * y_d[0], at(Y4, i) = h4 * y_d[1], at(Y5, i) = h5 * y_d[2];
+    if constexpr (Rotation) at(W2, i) = 0.5 * dt * dt * w_d[0], at(W3, i) = h3 * w_d[1];
   }
 
   // The scaled derivatives the method carries from step to step (a checkpoint must hold them
-  // exactly: x1 = dt v is not recoverable bit for bit from v = x1 / dt).
-  // The carried arrays as views, valid until the next step.
+  // exactly: x1 = dt v is not recoverable bit for bit from v = x1 / dt), one named array each,
+  // as views into the groups, valid until the next step.
   std::vector<NamedArray> state_views() const {
     std::vector<NamedArray> out;
-    for (const auto& [name, v] : carried(*this)) out.push_back({name, {}, std::span<const double>(*v)});
+    const double* first = reinterpret_cast<const double*>(groups_.data());
+    for (std::size_t f = 0; f < kFields; ++f) {
+      NamedArray a;
+      a.name = kNames[f];
+      a.interleaved = {first + f * kLanes, kFields * kLanes, discs_};
+      out.push_back(std::move(a));
+    }
     return out;
   }
+  // The arrays state_views() names, in its order, each freed once copied into the groups.
   void set_state(std::vector<NamedArray> arrays) {  // moved from when the caller gives it up
-    const auto slots = carried(*this);
-    if (arrays.size() != slots.size()) throw std::invalid_argument("gear-pc state: wrong number of arrays");
-    for (std::size_t k = 0; k < slots.size(); ++k) {
-      if (arrays[k].name != slots[k].first || arrays[k].values.size() != slots[k].second->size())
-        throw std::invalid_argument("gear-pc state: array " + arrays[k].name + " does not fit");
-      *slots[k].second = std::move(arrays[k].values);
+    if (arrays.size() != kFields) throw std::invalid_argument("gear-pc state: wrong number of arrays");
+    for (std::size_t f = 0; f < kFields; ++f) {
+      NamedArray& a = arrays[f];
+      if (a.name != kNames[f] || !a.is_contiguous() || a.size() != discs_)
+        throw std::invalid_argument("gear-pc state: array " + a.name + " does not fit");
+      const std::span<const double> values = a.data();
+      for (std::size_t i = 0; i < discs_; ++i) at(static_cast<Field>(f), i) = values[i];
+      std::vector<double>().swap(a.values);
     }
   }
 
@@ -126,8 +148,8 @@ class GearPredictorCorrector : public RunWithMaterials<GearPredictorCorrector<Ro
   // Up to `steps` steps, calling after_step() after each force evaluation (true: stop). A step
   // is predict, forces at the predicted state, correct. The corrector of one step and the
   // predictor of the next run per disc inside the force evaluation's own pass over the discs
-  // (ChuteForces::evaluate, which also wraps the predicted x), so a step reads the 13 Gear
-  // arrays once. The run ends on a corrector: between runs the state is the corrected one
+  // (ChuteForces::evaluate, which also wraps the predicted x), so a step reads the Gear
+  // groups once. The run ends on a corrector: between runs the state is the corrected one
   // that outputs read.
  private:
   template <class Force, class AfterStep, class Mass, class Inertia>
@@ -141,62 +163,54 @@ class GearPredictorCorrector : public RunWithMaterials<GearPredictorCorrector<Ro
     double *x = p.x, *y = p.y, *vx = p.vx, *vy = p.vy, *omega = p.omega;
     const double *fx = p.fx, *fy = p.fy, *torque = p.torque;
     std::int32_t* image = p.image;
-    double *x1 = x1_.data(), *x2 = x2_.data(), *x3 = x3_.data(), *x4 = x4_.data(), *x5 = x5_.data();
-    double *y1 = y1_.data(), *y2 = y2_.data(), *y3 = y3_.data(), *y4 = y4_.data(), *y5 = y5_.data();
-    double *w1 = w1_.data(), *w2 = w2_.data(), *w3 = w3_.data();
-    auto correct = [=](std::size_t i) {
+    Group* const groups = groups_.data();
+    auto correct = [=](DiscLane s) {
+      double(&g)[kFields][kLanes] = groups[s.group].v;
+      const std::size_t i = s.i, l = s.lane;
       const double inv_m = 1.0 / mass(i);
-      correct5(c, h2 * fx[i] * inv_m - x2[i], x[i], x1[i], x2[i], x3[i], x4[i], x5[i]);
-      correct5(c, h2 * fy[i] * inv_m - y2[i], y[i], y1[i], y2[i], y3[i], y4[i], y5[i]);
+      correct5(c, h2 * fx[i] * inv_m - g[X2][l], x[i], g[X1][l], g[X2][l], g[X3][l], g[X4][l], g[X5][l]);
+      correct5(c, h2 * fy[i] * inv_m - g[Y2][l], y[i], g[Y1][l], g[Y2][l], g[Y3][l], g[Y4][l], g[Y5][l]);
       if constexpr (Rotation) {
         // Gear's 4-value corrector for the first-order equation w' = tau / I: 3/8, 1, 3/4, 1/6.
-        const double delta = dt * torque[i] / inertia(i) - w1[i];
+        const double delta = dt * torque[i] / inertia(i) - g[W1][l];
         omega[i] += (3.0 / 8.0) * delta;
-        w1[i] += delta;
-        w2[i] += 0.75 * delta;
-        w3[i] += (1.0 / 6.0) * delta;
+        g[W1][l] += delta;
+        g[W2][l] += 0.75 * delta;
+        g[W3][l] += (1.0 / 6.0) * delta;
       }
     };
-    auto predict = [=](std::size_t i) {
-      predict5(x[i], x1[i], x2[i], x3[i], x4[i], x5[i]);
-      predict5(y[i], y1[i], y2[i], y3[i], y4[i], y5[i]);
-      if constexpr (Rotation) predict3(omega[i], w1[i], w2[i], w3[i]);
+    auto predict = [=](DiscLane s) {
+      double(&g)[kFields][kLanes] = groups[s.group].v;
+      const std::size_t i = s.i, l = s.lane;
+      predict5(x[i], g[X1][l], g[X2][l], g[X3][l], g[X4][l], g[X5][l]);
+      predict5(y[i], g[Y1][l], g[Y2][l], g[Y3][l], g[Y4][l], g[Y5][l]);
+      if constexpr (Rotation) predict3(omega[i], g[W1][l], g[W2][l], g[W3][l]);
     };
-    auto velocity = [=](std::size_t i) { vx[i] = x1[i] * inv_dt, vy[i] = y1[i] * inv_dt; };
-    // The arrays correct and predict touch besides the discs', for the force pass to prefetch.
-    double* const streams[] = {x1, x2, x3, x4, x5, y1, y2, y3, y4, y5, w1, w2, w3};
-    const std::span<double* const> prepare_streams(streams, Rotation ? 13 : 10);
+    auto velocity = [=](DiscLane s) {
+      vx[s.i] = groups[s.group].v[X1][s.lane] * inv_dt, vy[s.i] = groups[s.group].v[Y1][s.lane] * inv_dt;
+    };
+    // What correct and predict touch besides the discs' arrays, for the force pass to prefetch.
+    const PreparedStream streams[] = {{groups, kFields * sizeof(double)}};
     long done = 0;
     while (done < steps) {
       if (done == 0)
-        evaluate_after(d, force, length, [=](std::size_t i) { predict(i), velocity(i); }, prepare_streams);
+        evaluate_after(d, force, length, [=](DiscLane s) { predict(s), velocity(s); }, streams);
       else
-        evaluate_after(d, force, length, [=](std::size_t i) { correct(i), predict(i), velocity(i); },
-                       prepare_streams);
+        evaluate_after(d, force, length, [=](DiscLane s) { correct(s), predict(s), velocity(s); }, streams);
       ++done;
       if (after_step()) break;
     }
     if (done > 0) {
-#pragma GCC ivdep  // every access is to disc i
       for (std::size_t i = 0; i < n; ++i) {
-        correct(i), velocity(i);
+        const DiscLane s{i, i / kLanes, i % kLanes};
+        correct(s), velocity(s);
         if (!wrap_once(x[i], image[i], length)) wrap_periodic(x[i], image[i], length);
       }
     }
     return done;
   }
 
-  // The carried arrays by name, const or not as `self` is.
-  template <class Self>
-  static auto carried(Self& self) {
-    using Ptr = decltype(&self.x1_);
-    std::vector<std::pair<const char*, Ptr>> out = {
-        {"gear_x1", &self.x1_}, {"gear_x2", &self.x2_}, {"gear_x3", &self.x3_}, {"gear_x4", &self.x4_},
-        {"gear_x5", &self.x5_}, {"gear_y1", &self.y1_}, {"gear_y2", &self.y2_}, {"gear_y3", &self.y3_},
-        {"gear_y4", &self.y4_}, {"gear_y5", &self.y5_}};
-    if constexpr (Rotation) out.insert(out.end(), {{"gear_w1", &self.w1_}, {"gear_w2", &self.w2_}, {"gear_w3", &self.w3_}});
-    return out;
-  }
+  double& at(Field f, std::size_t i) { return groups_[i / kLanes].v[f][i % kLanes]; }
 
   // Taylor predictor: the Pascal-triangle update of the Nordsieck vector.
   static void predict5(double& r0, double& r1, double& r2, double& r3, double& r4, double r5) {
@@ -222,7 +236,8 @@ class GearPredictorCorrector : public RunWithMaterials<GearPredictorCorrector<Ro
   }
 
   std::array<double, 6> translation_;
-  std::vector<double> x1_, x2_, x3_, x4_, x5_, y1_, y2_, y3_, y4_, y5_, w1_, w2_, w3_;
+  std::size_t discs_ = 0;
+  std::vector<Group> groups_;
 };
 
 // Velocity Verlet's two halves: half kick and drift (with the periodic wrap), then half kick.

@@ -166,3 +166,95 @@ TEST_CASE("frictionless kernels never touch the angular velocity", "[integrator]
   CHECK(d.omega[0] == 0.25);
   CHECK(d.vx[0] > 0.1);
 }
+
+namespace {
+// Independent damped springs, one per disc (the Oscillator's law applied to every disc), about
+// x = kCentre so that x stays inside the periodic interval.
+constexpr double kCentre = 10;
+struct Springs {
+  Oscillator law;
+  void operator()(Discs& d) const {
+    for (std::size_t i = 0; i < d.size(); ++i) {
+      d.fx[i] = -d.mass[i] * (law.w * law.w * (d.x[i] - kCentre) + 2 * law.z * law.w * d.vx[i]);
+      d.fy[i] = -d.mass[i] * (law.w * law.w * d.y[i] + 2 * law.z * law.w * d.vy[i]);
+      d.torque[i] = -d.inertia[i] * law.c * d.omega[i];
+    }
+  }
+};
+void set_start(Discs& d, std::size_t at, std::size_t k) {  // the k-th distinct start
+  const double s = 0.1 * static_cast<double>(k + 1);
+  d.x[at] = kCentre + s, d.y[at] = 1 - s, d.vx[at] = -0.5 * s, d.vy[at] = 0.2 + s, d.omega[at] = 2 * s;
+}
+constexpr std::size_t kSpringDiscs = 13;
+constexpr double kSpringDt = 0.01, kNoWrap = 1e9;
+// n discs on their springs, disc k at start first + k, under Gear from start().
+struct SpringRun {
+  Springs f;
+  Discs d;
+  GearPredictorCorrector<true> gear{3.0 / 16.0};
+  explicit SpringRun(std::size_t n, std::size_t first = 0) : d(testing::discs_of(n, 1.0, 2.0)) {
+    for (std::size_t k = 0; k < n; ++k) set_start(d, k, first + k);
+    gear.start(d, f, kSpringDt);
+  }
+  void steps(int count) {
+    for (int s = 0; s < count; ++s) gear.step(d, f, kSpringDt, kNoWrap);
+  }
+};
+}  // namespace
+
+// Gear's state is interleaved in groups of kLanes discs (discs.hpp): 13 discs fill one group
+// and part of the next, so a wrong lane or group would mix two discs' histories.
+TEST_CASE("gear-pc: every disc of a 13-disc run follows the same bits as that disc alone", "[integrator]") {
+  SpringRun all(kSpringDiscs);
+  all.steps(200);
+  for (std::size_t k = 0; k < kSpringDiscs; ++k) {
+    SpringRun one(1, k);
+    one.steps(200);
+    INFO("disc " << k);
+    CHECK(all.d.x[k] == one.d.x[0]);
+    CHECK(all.d.y[k] == one.d.y[0]);
+    CHECK(all.d.vx[k] == one.d.vx[0]);
+    CHECK(all.d.vy[k] == one.d.vy[0]);
+    CHECK(all.d.omega[k] == one.d.omega[0]);
+  }
+  CHECK(std::abs(all.d.x[12] - kCentre) < 0.1 * 1.3);  // damped: z w t = 3, amplitude e^-3 of the start's
+}
+
+TEST_CASE("gear-pc: the state read through its views and set back continues the run bit for bit", "[integrator]") {
+  SpringRun run(kSpringDiscs);
+  // Right after start() the first scaled derivative is dt v, disc by disc.
+  const std::vector<NamedArray> at_start = run.gear.state_views();
+  REQUIRE(at_start.size() == 13);
+  REQUIRE(at_start[0].name == "gear_x1");
+  REQUIRE(at_start[5].name == "gear_y1");
+  for (std::size_t i = 0; i < kSpringDiscs; ++i) {
+    double x1 = 0, y1 = 0;
+    at_start[0].copy_out(i, 1, &x1);
+    at_start[5].copy_out(i, 1, &y1);
+    CHECK(x1 == kSpringDt * run.d.vx[i]);
+    CHECK(y1 == kSpringDt * run.d.vy[i]);
+  }
+  run.steps(50);
+  // A copy of the state into owned arrays, as a checkpoint read back gives them.
+  std::vector<NamedArray> saved;
+  for (const NamedArray& view : run.gear.state_views()) {
+    NamedArray a;
+    a.name = view.name;
+    a.values.resize(view.size());
+    view.copy_out(0, view.size(), a.values.data());
+    saved.push_back(std::move(a));
+  }
+  SpringRun resumed(kSpringDiscs, 3);  // another start and history, both replaced
+  resumed.d = run.d;
+  resumed.gear.set_state(saved);
+  run.steps(50), resumed.steps(50);
+  for (std::size_t i = 0; i < kSpringDiscs; ++i) {
+    INFO("disc " << i);
+    CHECK(resumed.d.x[i] == run.d.x[i]);
+    CHECK(resumed.d.vy[i] == run.d.vy[i]);
+    CHECK(resumed.d.omega[i] == run.d.omega[i]);
+  }
+  std::vector<NamedArray> short_one = saved;
+  short_one[3].values.pop_back();
+  CHECK_THROWS_AS(resumed.gear.set_state(short_one), std::invalid_argument);
+}

@@ -205,8 +205,8 @@ namespace {
 // The pair loop trails the pass over the discs chunk by chunk (ChuteForces::evaluate). A row
 // of the lattice holds about 25 discs, so with pairs more than 40 indices apart sent to the far
 // list, neighbours in a row and in the next row are near (the loop trails the pass by about 25
-// discs) and those of a few scrambled discs far. Chunks of 8 discs against one chunk of all
-// discs: the same bits. Against the default split (no far pairs at this size): the same
+// discs) and those of a few scrambled discs far. Chunks of 12 discs against one chunk of all
+// discs: the same bits (12, so that chunk ends also cut Gear's groups of 8 discs, discs.hpp). Against the default split (no far pairs at this size): the same
 // physics to round-off.
 template <template <bool> class Integrator, class... Args>
 void compare_chunkings(double dt, Args... args) {
@@ -221,7 +221,7 @@ void compare_chunkings(double dt, Args... args) {
   double overlap = 0;
   ForceTally chunked_tally, whole_tally;
   const Discs chunked = run_with<Law, Integrator>(law, s, steps, true, [&](ChuteForces<Law>& f) {
-    if (f.neighbour_builds() == 0) f.set_chunking(8, 40);
+    if (f.neighbour_builds() == 0) f.set_chunking(12, 40);
     far = f.far_pairs();
     overlap = f.tally().max_overlap_ratio;
     chunked_tally = f.tally();
