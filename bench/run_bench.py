@@ -308,10 +308,12 @@ class Bench:
     def chute_alone(self):
         # N = 10^6, each run paired with an N = 4000 run just before it (same integrator, no
         # energies in either): the flatness is the median of the pairs' ratios, so that a change
-        # of the machine's speed between the comparisons and these runs does not enter it.
+        # of the machine's speed between the comparisons and these runs does not enter it. The
+        # N = 4000 run does as many particle-steps as the 10^6 run, so that both last about as
+        # long and a slow spell of the machine is as likely to fall into either.
         n = self.a.big_n
         ref_n = 4000
-        ref_steps = max(100, int(self.a.work / ref_n))
+        ref_steps = max(100, int(n * self.a.big_steps / ref_n))
         for integ, dt in (("velocity-verlet", DT_VERLET), ("gear-3/16", DT_GEAR)):
             for rep in range(self.a.big_reps):
                 row, h5 = self.run_chute(ref_n, integ, dt, ref_steps, f"N{ref_n}-{integ.replace('/', '')}-flat-r{rep}")
@@ -607,7 +609,8 @@ def write_report(b, meta):
                 _, refs = med(group="flat-ref", dt=dt, code="chute-sim")
                 pr = [x / y for x, y in zip(refs, vs)]
                 flat[integ] = median(pr)
-                vs_txt = (f"{flat[integ]:.2f}x (median of {len(pr)} pairs with an N = 4000 run just before: "
+                vs_txt = (f"{flat[integ]:.2f}x (median of {len(pr)} pairs with an N = 4000 run of as many "
+                          f"particle-steps just before: "
                           f"{', '.join(f'{x:.2f}' for x in pr)})")
             else:
                 vs_txt = f"{ref / v:.2f}x"
@@ -723,7 +726,7 @@ def main():
         # 3 one slow run could set the median (docs/performance.md)
         a.work, a.reps, a.replicas, a.skin_reps = 3e7, 5, 3, 2
         a.effect_reps = 5
-        a.big_steps, a.big_reps = 200, 3  # enough that the first neighbour build is a small part
+        a.big_steps, a.big_reps = 200, 5  # enough that the first neighbour build is a small part
         a.resume_memory, a.resume_stop_after = True, 8.0
         a.profile_runs = [(4000, "velocity-verlet", DT_VERLET, 10000), (4000, "gear-3/16", DT_GEAR, 10000),
                           (1000000, "velocity-verlet", DT_VERLET, 100)]
