@@ -496,9 +496,10 @@ class ChuteForces {
   // The block's responses added to its discs (to those in [own_from, own_to) only when Owned:
   // each thread then writes its own discs, in the order the serial loop does), and its
   // tallies to the step's when Tally (not when Owned: the caller adds them in block order; nor
-  // for the bed pairs, which keep their own: bed_pairs_before).
+  // for the bed pairs, which keep their own: bed_pairs_before). Kept out of line (one call per
+  // block of 256 pairs) so that a profile shows the accumulation apart from the pass.
   template <class Partner, bool Owned = false, bool Tally = !Owned>
-  void apply_block(Discs& d, const std::vector<CandidatePair>& pairs, std::size_t first, const PairBlock& b,
+  [[gnu::noinline]] void apply_block(Discs& d, const std::vector<CandidatePair>& pairs, std::size_t first, const PairBlock& b,
                    std::size_t own_from = 0, std::size_t own_to = 0) {
     const CandidatePair* __restrict pair = pairs.data() + first;
     double* __restrict fx = d.fx.data();
