@@ -5,15 +5,17 @@ that follows each chunk of it, timed apart (docs/performance.md, session 6's not
 Builds a copy of the committed source (git archive HEAD) with a timer around the two phases of
 ChuteForces::begin_evaluation's serial loop (rdtsc, added by text substitution; it fails loudly
 when that code has changed), then runs the benchmark's scene from a settled state tiled to
-N = 4000 and 10^6 for velocity Verlet and Gear, one run each, and prints ns per disc and step.
+N = 4000 and 10^6 for velocity Verlet and Gear, alternating, and prints the medians (ns per
+disc and step).
 The timer is not in chute-sim itself: it would sit in the hot loop of every run.
 
-usage: bench/phase_timing.py BENCH_OUT [--work DIR]
+usage: bench/phase_timing.py BENCH_OUT [--work DIR] [--reps R]
   BENCH_OUT: an output folder of scripts/benchmark.sh (its settle.h5; --quick is enough)
 """
 import argparse
 import os
 import re
+import statistics
 import subprocess
 import sys
 import tempfile
@@ -73,6 +75,7 @@ def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("bench_out")
     ap.add_argument("--work", default=None)
+    ap.add_argument("--reps", type=int, default=3)
     a = ap.parse_args()
     settle = os.path.join(a.bench_out, "settle.h5")
     if not os.path.exists(settle):
@@ -81,32 +84,39 @@ def main():
     print(f"building a timed copy of HEAD in {work} ...", flush=True)
     chute = build(work)
     hz = tsc_hz()
-    print("| N | integrator | steps | per-disc pass / ns per disc | pair loop / ns per disc | particle-steps/s |")
+    results = {run: [] for run in RUNS}
+    for rep in range(a.reps):  # the four runs in turn, a.reps times: the machine's speed drifts
+        for run in RUNS:
+            results[run].append(timed_run(chute, settle, work, *run, hz))
+    print(f"median of {a.reps} repetitions (ns per disc and step; the runs alternate):")
+    print("| N | integrator | steps | per-disc pass | pair loop | particle-steps/s |")
     print("|---|---|---|---|---|---|")
-    for k, integ, dt, steps in RUNS:
-        start = os.path.join(work, f"start-{k}.h5")
-        if not os.path.exists(start):
-            res = subprocess.run([PY, os.path.join(ROOT, "bench", "make_start.py"), settle, str(k), start],
-                                 check=True, capture_output=True, text=True)
-            length_r = float(res.stdout.split()[1])
-            open(start + ".length", "w").write(repr(length_r))
-        length_r = float(open(start + ".length").read())
-        out = os.path.join(work, "run.h5")
-        cmd = [chute, "run", SCENE, "-q", "--overwrite", "-o", out, "--set", "initial.kind=file",
-               "--set", f"initial.file={start}", "--set", f"chute.length_R={length_r!r}",
-               "--set", f"integration.integrator={integ}", "--set", f"integration.dt={dt!r}",
-               "--set", f"integration.steps={steps}", "--set", "output.energy_interval=0",
-               "--set", "output.trajectory_interval=0", "--set", f"output.flush_interval={steps}"]
-        res = subprocess.run(cmd, capture_output=True, text=True)
-        if res.returncode != 0:
-            sys.exit(f"run failed ({res.returncode}): {' '.join(cmd)}\n{res.stderr}")
-        ticks = re.search(r"PHASE_TICKS (\d+) (\d+) (\d+)", res.stderr)
-        rate = re.search(r"([0-9.e+]+) particle-steps/s", res.stderr + res.stdout)
-        scan, follow, discs = (float(x) for x in ticks.groups())
-        print(f"| {400 * k} | {integ} | {steps} | {scan / discs / hz * 1e9:.2f} | {follow / discs / hz * 1e9:.2f} | "
-              f"{rate.group(1) if rate else '-'} |", flush=True)
-        os.remove(out)
+    for (k, integ, dt, steps), rows in results.items():
+        scan, follow, rate = (statistics.median(r[c] for r in rows) for c in range(3))
+        print(f"| {400 * k} | {integ} | {steps} | {scan:.2f} | {follow:.2f} | {rate:.3g} |")
 
+
+def timed_run(chute, settle, work, k, integ, dt, steps, hz):
+    start = os.path.join(work, f"start-{k}.h5")
+    if not os.path.exists(start + ".length"):
+        res = subprocess.run([PY, os.path.join(ROOT, "bench", "make_start.py"), settle, str(k), start],
+                             check=True, capture_output=True, text=True)
+        open(start + ".length", "w").write(res.stdout.split()[1])
+    length_r = float(open(start + ".length").read())
+    out = os.path.join(work, "run.h5")
+    cmd = [chute, "run", SCENE, "-q", "--overwrite", "-o", out, "--set", "initial.kind=file",
+           "--set", f"initial.file={start}", "--set", f"chute.length_R={length_r!r}",
+           "--set", f"integration.integrator={integ}", "--set", f"integration.dt={dt!r}",
+           "--set", f"integration.steps={steps}", "--set", "output.energy_interval=0",
+           "--set", "output.trajectory_interval=0", "--set", f"output.flush_interval={steps}"]
+    res = subprocess.run(cmd, capture_output=True, text=True)
+    if res.returncode != 0:
+        sys.exit(f"run failed ({res.returncode}): {' '.join(cmd)}\n{res.stderr}")
+    os.remove(out)
+    ticks = re.search(r"PHASE_TICKS (\d+) (\d+) (\d+)", res.stderr)
+    rate = re.search(r"([0-9.e+]+) particle-steps/s", res.stderr + res.stdout)
+    scan, follow, discs = (float(x) for x in ticks.groups())
+    return scan / discs / hz * 1e9, follow / discs / hz * 1e9, float(rate.group(1))
 
 if __name__ == "__main__":
     main()
