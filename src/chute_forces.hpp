@@ -807,14 +807,14 @@ class ChuteForces {
       // The lanes of a group are one vector; a chunk's ends need not fall on a group's.
       auto groups = [&](auto prefetching) __attribute__((always_inline)) {
         std::size_t next = from;
-        for (; next < to && next % kLanes != 0; ++next) disc({next, next / kLanes, next % kLanes});
+        for (; next < to && next % kLanes != 0; ++next) disc(lane_of(next));
         for (; next + kLanes <= to; next += kLanes) {
           if constexpr (decltype(prefetching)::value) ahead.group_ahead_of(next);
           const std::size_t group = next / kLanes;
 #pragma GCC ivdep  // every access is to disc i: no dependence between lanes
           for (std::size_t lane = 0; lane < kLanes; ++lane) disc({next + lane, group, lane});
         }
-        for (; next < to; ++next) disc({next, next / kLanes, next % kLanes});
+        for (; next < to; ++next) disc(lane_of(next));
       };
       if (stream_ahead) {
         groups(std::true_type{});

@@ -61,6 +61,7 @@ inline constexpr std::size_t kLanes = 8;
 struct DiscLane {
   std::size_t i, group, lane;  // i == group * kLanes + lane
 };
+inline DiscLane lane_of(std::size_t i) { return {i, i / kLanes, i % kLanes}; }
 
 // An array that an integrator's prepare(disc) reads and writes besides the discs' (Gear's
 // groups), for the force pass to prefetch: disc i's values start bytes_per_disc * i bytes in
@@ -93,7 +94,9 @@ struct NamedArray {
   bool is_int32() const { return !int32_view.empty(); }
   bool is_interleaved() const { return interleaved.count > 0; }
   bool is_contiguous() const { return !is_int32() && !is_interleaved(); }
-  std::size_t size() const { return is_int32() ? int32_view.size() : is_interleaved() ? interleaved.count : data().size(); }
+  std::size_t size() const {
+    return is_int32() ? int32_view.size() : is_interleaved() ? interleaved.count : data().size();
+  }
   // Elements [first, first + count) as doubles into out.
   void copy_out(std::size_t first, std::size_t count, double* out) const {
     if (is_int32())

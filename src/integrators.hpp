@@ -25,7 +25,7 @@ void evaluate_after(Discs& d, Force& force, double length, Prepare&& prepare,
   } else {
     for (std::size_t i = 0; i < d.size(); ++i) {
       if constexpr (std::is_invocable_v<Prepare&, DiscLane>)
-        prepare(DiscLane{i, i / kLanes, i % kLanes});
+        prepare(lane_of(i));
       else
         prepare(i);
       wrap_periodic(d.x[i], d.image[i], length);
@@ -202,8 +202,7 @@ class GearPredictorCorrector : public RunWithMaterials<GearPredictorCorrector<Ro
     }
     if (done > 0) {
       for (std::size_t i = 0; i < n; ++i) {
-        const DiscLane s{i, i / kLanes, i % kLanes};
-        correct(s), velocity(s);
+        correct(lane_of(i)), velocity(lane_of(i));
         if (!wrap_once(x[i], image[i], length)) wrap_periodic(x[i], image[i], length);
       }
     }
