@@ -35,38 +35,28 @@ endif()
 
 configure_file(src/version.hpp.in ${CMAKE_CURRENT_BINARY_DIR}/generated/version.hpp @ONLY)
 
-# Each outside library is owned by one translation unit: yaml-cpp by scene_loader.cpp,
-# HDF5 by hdf5_io.cpp, CLI11 by main.cpp.
-add_library(chute_core STATIC
-  src/scene_loader.cpp
-  src/bed.cpp
-  src/initial_state.cpp
-  src/cell_list.cpp
-  src/neighbour_list.cpp
-  src/engine.cpp
-  src/hdf5_io.cpp
-  src/derived.cpp
-  src/accuracy_limits.cpp
-  src/profiles.cpp
-  src/clusters.cpp
-  src/regime.cpp
-  src/observers.cpp
-)
+# The library in layers, one folder each (ARCHITECTURE.md): a folder includes only from its own
+# layer and those before it in this list, which tests/unit/layering.py checks. Each outside
+# library is owned by one folder: yaml-cpp by src/scene, HDF5 by src/io, CLI11 by src/app.
+file(GLOB CHUTE_CORE_SOURCES CONFIGURE_DEPENDS
+  ${PROJECT_SOURCE_DIR}/src/scene/*.cpp ${PROJECT_SOURCE_DIR}/src/io/*.cpp ${PROJECT_SOURCE_DIR}/src/setup/*.cpp
+  ${PROJECT_SOURCE_DIR}/src/kernel/*.cpp ${PROJECT_SOURCE_DIR}/src/observe/*.cpp ${PROJECT_SOURCE_DIR}/src/run/*.cpp)
+add_library(chute_core STATIC ${CHUTE_CORE_SOURCES})
 target_include_directories(chute_core PUBLIC src ${CMAKE_CURRENT_BINARY_DIR}/generated)
 target_compile_options(chute_core PRIVATE ${CHUTE_WARNINGS} ${CHUTE_MATH})
 target_link_libraries(chute_core PUBLIC Eigen3::Eigen OpenMP::OpenMP_CXX PRIVATE yaml-cpp ${HDF5_C_LIBRARIES})
 target_include_directories(chute_core PRIVATE ${HDF5_C_INCLUDE_DIRS})
 target_compile_definitions(chute_core PRIVATE ${HDF5_C_DEFINITIONS})
 
-add_executable(chute-sim src/main.cpp)
+add_executable(chute-sim src/app/main.cpp)
 target_compile_options(chute-sim PRIVATE ${CHUTE_WARNINGS} ${CHUTE_MATH})
 target_link_libraries(chute-sim PRIVATE chute_core CLI11::CLI11)
 
 enable_testing()
 add_subdirectory(tests)
 
-# Fuzzing the scene loader (fuzz/, scripts/fuzz.sh): off by default, needs clang.
-option(CHUTE_FUZZ "Build the libFuzzer harness in fuzz/ (clang only)" OFF)
+# Fuzzing the scene loader (tests/fuzz/, scripts/fuzz.sh): off by default, needs clang.
+option(CHUTE_FUZZ "Build the libFuzzer harness in tests/fuzz/ (clang only)" OFF)
 if(CHUTE_FUZZ)
-  add_subdirectory(fuzz)
+  add_subdirectory(tests/fuzz)
 endif()

@@ -4,13 +4,13 @@
 #
 #   bash scripts/fuzz.sh [SECONDS]
 #
-# Installs clang and libclang-rt-14-dev from Debian if missing, builds fuzz/scene_loader_fuzz.cpp
+# Installs clang and libclang-rt-14-dev from Debian if missing, builds tests/fuzz/scene_loader_fuzz.cpp
 # into build-fuzz/ (CMake option CHUTE_FUZZ, only the fuzz target), seeds build-fuzz/corpus from
-# configs/*.yaml and fuzz/seeds/, uses the dictionary fuzz/scene.dict, and runs. The corpus is
+# configs/*.yaml and tests/fuzz/seeds/, uses the dictionary fuzz/scene.dict, and runs. The corpus is
 # kept between runs. Findings (crash-*, timeout-*, oom-*, leak-*) land in build-fuzz/findings/;
 # minimise one with
-#   build-fuzz/fuzz/scene_loader_fuzz -minimize_crash=1 -runs=10000 build-fuzz/findings/crash-...
-# and turn it into a case in tests/test_scene_fuzz_regressions.cpp.
+#   build-fuzz/tests/fuzz/scene_loader_fuzz -minimize_crash=1 -runs=10000 build-fuzz/findings/crash-...
+# and turn it into a case in tests/fuzz/test_scene_fuzz_regressions.cpp.
 # Exit status: 0 when the run found nothing, 1 when it left findings, 2 on set-up failure.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -41,11 +41,11 @@ cmake -S . -B "$build" -DCHUTE_FUZZ=ON -DCMAKE_BUILD_TYPE=RelWithDebInfo \
   { cat "$build.cmake.log"; echo "fuzz: cmake failed"; exit 2; }
 rm -f "$build.cmake.log"
 cmake --build "$build" --target scene_loader_fuzz "$jobs_flag" || { echo "fuzz: build failed"; exit 2; }
-fuzzer="$build/fuzz/scene_loader_fuzz"
+fuzzer="$build/tests/fuzz/scene_loader_fuzz"
 
 # --- corpus -----------------------------------------------------------------------------------
 mkdir -p "$build/corpus" "$build/findings"
-cp -n configs/*.yaml fuzz/seeds/*.yaml "$build/corpus/" 2>/dev/null || true
+cp -n configs/*.yaml tests/fuzz/seeds/*.yaml "$build/corpus/" 2>/dev/null || true
 
 # --- run --------------------------------------------------------------------------------------
 # -max_len: scenes are small; the 1 MiB limit itself is covered by the regression tests.
@@ -55,7 +55,7 @@ echo "fuzz: running $fuzzer for $seconds s (log: $log)"
 set +e
 ASAN_OPTIONS=detect_leaks=1:abort_on_error=0 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
   "$fuzzer" "$build/corpus" \
-  -dict=fuzz/scene.dict -max_len=8192 -timeout=5 -rss_limit_mb=2048 \
+  -dict=tests/fuzz/scene.dict -max_len=8192 -timeout=5 -rss_limit_mb=2048 \
   -max_total_time="$seconds" -print_final_stats=1 -artifact_prefix="$build/findings/" \
   >"$log" 2>&1
 status=$?

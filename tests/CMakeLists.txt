@@ -1,10 +1,13 @@
 include(Catch)
 
-# One Catch2 binary; every test_*.cpp in this folder is part of it. ctest gets one test per
+# One Catch2 binary; every test_*.cpp in unit/, physics/, system/ and fuzz/ is part of it. ctest gets one test per
 # TEST_CASE: keep , ; [ ] and a leading - out of test names (CMake lists and Catch test specs
 # would split or misread them, and ctest would silently run one merged test).
-file(GLOB CHUTE_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
-add_executable(chute_tests catch_main.cpp ${CHUTE_TEST_SOURCES})
+file(GLOB CHUTE_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/unit/test_*.cpp
+     ${CMAKE_CURRENT_SOURCE_DIR}/physics/test_*.cpp ${CMAKE_CURRENT_SOURCE_DIR}/system/test_*.cpp
+     ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/test_*.cpp)
+add_executable(chute_tests support/catch_main.cpp ${CHUTE_TEST_SOURCES})
+target_include_directories(chute_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_options(chute_tests PRIVATE ${CHUTE_WARNINGS} ${CHUTE_MATH})
 target_link_libraries(chute_tests PRIVATE chute_core Catch2::Catch2)
 target_compile_definitions(chute_tests PRIVATE
@@ -13,7 +16,7 @@ target_compile_definitions(chute_tests PRIVATE
   CHUTE_PYTHON="/usr/bin/python3")
 add_dependencies(chute_tests chute-sim)
 catch_discover_tests(chute_tests WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR} TEST_SPEC "~[slow]")
-# The long hard cases (tests/test_slow_hard_cases.cpp, Catch tag [slow], hidden from a plain
+# The long hard cases (tests/physics/test_slow_hard_cases.cpp, Catch tag [slow], hidden from a plain
 # chute_tests run): ctest label `slow`, left out by scripts/test.sh unless --slow is given.
 catch_discover_tests(chute_tests WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR} TEST_SPEC "[slow]"
                      PROPERTIES LABELS slow TIMEOUT 600)
@@ -26,3 +29,7 @@ add_test(NAME work_precision_quick
                  --binary $<TARGET_FILE:chute-sim>
                  --out ${CMAKE_CURRENT_BINARY_DIR}/work-precision-quick)
 set_tests_properties(work_precision_quick PROPERTIES LABELS smoke TIMEOUT 300)
+
+# The layers of src/ (ARCHITECTURE.md): no include runs from a lower folder up, and each outside
+# library is included by its one owner.
+add_test(NAME layering COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/unit/layering.py ${PROJECT_SOURCE_DIR}/src)

@@ -1,0 +1,902 @@
+#pragma once
+// Forces on the flowing discs for one contact law: gravity (eqs. 1-2), disc-disc and disc-bed
+// contacts (eqs. 3-7), and the flat wall. Instantiated once per law; no run-time branch on which
+// terms exist.
+
+#include <algorithm>
+#include <array>
+#include <bit>
+#include <omp.h>
+#include <cmath>
+#include <cstdint>
+#include <cstring>
+#include <limits>
+#include <span>
+#include <type_traits>
+#include <vector>
+
+#include "kernel/cell_list.hpp"
+#include "kernel/neighbour_list.hpp"
+#include "core/contact_law.hpp"
+#include "core/discs.hpp"
+
+namespace chute {
+
+struct ForceSetup {
+  double gravity_x = 0, gravity_y = 0;  // acceleration components, m/s^2
+  double length = 0;                    // periodic length L
+  double cell_size = 0;                 // >= largest r_i + r_j
+  double bed_mass = 0;                  // mass a bed disc/wall counts with in eq. 7
+  bool bed_infinite_mass = false;       // M_eff = M_i for bed contacts
+  bool flat_wall = false;               // frictional wall on y = 0
+};
+
+// A touching pair as the conservative pass found it, kept for the relaxation substeps.
+struct ContactRecord {
+  std::uint32_t i;
+  std::uint32_t j;  // flow disc if < n; otherwise immovable (bed disc or wall)
+  double nx, ny, overlap, lever_i, lever_j, m_eff;
+};
+
+// Energy removed directly by relaxation substeps since the last take_losses().
+struct RelaxationLosses {
+  double normal = 0, tangential = 0;
+};
+
+// Rates summed over all contacts at the last evaluation.
+struct ForceTally {
+  double power_normal = 0;
+  double power_tangential = 0;
+  double max_overlap_ratio = 0;  // largest xi / min(r_i, r_j)
+  std::size_t overlap_i = 0, overlap_j = 0;
+  // Guard quantities, sampled in the loop that already visits every disc.
+  double max_speed_per_radius_sq = 0;  // largest (|v| / r)^2, 1/s^2
+  // Negative if a centre is below y = 0. The value and the discs (fastest, lowest) are set by
+  // ChuteForces::locate_extremes, called only when a guard trips.
+  double lowest_height = 0;
+  std::size_t fastest = 0;
+  std::size_t lowest = 0;
+  bool finite = true;
+};
+
+template <class Law>
+class ChuteForces {
+ public:
+  // The neighbour list keeps pairs within reach + skin; a tenth of the largest reach trades
+  // few extra candidate pairs in a dense packing against rebuilds every few hundred steps.
+  static constexpr double kSkinFraction = 0.1;
+
+  ChuteForces(Law law, BedDiscs bed, ForceSetup setup)
+      : law_(law), bed_(std::move(bed)), setup_(setup),
+        list_(setup.cell_size, kSkinFraction * setup.cell_size, 1.0, kMaxLag) {}
+
+  // Pairs whose indices lie further apart go to the list's far pairs, computed after the pass
+  // over the discs; the pair loop trails that pass by at most this many discs (a window of
+  // about 1.5 MB that stays in cache), see evaluate().
+  static constexpr std::uint32_t kMaxLag = 8192;
+  // Discs per chunk of the pass over the discs, after each of which the pair blocks it made
+  // ready are computed, and the lag beyond which pairs are far (tests; rebuilds the list at the
+  // next evaluation). Any chunk gives the same bits (tests/physics/test_kernel_oracle.cpp).
+  void set_chunking(std::size_t chunk, std::uint32_t max_lag) {
+    chunk_ = chunk < 1 ? 1 : chunk;
+    list_ = NeighbourList(setup_.cell_size, kSkinFraction * setup_.cell_size, 1.0, max_lag);
+  }
+  std::size_t far_pairs() const { return list_.far_pairs().size(); }  // at the last build
+
+  long neighbour_builds() const { return list_.builds(); }
+  // True when the pair loop, the per-disc pass and the integrators take radius, mass and moment
+  // of inertia as constants (note_materials), as of the last neighbour-list build;
+  // set_uniform_kernel(false) forbids it (tests compare the two).
+  bool uniform_discs() const { return uniform_; }
+  double uniform_mass() const { return uniform_mass_; }
+  double uniform_inertia() const { return uniform_inertia_; }
+  void set_uniform_kernel(bool allowed) {
+    uniform_allowed_ = allowed;
+    uniform_ = uniform_ && allowed;
+  }
+  const std::vector<double>& neighbour_origin_x() const { return list_.origin_x(); }
+  const std::vector<double>& neighbour_origin_y() const { return list_.origin_y(); }
+  void restore_neighbours(const Discs& d, const std::vector<double>& x0, const std::vector<double>& y0) {
+    list_.rebuild_at(d, x0, y0, bed_, setup_.length);
+    note_materials(d);
+  }
+
+  const Law& law() const { return law_; }
+  const ForceTally& tally() const { return tally_; }
+  const ForceSetup& setup() const { return setup_; }
+  std::size_t occupied_cells() const { return list_.occupied_cells(); }  // at the last neighbour-list build
+
+  // Threads for the pair forces (1: none). Any count gives the same bits: see threaded_pairs().
+  void set_threads(int threads) { threads_ = threads < 1 ? 1 : threads; }
+  int threads() const { return threads_; }
+
+  void operator()(Discs& d) {
+    evaluate(d, [](std::size_t) {});
+  }
+
+  // The forces at the state that prepare(i) leaves disc i in (prepare takes the index, or the
+  // DiscLane when the integrator's state is interleaved). prepare runs in the pass over the
+  // discs that starts every evaluation (gravity, guards, the neighbour list's displacement
+  // test), so an integrator's update of the positions costs no pass of its own. The pair loop
+  // follows that pass chunk by chunk: a block of pairs is computed as soon as every disc it
+  // reaches has been prepared, while those discs are still in cache (at 10^6 discs, in
+  // alternating runs, it took the Gear step from 55 to 38 ns per disc). The contributions reach
+  // each disc in list order however the chunks fall: bed pairs, near pairs, far pairs, the wall.
+  // The bed pairs come first because they need no disc but their own: they are computed right
+  // after their discs' chunk, not in a pass of their own after all discs (at 10^6 discs that
+  // pass read every bed disc's flow partner from memory again: about 8 % of a Verlet step).
+  // prepare_streams: the integrator's own per-disc arrays that prepare(i) reads and writes at i
+  // (Gear's groups), prefetched ahead of the pass with the discs' arrays (begin_evaluation).
+  template <class Prepare>
+  void evaluate(Discs& d, Prepare&& prepare, std::span<const PreparedStream> prepare_streams = {}) {
+    const std::vector<CandidatePair>& near = list_.pairs();  // the same object after a rebuild
+    std::size_t done_blocks = 0;
+    PairBlock& b = blocks_.empty() ? blocks_.emplace_back() : blocks_.front();
+    bed_progress_ = {};
+    auto follow = [&](std::size_t prepared) {  // discs [0, prepared) are ready
+      if (threads_ > 1) return;  // the threaded loop runs after the pass
+      bed_pairs_before(d, prepared, b);
+      const std::size_t blocks = (near.size() + PairBlock::kSize - 1) / PairBlock::kSize;
+      for (; done_blocks < blocks; ++done_blocks) {
+        const std::size_t first = done_blocks * PairBlock::kSize, last = std::min(near.size(), first + PairBlock::kSize);
+        if (prepared < d.size() && static_cast<std::size_t>(near[last - 1].i) + list_.lag() >= prepared) break;
+        respond_pairs<FlowPartner>(d, near, first, last, b);
+        apply_block<FlowPartner>(d, near, first, b);
+      }
+    };
+    if (pass_over_discs<Law::uses_rotation>(d, prepare, follow, prepare_streams)) {
+      // Some disc moved too far: what the stale list gave is dropped, the pairs start over.
+      rebuild_list(d);
+      restart_forces(d);
+      done_blocks = 0;
+      bed_progress_ = {};
+      follow(d.size());
+    }
+    if (threads_ > 1) {
+      bed_pairs_before(d, d.size(), b);
+      threaded_pairs(d);
+    } else {
+      follow(d.size());
+      far_pairs(d, b);
+    }
+    add_bed_tally();
+    for_each_wall_contact(d, [&](std::size_t i, std::size_t, const ContactKinematics& c) {
+      const ContactResponse r = law_.respond(c);
+      d.fx[i] += r.fx;
+      d.fy[i] += r.fy;
+      if constexpr (Law::uses_rotation) d.torque[i] += r.torque_i;
+      tally_.power_normal += r.power_normal;
+      tally_.power_tangential += r.power_tangential;
+    });
+  }
+
+  // Conservative part only (gravity and the Hertz spring of eq. 4), recording every contact
+  // for relax(); used by the split integrator, which treats the dissipative parts exactly.
+  void conservative(Discs& d) {
+    const std::size_t n = d.size();
+    if (pass_over_discs<false>(d, [](std::size_t) {}, [](std::size_t) {})) rebuild_list(d);
+    // The split method changes the state again before its guards are checked: locate now.
+    locate_extremes(d);
+    contacts_.clear();
+    visit_listed_contacts(d, [&](std::size_t i, std::size_t j, const ContactKinematics& c) {
+      const double f = hertz_elastic_force(law_.normal.k_N, c.overlap);
+      d.fx[i] += f * c.nx;
+      d.fy[i] += f * c.ny;
+      if (j < n) d.fx[j] -= f * c.nx, d.fy[j] -= f * c.ny;
+      contacts_.push_back({static_cast<std::uint32_t>(i), j < n ? static_cast<std::uint32_t>(j) : kImmovable,
+                           c.nx, c.ny, c.overlap, c.lever_i, c.lever_j, c.m_eff});
+    });
+  }
+
+  // Applies, contact by contact, the exact solution over a time h of the linear dissipative
+  // parts of eqs. 4-5 alone (Shardlow-style splitting). For one pair, the normal relative
+  // velocity u obeys u' = -lambda u with lambda = gamma_N M_eff / mu (mu the pair's reduced
+  // mass; 1 for two free discs with eq. 7's M_eff), so u(h) = u exp(-lambda h); the slip w
+  // decays likewise at gamma_S M_eff K (K the inverse mass of the slip coordinate, rotation
+  // included) until the Coulomb cap mu |F_N| h limits the impulse. Each update conserves the
+  // pair's momentum and angular momentum and never adds kinetic energy, whatever gamma h is.
+  // Sweeps run forward or backward so that two half steps compose symmetrically.
+  void relax(Discs& d, double h, bool forward) {
+    const std::size_t count = contacts_.size();
+    for (std::size_t k = 0; k < count; ++k) relax_one(d, contacts_[forward ? k : count - 1 - k], h);
+  }
+
+  RelaxationLosses take_losses() {
+    const RelaxationLosses out = losses_;
+    losses_ = {};
+    return out;
+  }
+
+  // Elastic energy stored in all contacts at the current positions (MODEL.md bookkeeping).
+  double elastic_energy(const Discs& d) {
+    double sum = 0;
+    for_each_contact(d, [&](std::size_t, std::size_t, const ContactKinematics& c) {
+      sum += hertz_elastic_energy(law_.normal.k_N, c.overlap);
+    });
+    return sum;
+  }
+
+  // Visits every touching pair (i flow, j flow or n + bed index, or kWall) with its kinematics.
+  static constexpr std::size_t kWall = static_cast<std::size_t>(-1);
+  template <class Visit>
+  void for_each_contact(const Discs& d, Visit&& visit) {
+    refresh_list(d);
+    visit_listed_contacts(d, visit);
+  }
+
+  // As for_each_contact, on the list as it stands (the caller has refreshed it).
+  template <class Visit>
+  void visit_listed_contacts(const Discs& d, Visit&& visit) {
+    const std::size_t n = d.size();
+    FoundContact f;
+    for (const auto* flow : {&list_.pairs(), &list_.far_pairs()})
+      for (std::size_t q = 0; q < flow->size(); ++q)
+        if (pair_contact<FlowPartner>(d, (*flow)[q], f)) {
+          note_overlap(f.c.overlap, f.min_radius, f.i, f.j);
+          visit(f.i, f.j, f.c);
+        }
+    for (std::size_t q = 0; q < list_.bed_pairs().size(); ++q)
+      if (pair_contact<BedPartner>(d, list_.bed_pairs()[q], f)) {
+        note_overlap(f.c.overlap, f.min_radius, f.i, n + f.j);
+        visit(f.i, n + f.j, f.c);
+      }
+    for_each_wall_contact(d, visit);
+  }
+
+  template <class Visit>
+  void for_each_wall_contact(const Discs& d, Visit&& visit) {
+    if (!setup_.flat_wall) return;
+    for (std::size_t i = 0; i < d.size(); ++i) {
+      const double overlap = d.radius[i] - d.y[i];
+      if (overlap <= 0) continue;
+      note_overlap(overlap, d.radius[i], i, kWall);
+      ContactKinematics c{0.0, 1.0, overlap, d.vx[i], d.vy[i],
+                          Law::uses_rotation ? d.omega[i] : 0.0, 0.0,
+                          contact_lever(d.radius[i], overlap), 0.0, bed_effective_mass(d.mass[i])};
+      visit(i, kWall, c);
+    }
+  }
+
+ private:
+  // What a pair's partner j is: another flow disc (moves, takes the reaction) or a bed disc
+  // (fixed, counts with the bed mass in eq. 7). A type each, so neither loop branches on it.
+  struct FlowPartner {
+    static constexpr bool moves = true;
+    static double x(const Discs& d, const BedDiscs&, std::size_t j) { return d.x[j]; }
+    static double y(const Discs& d, const BedDiscs&, std::size_t j) { return d.y[j]; }
+    static double radius(const Discs& d, const BedDiscs&, std::size_t j) { return d.radius[j]; }
+  };
+  struct BedPartner {
+    static constexpr bool moves = false;
+    static double x(const Discs&, const BedDiscs& b, std::size_t k) { return b.x[k]; }
+    static double y(const Discs&, const BedDiscs& b, std::size_t k) { return b.y[k]; }
+    static double radius(const Discs&, const BedDiscs& b, std::size_t k) { return b.radius[k]; }
+  };
+
+  // Kinematics of a touching pair (eqs. 3, 6, 7) from its separation dx, dy (j to i) and the
+  // square of it; the velocities and the mass are read only for touching pairs.
+  template <class Partner>
+  [[gnu::always_inline]] ContactKinematics touching_kinematics(const Discs& d, std::size_t i, std::size_t j, double dx,
+                                                               double dy, double dist2, double reach,
+                                                               double rj) const {
+    double vxj = 0, vyj = 0, wj = 0, m_eff;
+    if constexpr (Partner::moves) {
+      vxj = d.vx[j], vyj = d.vy[j];
+      if constexpr (Law::uses_rotation) wj = d.omega[j];
+      m_eff = effective_mass(d.mass[i], d.mass[j]);
+    } else {
+      m_eff = bed_effective_mass(d.mass[i]);
+    }
+    const double dist = std::sqrt(dist2);
+    const double inv_dist = 1.0 / dist;
+    const double overlap = reach - dist;
+    return {dx * inv_dist, dy * inv_dist, overlap, d.vx[i] - vxj, d.vy[i] - vyj,
+            Law::uses_rotation ? d.omega[i] : 0.0, wj,
+            contact_lever(d.radius[i], overlap), contact_lever(rj, overlap), m_eff};
+  }
+
+  // Separation of candidate pair p; true if it touches (coincident centres have no normal and
+  // are left to the overlap guard).
+  template <class Partner>
+  [[gnu::always_inline]] bool separation(const Discs& d, const CandidatePair& p, double& dx, double& dy,
+                                         double& dist2, double& reach, double& rj) const {
+    rj = Partner::radius(d, bed_, p.j);
+    dx = d.x[p.i] - Partner::x(d, bed_, p.j);  // both within a step of [0, L]: one image shift at most
+    const double half = 0.5 * setup_.length;
+    dx = dx > half ? dx - setup_.length : (dx < -half ? dx + setup_.length : dx);
+    dy = d.y[p.i] - Partner::y(d, bed_, p.j);
+    reach = d.radius[p.i] + rj;
+    dist2 = dx * dx + dy * dy;
+    return (dist2 < reach * reach) & (dist2 != 0);  // no short circuit: a branch-free mask
+  }
+
+  struct FoundContact {
+    std::size_t i = 0, j = 0;  // j: the partner's index in its own list (flow or bed)
+    ContactKinematics c{};
+    double min_radius = 0;
+  };
+  template <class Partner>
+  bool pair_contact(const Discs& d, const CandidatePair& p, FoundContact& out) const {
+    double dx, dy, dist2, reach, rj;
+    if (!separation<Partner>(d, p, dx, dy, dist2, reach, rj)) return false;
+    out.i = p.i, out.j = p.j;
+    out.min_radius = std::min(d.radius[p.i], rj);
+    out.c = touching_kinematics<Partner>(d, p.i, p.j, dx, dy, dist2, reach, rj);
+    return true;
+  }
+
+  // The pair loop in two stages over blocks of the list. (1) Every candidate of the block gets
+  // its response, with no branch and no compaction: a pair that does not touch is computed at
+  // zero overlap and its response masked to zero. With the partner's kind and the law fixed at
+  // compile time, this is straight-line arithmetic on gathered loads that the compiler turns
+  // into SIMD (square roots and the division included). (2) The responses are added to both
+  // discs in list order: the only stage that writes the discs, and the one that fixes the
+  // summation order (adding a masked zero changes no sum).
+  struct PairBlock {
+    static constexpr std::size_t kSize = 256;
+    std::size_t count = 0;
+    double fx[kSize], fy[kSize], torque_i[kSize], torque_j[kSize];
+    double power_normal[kSize], power_tangential[kSize];
+    double overlap[kSize], min_radius[kSize];
+    // The block's share of the tallies (block_tally), summed in a fixed order.
+    double power_normal_sum = 0, power_tangential_sum = 0, max_overlap_ratio = 0;
+    std::size_t max_at = 0;  // == count: no overlap in the block
+  };
+  template <class Each>
+  static void for_each_block(std::size_t count, Each&& each) {
+    for (std::size_t first = 0; first < count; first += PairBlock::kSize)
+      each(first, std::min(count, first + PairBlock::kSize));
+  }
+
+  // respond_block with or without the uniform-disc constants, chosen per block (a branch
+  // that goes the same way all run, outside the loop).
+  template <class Partner>
+  void respond_pairs(const Discs& d, const std::vector<CandidatePair>& pairs, std::size_t first, std::size_t last,
+                     PairBlock& b) const {
+    if (uniform_)
+      respond_block<Partner, true>(d, pairs, first, last, b);
+    else
+      respond_block<Partner, false>(d, pairs, first, last, b);
+  }
+
+  template <class Partner, bool Uniform>
+  void respond_block(const Discs& d, const std::vector<CandidatePair>& pairs, std::size_t first, std::size_t last,
+                     PairBlock& b) const {
+    const CandidatePair* __restrict pair = pairs.data() + first;
+    const double* __restrict xi = d.x.data();
+    const double* __restrict yi = d.y.data();
+    const double* __restrict ri = d.radius.data();
+    const double* __restrict vxi = d.vx.data();
+    const double* __restrict vyi = d.vy.data();
+    const double* __restrict wi = Law::uses_rotation ? d.omega.data() : nullptr;
+    const double* __restrict mi = d.mass.data();
+    const double* __restrict xj = Partner::moves ? d.x.data() : bed_.x.data();
+    const double* __restrict yj = Partner::moves ? d.y.data() : bed_.y.data();
+    const double* __restrict rj = Partner::moves ? d.radius.data() : bed_.radius.data();
+    // Locals, not members: the stores into the block could alias `this` as far as the compiler
+    // knows, which would reload every constant per candidate and keep the loop scalar.
+    const Law law = law_;
+    const bool bed_infinite_mass = setup_.bed_infinite_mass;
+    const double bed_mass = setup_.bed_mass;
+    const double length = setup_.length, half = 0.5 * setup_.length;
+    // Uniform: one radius and one mass for every flow disc, so that none of them is gathered.
+    const double radius = uniform_radius_, mass = uniform_mass_;
+    auto radius_i = [&](std::size_t i) { return Uniform ? radius : ri[i]; };
+    auto radius_j = [&](std::size_t j) { return Uniform && Partner::moves ? radius : rj[j]; };
+    auto mass_of = [&](std::size_t i) { return Uniform ? mass : mi[i]; };
+    double* __restrict out_fx = b.fx;
+    double* __restrict out_fy = b.fy;
+    double* __restrict out_torque_i = b.torque_i;
+    double* __restrict out_torque_j = b.torque_j;
+    double* __restrict out_power_normal = b.power_normal;
+    double* __restrict out_power_tangential = b.power_tangential;
+    double* __restrict out_overlap = b.overlap;
+    double* __restrict out_min_radius = b.min_radius;
+    const std::size_t count = last - first;
+    b.count = count;
+#pragma GCC ivdep  // the block's arrays are written only here and never read in this loop
+    for (std::size_t k = 0; k < count; ++k) {
+      // separation() and touching_kinematics() again, on the local pointers the vectoriser needs.
+      const std::size_t i = pair[k].i, j = pair[k].j;
+      double dx = xi[i] - xj[j];  // both within a step of [0, L]: one image shift at most
+      dx = dx > half ? dx - length : (dx < -half ? dx + length : dx);
+      const double dy = yi[i] - yj[j];
+      const double reach = radius_i(i) + radius_j(j);
+      const double dist2 = dx * dx + dy * dy;
+      // Coincident centres have no normal: left to the overlap guard, like a pair apart.
+      const bool touching = (dist2 < reach * reach) & (dist2 != 0);
+      const double dist = std::sqrt(touching ? dist2 : reach * reach);
+      const double inv_dist = 1.0 / dist;
+      const double overlap = reach - dist;  // 0 when not touching
+      double vxj = 0, vyj = 0, wj = 0, m_eff;
+      if constexpr (Partner::moves) {
+        vxj = vxi[j], vyj = vyi[j];
+        if constexpr (Law::uses_rotation) wj = wi[j];
+        m_eff = effective_mass(mass_of(i), mass_of(j));
+      } else {
+        m_eff = bed_infinite_mass ? mass_of(i) : effective_mass(mass_of(i), bed_mass);
+      }
+      const ContactKinematics c{dx * inv_dist, dy * inv_dist, overlap, vxi[i] - vxj, vyi[i] - vyj,
+                                Law::uses_rotation ? wi[i] : 0.0, wj,
+                                contact_lever(radius_i(i), overlap), contact_lever(radius_j(j), overlap), m_eff};
+      const ContactResponse r = law.respond(c);
+      out_fx[k] = touching ? r.fx : 0.0;
+      out_fy[k] = touching ? r.fy : 0.0;
+      out_torque_i[k] = touching ? r.torque_i : 0.0;
+      out_torque_j[k] = touching ? r.torque_j : 0.0;
+      out_power_normal[k] = touching ? r.power_normal : 0.0;
+      out_power_tangential[k] = touching ? r.power_tangential : 0.0;
+      out_overlap[k] = touching ? overlap : 0.0;
+      out_min_radius[k] = std::min(radius_i(i), radius_j(j));
+    }
+    block_tally(b);
+  }
+
+  // Eight lanes' sums added in a fixed tree: the same bits whoever summed the lanes.
+  static double lane_sum(const double* v) { return ((v[0] + v[1]) + (v[2] + v[3])) + ((v[4] + v[5]) + (v[6] + v[7])); }
+
+  // The loss rates summed over the block in eight lanes (lane k mod 8, then a fixed tree: the
+  // same bits whoever computes the block), and the block's largest overlap ratio with its first
+  // pair, also in lanes, comparing ratios cross-multiplied (radii > 0) to need no division.
+  // Written in GCC's vector types: the compiler does not vectorise the lanes as a loop.
+  static void block_tally(PairBlock& b) {
+    constexpr std::size_t kTallyLanes = 8;
+    using Lanes = double __attribute__((vector_size(kTallyLanes * sizeof(double))));
+    auto load = [](const double* from) {
+      Lanes v;
+      std::memcpy(&v, from, sizeof v);
+      return v;
+    };
+    Lanes normal{}, tangential{}, best_overlap{}, best_at{};
+    Lanes best_radius = Lanes{} + 1.0;
+    const Lanes lane_index = {0, 1, 2, 3, 4, 5, 6, 7};
+    best_at += static_cast<double>(b.count);
+    std::size_t k = 0;
+    for (; k + kTallyLanes <= b.count; k += kTallyLanes) {
+      normal += load(b.power_normal + k);
+      tangential += load(b.power_tangential + k);
+      const Lanes overlap = load(b.overlap + k), radius = load(b.min_radius + k);
+      const auto larger = overlap * best_radius > best_overlap * radius;
+      best_overlap = larger ? overlap : best_overlap;
+      best_radius = larger ? radius : best_radius;
+      best_at = larger ? lane_index + static_cast<double>(k) : best_at;
+    }
+    double n[kTallyLanes], t[kTallyLanes], o[kTallyLanes], r[kTallyLanes], at[kTallyLanes];
+    std::memcpy(n, &normal, sizeof n), std::memcpy(t, &tangential, sizeof t);
+    std::memcpy(o, &best_overlap, sizeof o), std::memcpy(r, &best_radius, sizeof r), std::memcpy(at, &best_at, sizeof at);
+    for (std::size_t l = 0; k < b.count; ++k, ++l) {
+      n[l] += b.power_normal[k], t[l] += b.power_tangential[k];
+      if (b.overlap[k] * r[l] > o[l] * b.min_radius[k]) o[l] = b.overlap[k], r[l] = b.min_radius[k], at[l] = static_cast<double>(k);
+    }
+    b.power_normal_sum = lane_sum(n);
+    b.power_tangential_sum = lane_sum(t);
+    // The lanes' winners: the largest ratio, the earliest pair among equals.
+    std::size_t lane = 0;
+    for (std::size_t l = 1; l < kTallyLanes; ++l) {
+      const double ahead = o[l] * r[lane] - o[lane] * r[l];
+      if (ahead > 0 || (ahead == 0 && at[l] < at[lane])) lane = l;
+    }
+    b.max_overlap_ratio = o[lane] / r[lane];
+    b.max_at = static_cast<std::size_t>(at[lane]);
+  }
+
+  // A block's tallies into the step's, in block order.
+  template <class Partner>
+  void add_block_tally(const Discs& d, const std::vector<CandidatePair>& pairs, std::size_t first, const PairBlock& b) {
+    tally_.power_normal += b.power_normal_sum;
+    tally_.power_tangential += b.power_tangential_sum;
+    if (b.max_at < b.count && b.max_overlap_ratio > tally_.max_overlap_ratio) {
+      const CandidatePair& p = pairs[first + b.max_at];
+      tally_.max_overlap_ratio = b.max_overlap_ratio;
+      tally_.overlap_i = p.i, tally_.overlap_j = Partner::moves ? p.j : d.size() + p.j;
+    }
+  }
+
+  // The block's responses added to its discs (to those in [own_from, own_to) only when Owned:
+  // each thread then writes its own discs, in the order the serial loop does), and its
+  // tallies to the step's when Tally (not when Owned: the caller adds them in block order; nor
+  // for the bed pairs, which keep their own: bed_pairs_before). Kept out of line (one call per
+  // block of 256 pairs) so that a profile shows the accumulation apart from the pass.
+  template <class Partner, bool Owned = false, bool Tally = !Owned>
+  [[gnu::noinline]] void apply_block(Discs& d, const std::vector<CandidatePair>& pairs, std::size_t first, const PairBlock& b,
+                   std::size_t own_from = 0, std::size_t own_to = 0) {
+    const CandidatePair* __restrict pair = pairs.data() + first;
+    double* __restrict fx = d.fx.data();
+    double* __restrict fy = d.fy.data();
+    double* __restrict torque = d.torque.data();
+    auto own = [own_from, own_to](std::size_t disc) { return !Owned || (disc >= own_from && disc < own_to); };
+    // The list is sorted by i: disc i's responses within the block are summed in registers
+    // and added to it once, instead of a load-add-store chain through memory per pair.
+    std::size_t run_i = b.count > 0 ? pair[0].i : 0;
+    double run_fx = 0, run_fy = 0, run_torque = 0;
+    auto close_run = [&] {
+      if (!own(run_i)) return;
+      fx[run_i] += run_fx, fy[run_i] += run_fy;
+      if constexpr (Law::uses_rotation) torque[run_i] += run_torque;
+    };
+    for (std::size_t k = 0; k < b.count; ++k) {
+      const std::size_t i = pair[k].i, j = pair[k].j;
+      if (i != run_i) {
+        close_run();
+        run_i = i, run_fx = 0, run_fy = 0, run_torque = 0;
+      }
+      run_fx += b.fx[k];
+      run_fy += b.fy[k];
+      if constexpr (Law::uses_rotation) run_torque += b.torque_i[k];
+      if constexpr (Partner::moves) {
+        if (own(j)) {
+          fx[j] -= b.fx[k];
+          fy[j] -= b.fy[k];
+          if constexpr (Law::uses_rotation) torque[j] += b.torque_j[k];
+        }
+      }
+    }
+    if (b.count > 0) close_run();
+    if constexpr (Tally) add_block_tally<Partner>(d, pairs, first, b);
+  }
+
+  // Threads: every near block's responses in parallel, then each thread adds them to its own
+  // range of discs, scanning the blocks that reach it in list order; the tallies are added in
+  // block order after. Every disc thus receives the same responses in the same order as in the
+  // serial loop, so every thread count gives identical bits. The responses of a whole step are
+  // held at once: 64 B per candidate pair. Far and bed pairs (few) follow serially.
+  void threaded_pairs(Discs& d) {
+    const std::vector<CandidatePair>& near = list_.pairs();
+    const std::size_t n = d.size();
+    const std::size_t blocks = (near.size() + PairBlock::kSize - 1) / PairBlock::kSize;
+    if (blocks_.size() < std::max<std::size_t>(blocks, 1)) blocks_.resize(std::max<std::size_t>(blocks, 1));
+    const std::size_t lag = list_.lag();
+#pragma omp parallel num_threads(threads_)
+    {
+#pragma omp for schedule(static)
+      for (long k = 0; k < static_cast<long>(blocks); ++k) {
+        const std::size_t first = static_cast<std::size_t>(k) * PairBlock::kSize;
+        respond_pairs<FlowPartner>(d, near, first, std::min(near.size(), first + PairBlock::kSize),
+                                   blocks_[static_cast<std::size_t>(k)]);
+      }
+      const auto team = static_cast<std::size_t>(omp_get_num_threads());
+      const auto me = static_cast<std::size_t>(omp_get_thread_num());
+      const std::size_t own_from = n * me / team, own_to = n * (me + 1) / team;
+      // Pairs reaching disc own_from have i >= own_from - lag; those of own_to and beyond
+      // start at the first pair with i >= own_to.
+      auto first_pair_at = [&](std::size_t disc) {
+        return static_cast<std::size_t>(
+            std::lower_bound(near.begin(), near.end(), disc,
+                             [](const CandidatePair& p, std::size_t v) { return p.i < v; }) - near.begin());
+      };
+      const std::size_t from_block = first_pair_at(own_from > lag ? own_from - lag : 0) / PairBlock::kSize;
+      const std::size_t to_block = (first_pair_at(own_to) + PairBlock::kSize - 1) / PairBlock::kSize;
+      for (std::size_t k = from_block; k < std::min(blocks, to_block); ++k)
+        apply_block<FlowPartner, true>(d, near, k * PairBlock::kSize, blocks_[k], own_from, own_to);
+    }
+    for (std::size_t k = 0; k < blocks; ++k) add_block_tally<FlowPartner>(d, near, k * PairBlock::kSize, blocks_[k]);
+    far_pairs(d, blocks_.front());
+  }
+
+  // The far pairs (few), serially, after the near ones.
+  void far_pairs(Discs& d, PairBlock& b) {
+    for_each_block(list_.far_pairs().size(), [&](std::size_t first, std::size_t last) {
+      respond_pairs<FlowPartner>(d, list_.far_pairs(), first, last, b);
+      apply_block<FlowPartner>(d, list_.far_pairs(), first, b);
+    });
+  }
+
+  // The bed pairs of discs [.., prepared) not yet done, in list order, in blocks cut where the
+  // chunks of the pass end. So that the tallies do not depend on where that is, their loss
+  // rates go into eight lanes by the pair's place in the whole list (lane q mod 8, each summed
+  // in list order), and their largest overlap is kept at its first pair; add_bed_tally adds
+  // them to the step's at one fixed place, after the far pairs.
+  struct BedProgress {
+    std::size_t next = 0;  // first bed pair not yet done
+    double normal[8] = {}, tangential[8] = {};
+    double max_overlap_ratio = 0;
+    std::size_t overlap_i = 0, overlap_j = 0;
+  };
+  void bed_pairs_before(Discs& d, std::size_t prepared, PairBlock& b) {
+    const std::vector<CandidatePair>& bed = list_.bed_pairs();
+    BedProgress& g = bed_progress_;
+    std::size_t end = g.next;
+    while (end < bed.size() && bed[end].i < prepared) ++end;
+    while (g.next < end) {
+      const std::size_t first = g.next, last = std::min(end, first + PairBlock::kSize);
+      respond_pairs<BedPartner>(d, bed, first, last, b);
+      for (std::size_t q = first; q < last; ++q) {
+        g.normal[q % 8] += b.power_normal[q - first];
+        g.tangential[q % 8] += b.power_tangential[q - first];
+      }
+      if (b.max_at < b.count && b.max_overlap_ratio > g.max_overlap_ratio) {
+        g.max_overlap_ratio = b.max_overlap_ratio;
+        g.overlap_i = bed[first + b.max_at].i, g.overlap_j = d.size() + bed[first + b.max_at].j;
+      }
+      apply_block<BedPartner, false, false>(d, bed, first, b);
+      g.next = last;
+    }
+  }
+  void add_bed_tally() {
+    const BedProgress& g = bed_progress_;
+    tally_.power_normal += lane_sum(g.normal);
+    tally_.power_tangential += lane_sum(g.tangential);
+    if (g.max_overlap_ratio > tally_.max_overlap_ratio)
+      tally_.max_overlap_ratio = g.max_overlap_ratio, tally_.overlap_i = g.overlap_i, tally_.overlap_j = g.overlap_j;
+  }
+
+  void refresh_list(const Discs& d) {
+    if (list_.update(d, bed_, setup_.length)) note_materials(d);
+  }
+  void rebuild_list(const Discs& d) {
+    list_.rebuild(d, bed_, setup_.length);
+    note_materials(d);
+  }
+  // Whether every flow disc has one radius, one mass and one moment of inertia (the paper's
+  // scenes): then the pair loop takes them as constants instead of gathering four values per
+  // pair and dividing for eq. 7's M_eff, which took 15-20 % off the time per step (N = 4000 and
+  // 40 000, Verlet and Gear, alternating runs), and the per-disc pass and the integrators'
+  // updates neither read them nor divide by them per disc, which took about 8 % (Verlet) and
+  // 4 % (Gear) off a step at 10^6 discs, where the pass streams the state from memory (3
+  // alternating runs; no change at 4000, in cache). The same arithmetic on the same values: the
+  // same bits as the general loops (tests/physics/test_kernel_oracle.cpp). Materials are fixed during a
+  // run; checked again at every neighbour-list build all the same, which costs one pass.
+  void note_materials(const Discs& d) {
+    const std::size_t n = d.size();
+    bool same = uniform_allowed_ && n > 0;
+    for (std::size_t i = 1; i < n && same; ++i)
+      same = d.radius[i] == d.radius[0] && d.mass[i] == d.mass[0] && d.inertia[i] == d.inertia[0];
+    uniform_ = same;
+    uniform_radius_ = same ? d.radius[0] : 0.0;
+    uniform_mass_ = same ? d.mass[0] : 0.0;
+    uniform_inertia_ = same ? d.inertia[0] : 0.0;
+  }
+
+  double bed_effective_mass(double m_i) const {
+    return setup_.bed_infinite_mass ? m_i : effective_mass(m_i, setup_.bed_mass);
+  }
+  static constexpr std::uint32_t kImmovable = static_cast<std::uint32_t>(-1);
+
+  void relax_one(Discs& d, const ContactRecord& c, double h) {
+    const std::size_t i = c.i, j = c.j;
+    const bool free_j = j != kImmovable;
+    const double inv_mi = 1.0 / d.mass[i], inv_mj = free_j ? 1.0 / d.mass[j] : 0.0;
+    const double vxj = free_j ? d.vx[j] : 0.0, vyj = free_j ? d.vy[j] : 0.0;
+    // Normal: impulse p on i along n (and -p on j).
+    const double u0 = (d.vx[i] - vxj) * c.nx + (d.vy[i] - vyj) * c.ny;
+    const double inv_mu = inv_mi + inv_mj;
+    const double spring_impulse = hertz_elastic_force(law_.normal.k_N, c.overlap) * h;
+    double p = 0;
+    if (law_.normal.damps()) {
+      const double u1 = u0 * std::exp(-law_.normal.gamma_N * c.m_eff * inv_mu * h);
+      p = (u1 - u0) / inv_mu;
+      if (law_.normal.clamps()) p = std::max(p, -spring_impulse);  // total normal force >= 0 over the substep
+      apply_impulse(d, i, j, free_j, p * c.nx, p * c.ny, inv_mi, inv_mj);
+      losses_.normal -= p * (u0 + (u0 + p * inv_mu)) * 0.5;  // kinetic energy removed, >= 0
+    }
+    if constexpr (Law::uses_rotation) {
+      if (!law_.friction.active()) return;
+      const double tx = -c.ny, ty = c.nx;
+      const double inv_ii = 1.0 / d.inertia[i], inv_ij = free_j ? 1.0 / d.inertia[j] : 0.0;
+      const double wj = free_j ? d.omega[j] : 0.0;
+      const double vxj2 = free_j ? d.vx[j] : 0.0, vyj2 = free_j ? d.vy[j] : 0.0;
+      const double w0 = (d.vx[i] - vxj2) * tx + (d.vy[i] - vyj2) * ty - (c.lever_i * d.omega[i] + c.lever_j * wj);
+      const double inv_k = inv_mi + inv_mj + c.lever_i * c.lever_i * inv_ii + c.lever_j * c.lever_j * inv_ij;
+      const double w1 = w0 * std::exp(-law_.friction.gamma_S * c.m_eff * inv_k * h);
+      double q = (w1 - w0) / inv_k;
+      const double cap = law_.friction.mu * std::abs(spring_impulse + p);  // mu |F_N| h
+      q = std::clamp(q, -cap, cap);
+      apply_impulse(d, i, j, free_j, q * tx, q * ty, inv_mi, inv_mj);
+      d.omega[i] -= c.lever_i * q * inv_ii;
+      if (free_j) d.omega[j] -= c.lever_j * q * inv_ij;
+      losses_.tangential -= q * (w0 + (w0 + q * inv_k)) * 0.5;
+    }
+  }
+
+  static void apply_impulse(Discs& d, std::size_t i, std::size_t j, bool free_j, double jx, double jy,
+                            double inv_mi, double inv_mj) {
+    d.vx[i] += jx * inv_mi;
+    d.vy[i] += jy * inv_mi;
+    if (free_j) d.vx[j] -= jx * inv_mj, d.vy[j] -= jy * inv_mj;
+  }
+
+  void note_overlap(double overlap, double r, std::size_t i, std::size_t j) {
+    if (!(overlap > tally_.max_overlap_ratio * r)) return;  // divides only for a new maximum
+    tally_.max_overlap_ratio = overlap / r, tally_.overlap_i = i, tally_.overlap_j = j;
+  }
+  // One pass over the discs: prepare(i) (the integrator's update), gravity as the starting
+  // force, the guard quantities of the state the evaluation sees, and the neighbour list's
+  // displacement test. True when the list must be rebuilt. Written so that it vectorises with
+  // prepare inlined: no branch, and only reductions the order of which cannot matter (integer
+  // max and or); which disc holds an extreme is looked up only when a guard trips
+  // (locate_extremes). Locals throughout: stores into the force arrays could alias the members
+  // as far as the compiler knows.
+  struct PassGuards {
+    std::uint64_t max_speed_bits = 0;
+    int non_finite = 0, below_bed = 0, moved_far = 0;
+    void merge(const PassGuards& o) {
+      max_speed_bits = std::max(max_speed_bits, o.max_speed_bits);
+      non_finite |= o.non_finite, below_bed |= o.below_bed, moved_far |= o.moved_far;
+    }
+  };
+  // Discs from which the pass prefetches every array it streams, kAheadDiscs discs ahead of
+  // itself (StreamsAhead), where the state (about 360 B per disc for Gear) is far larger than
+  // the caches and the pass is bound by memory. It replaced a burst of prefetches for each next
+  // chunk issued after the pass (which had gained 3 % for Gear over none): with Gear's state
+  // interleaved as well, 7 % (Gear) and 2.5 % (Verlet) less time per step at 10^6 discs
+  // (alternating runs, 5 repetitions, session 6). Prefetching during the pair loop instead
+  // slowed it by as much as it sped the pass up.
+  static constexpr std::size_t kPrefetchFrom = 100000;
+  // The arrays one pass reads and writes, each with its bytes per disc, for a group's lines
+  // kAheadDiscs discs ahead of the pass to be fetched while it works on the group.
+  struct StreamsAhead {
+    static constexpr std::size_t kAheadDiscs = 96;
+    std::array<const char*, 32> first{};
+    std::array<std::size_t, 32> bytes_per_disc{};
+    std::size_t count = 0;
+    void add(const void* array, std::size_t bytes) {
+      if (count == first.size()) return;  // the rest left to the hardware prefetcher
+      first[count] = static_cast<const char*>(array), bytes_per_disc[count++] = bytes;
+    }
+    [[gnu::always_inline]] void group_ahead_of(std::size_t disc) const {
+      for (std::size_t k = 0; k < count; ++k) {
+        const char* line = first[k] + (disc + kAheadDiscs) * bytes_per_disc[k];
+        for (std::size_t b = 0; b < bytes_per_disc[k] * kLanes; b += 64) __builtin_prefetch(line + b, 1, 3);
+      }
+    }
+  };
+  // The pass with the discs' masses and radii as constants when they are (note_materials).
+  template <bool ResetTorque, class Prepare, class Follow>
+  bool pass_over_discs(Discs& d, Prepare&& prepare, Follow&& follow,
+                       std::span<const PreparedStream> prepare_streams = {}) {
+    if (uniform_)
+      return begin_evaluation<ResetTorque>(d, prepare, follow, prepare_streams, SharedByAll{uniform_mass_},
+                                           SharedByAll{uniform_radius_});
+    return begin_evaluation<ResetTorque>(d, prepare, follow, prepare_streams, PerDisc{d.mass.data()},
+                                         PerDisc{d.radius.data()});
+  }
+  template <bool ResetTorque, class Prepare, class Follow, class Mass, class Radius>
+  bool begin_evaluation(Discs& d, Prepare& prepare, Follow& follow, std::span<const PreparedStream> prepare_streams, Mass m,
+                        Radius r) {
+    constexpr bool kPerDiscMaterials = std::is_same_v<Mass, PerDisc>;
+    tally_ = {};
+    const std::size_t n = d.size();
+    const DiscPointers p(d);
+    double *x = p.x, *fx = p.fx, *fy = p.fy, *torque = p.torque;
+    const double *y = p.y, *vx = p.vx, *vy = p.vy;
+    std::int32_t* image = p.image;
+    const bool has_origin = list_.origin_x().size() == n;
+    const double* x0 = has_origin ? list_.origin_x().data() : x;
+    const double* y0 = has_origin ? list_.origin_y().data() : y;
+    const double gx = setup_.gravity_x, gy = setup_.gravity_y;
+    const double length = setup_.length;
+    const double move_limit_sq = 0.25 * list_.skin() * list_.skin();
+    // Groups of kLanes discs when prepare's state is interleaved (DiscLane) or the pass
+    // prefetches (a group's lines at a time); else one flat loop, which runs 9 % faster than
+    // groups for Verlet at 4000 discs (in cache; alternating runs, session 6).
+    constexpr bool kLaned = std::is_invocable_v<Prepare&, DiscLane>;
+    const bool stream_ahead = n >= kPrefetchFrom && threads_ == 1;
+    StreamsAhead ahead;
+    if (stream_ahead) {
+      for (const double* a : std::initializer_list<const double*>{p.x, p.y, p.vx, p.vy, p.fx, p.fy, x0, y0})
+        ahead.add(a, sizeof(double));
+      if constexpr (ResetTorque) ahead.add(p.omega, sizeof(double)), ahead.add(p.torque, sizeof(double));
+      if constexpr (kPerDiscMaterials)
+        for (const double* a : {p.mass, p.radius, p.inertia}) ahead.add(a, sizeof(double));
+      ahead.add(p.image, sizeof(std::int32_t));
+      for (const PreparedStream& s : prepare_streams) ahead.add(s.first, s.bytes_per_disc);
+    }
+    // One chunk of the pass, its guard quantities in local reductions (integer max and or, so
+    // that chunks can merge in any order) merged into `into` at the end.
+    auto scan = [&](std::size_t from, PassGuards& into) {
+      const std::size_t to = std::min(n, from + chunk_);
+      std::uint64_t max_speed_bits = 0;  // speeds^2 >= 0 order as their bit patterns do
+      int non_finite = 0, below_bed = 0, moved_far = 0, unwrapped = 0;
+      auto disc = [&](DiscLane s) __attribute__((always_inline)) {
+        const std::size_t i = s.i;
+        if constexpr (kLaned)
+          prepare(s);
+        else
+          prepare(i);
+        unwrapped |= !wrap_once(x[i], image[i], length);
+        fx[i] = m(i) * gx;
+        fy[i] = m(i) * gy;
+        if constexpr (ResetTorque) torque[i] = 0;
+        non_finite |= !is_finite(x[i]) | !is_finite(y[i]) | !is_finite(vx[i]) | !is_finite(vy[i]);
+        const double speed2 = (vx[i] * vx[i] + vy[i] * vy[i]) / (r(i) * r(i));
+        max_speed_bits = std::max(max_speed_bits, std::bit_cast<std::uint64_t>(speed2));
+        below_bed |= y[i] < 0;
+        moved_far |= moved_beyond(x[i], y[i], x0[i], y0[i], length, move_limit_sq);
+      };
+      // The lanes of a group are one vector; a chunk's ends need not fall on a group's.
+      auto groups = [&](auto prefetching) __attribute__((always_inline)) {
+        std::size_t next = from;
+        for (; next < to && next % kLanes != 0; ++next) disc(lane_of(next));
+        for (; next + kLanes <= to; next += kLanes) {
+          if constexpr (decltype(prefetching)::value) ahead.group_ahead_of(next);
+          const std::size_t group = next / kLanes;
+#pragma GCC ivdep  // every access is to disc i: no dependence between lanes
+          for (std::size_t lane = 0; lane < kLanes; ++lane) disc({next + lane, group, lane});
+        }
+        for (; next < to; ++next) disc(lane_of(next));
+      };
+      if (stream_ahead) {
+        groups(std::true_type{});
+      } else if constexpr (kLaned) {
+        groups(std::false_type{});
+      } else {
+#pragma GCC ivdep  // every access is to disc i: no dependence between iterations
+        for (std::size_t i = from; i < to; ++i) disc({i, 0, 0});  // prepare takes i alone
+      }
+      if (unwrapped)  // moved a chute length or more in one step: already a guard trip
+        for (std::size_t i = from; i < to; ++i) wrap_periodic(x[i], image[i], length);
+      into.merge({max_speed_bits, non_finite, below_bed, moved_far});
+      return to;
+    };
+    PassGuards all{0, 0, 0, !has_origin};
+    if (threads_ > 1) {  // chunks in parallel; the threads run the pair loop after the pass
+#pragma omp parallel num_threads(threads_)
+      {
+        PassGuards mine;
+#pragma omp for schedule(static)
+        for (long from = 0; from < static_cast<long>(n); from += static_cast<long>(chunk_))
+          scan(static_cast<std::size_t>(from), mine);
+#pragma omp critical(chute_pass_guards)
+        all.merge(mine);
+      }
+    } else {  // in order, the pair loop following (no parallel region: it costs even alone)
+      for (std::size_t from = 0; from < n;) {
+        from = scan(from, all);
+        if (!all.moved_far) follow(from);  // a stale list's pairs would only be dropped
+      }
+    }
+    const std::uint64_t max_speed_bits = all.max_speed_bits;
+    const int non_finite = all.non_finite, below_bed = all.below_bed, moved_far = all.moved_far;
+    tally_.finite = !non_finite;
+    tally_.max_speed_per_radius_sq = std::bit_cast<double>(max_speed_bits);
+    tally_.lowest_height = below_bed ? -1.0 : 0.0;  // the sign; locate_extremes gives the value
+    return moved_far;
+  }
+
+  // Back to gravity alone and no contact tallies, keeping the guard quantities of the pass.
+  void restart_forces(Discs& d) {
+    for (std::size_t i = 0; i < d.size(); ++i) {
+      d.fx[i] = d.mass[i] * setup_.gravity_x;
+      d.fy[i] = d.mass[i] * setup_.gravity_y;
+      if constexpr (Law::uses_rotation) d.torque[i] = 0;
+    }
+    tally_.power_normal = tally_.power_tangential = 0;
+    tally_.max_overlap_ratio = 0;
+    tally_.overlap_i = tally_.overlap_j = 0;
+  }
+
+ public:
+  // Which discs hold the fastest speed per radius and the lowest height at the state the last
+  // evaluation saw (call it before the state changes), for a guard's report.
+  void locate_extremes(const Discs& d) {
+    double max_speed2 = -1, lowest = std::numeric_limits<double>::infinity();
+    for (std::size_t i = 0; i < d.size(); ++i) {
+      const double speed2 = (d.vx[i] * d.vx[i] + d.vy[i] * d.vy[i]) / (d.radius[i] * d.radius[i]);
+      if (speed2 > max_speed2) max_speed2 = speed2, tally_.fastest = i;
+      if (d.y[i] < lowest) lowest = d.y[i], tally_.lowest = i;
+    }
+    tally_.lowest_height = lowest;
+  }
+
+ private:
+  // Finite: neither infinite nor NaN, from the exponent bits (a test that vectorises).
+  [[gnu::always_inline]] static bool is_finite(double v) {
+    return (std::bit_cast<std::uint64_t>(v) & 0x7ff0000000000000ULL) != 0x7ff0000000000000ULL;
+  }
+
+  Law law_;
+  BedDiscs bed_;
+  ForceSetup setup_;
+  NeighbourList list_;
+  ForceTally tally_;
+  std::vector<ContactRecord> contacts_;
+  std::vector<PairBlock> blocks_;
+  BedProgress bed_progress_;
+  bool uniform_allowed_ = true, uniform_ = false;
+  double uniform_radius_ = 0, uniform_mass_ = 0, uniform_inertia_ = 0;
+  std::size_t chunk_ = 2048;  // one per block in flight (threads: a batch)
+  int threads_ = 1;
+  RelaxationLosses losses_;
+};
+
+}  // namespace chute

@@ -1,0 +1,1627 @@
+// Scene loading: YAML text -> validated, fully resolved Scene.
+//
+// The only file that includes yaml-cpp. Validation is driven by one table (`schema()`), one
+// descriptor per leaf key: dotted path, value kind, presence/default, valid range, unit, and an
+// accessor into Scene. Everything else (defaults, type and range checks, the resolved YAML,
+// describe_schema) walks that table. Rules that tie several keys together live in the
+// "cross-key rules" section below.
+//
+// YAML dialect notes (documented in describe_schema() as well):
+//  - numbers must be plain (unquoted) scalars in YAML 1.2 core syntax (.inf/.nan are recognised
+//    and then rejected because every number here must be finite);
+//  - integers are plain decimal digits with an optional sign (no 1e3, 0x10, 3.0);
+//  - booleans are exactly `true` or `false` (YAML 1.1 yes/no/on/off are not booleans here);
+//  - a scene file is one YAML document, UTF-8, at most 1 MiB.
+
+#include "scene/scene_loader.hpp"
+
+#include <yaml-cpp/eventhandler.h>
+#include <yaml-cpp/yaml.h>
+
+#include <algorithm>
+#include <array>
+#include <cerrno>
+#include <charconv>
+#include <cmath>
+#include <cstdint>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <limits>
+#include <map>
+#include <optional>
+#include <set>
+#include <span>
+#include <sstream>
+#include <stdexcept>
+#include <string>
+#include <string_view>
+#include <tuple>
+#include <type_traits>
+#include <utility>
+#include <variant>
+#include <vector>
+
+#include "core/errors.hpp"
+
+namespace chute {
+namespace {
+
+// ---------------------------------------------------------------------------------------------
+// Enum names (the single source for to_string, parsing and the list of valid choices)
+
+template <class E>
+struct NamedValue {
+  E value;
+  std::string_view name;
+};
+
+constexpr std::array<NamedValue<BedType>, 4> kBedTypeNames{{
+    {BedType::smooth, "smooth"},
+    {BedType::rough, "rough"},
+    {BedType::flat, "flat"},
+    {BedType::none, "none"},
+}};
+constexpr std::array<NamedValue<BedEffectiveMass>, 2> kBedEffectiveMassNames{{
+    {BedEffectiveMass::same_as_flow, "same_as_flow"},
+    {BedEffectiveMass::infinite_mass, "infinite_mass"},
+}};
+constexpr std::array<NamedValue<FrictionLaw>, 2> kFrictionLawNames{{
+    {FrictionLaw::none, "none"},
+    {FrictionLaw::haff_werner, "haff_werner"},
+}};
+constexpr std::array<NamedValue<IntegratorKind>, 4> kIntegratorNames{{
+    {IntegratorKind::gear_3_16, "gear-3/16"},
+    {IntegratorKind::gear_3_20, "gear-3/20"},
+    {IntegratorKind::velocity_verlet, "velocity-verlet"},
+    {IntegratorKind::verlet_exact_damping, "verlet-exact-damping"},
+}};
+constexpr std::array<NamedValue<InitialKind>, 2> kInitialKindNames{{
+    {InitialKind::lattice, "lattice"},
+    {InitialKind::file, "file"},
+}};
+constexpr std::array<NamedValue<GuardAction>, 2> kGuardActionNames{{
+    {GuardAction::stop, "stop"},
+    {GuardAction::warn, "warn"},
+}};
+
+// Overloads on the enum type (the argument only selects the table).
+constexpr std::span<const NamedValue<BedType>> names_of(BedType) { return kBedTypeNames; }
+constexpr std::span<const NamedValue<BedEffectiveMass>> names_of(BedEffectiveMass) {
+  return kBedEffectiveMassNames;
+}
+constexpr std::span<const NamedValue<FrictionLaw>> names_of(FrictionLaw) { return kFrictionLawNames; }
+constexpr std::span<const NamedValue<IntegratorKind>> names_of(IntegratorKind) { return kIntegratorNames; }
+constexpr std::span<const NamedValue<InitialKind>> names_of(InitialKind) { return kInitialKindNames; }
+constexpr std::span<const NamedValue<GuardAction>> names_of(GuardAction) { return kGuardActionNames; }
+
+template <class E>
+std::string name_of(E value) {
+  for (const auto& named : names_of(value)) {
+    if (named.value == value) return std::string(named.name);
+  }
+  throw std::logic_error("enumerator without a name");
+}
+
+template <class E>
+E value_named(std::string_view name) {
+  for (const auto& named : names_of(E{})) {
+    if (named.name == name) return named.value;
+  }
+  throw std::logic_error("unchecked choice '" + std::string(name) + "'");
+}
+
+template <class E>
+std::vector<std::string_view> choice_names() {
+  std::vector<std::string_view> names;
+  for (const auto& named : names_of(E{})) names.push_back(named.name);
+  return names;
+}
+
+}  // namespace
+
+std::string to_string(BedType value) { return name_of(value); }
+std::string to_string(BedEffectiveMass value) { return name_of(value); }
+std::string to_string(FrictionLaw value) { return name_of(value); }
+std::string to_string(GuardAction value) { return name_of(value); }
+std::string to_string(IntegratorKind value) { return name_of(value); }
+std::string to_string(InitialKind value) { return name_of(value); }
+
+namespace {
+
+constexpr std::size_t kMaxSceneBytes = 1024 * 1024;
+constexpr double kInfinity = std::numeric_limits<double>::infinity();
+
+// ---------------------------------------------------------------------------------------------
+// Small text helpers
+
+// Shortest text that reads back to exactly the same double.
+std::string format_exact(double value) {
+  std::array<char, 64> buffer{};
+  const auto result = std::to_chars(buffer.data(), buffer.data() + buffer.size(), value);
+  return std::string(buffer.data(), result.ptr);
+}
+
+// Six significant digits, for derived values quoted in messages.
+std::string format_brief(double value) {
+  std::ostringstream out;
+  out.precision(6);
+  out << value;
+  return out.str();
+}
+
+std::string_view section_of(std::string_view path) {
+  const auto dot = path.find('.');
+  return dot == std::string_view::npos ? std::string_view{} : path.substr(0, dot);
+}
+
+std::string_view leaf_of(std::string_view path) {
+  const auto dot = path.rfind('.');
+  return dot == std::string_view::npos ? path : path.substr(dot + 1);
+}
+
+std::string join(const std::vector<std::string_view>& parts, std::string_view separator) {
+  std::string text;
+  for (std::size_t i = 0; i < parts.size(); ++i) {
+    if (i > 0) text += separator;
+    text += parts[i];
+  }
+  return text;
+}
+
+std::string trim(std::string_view text) {
+  const auto first = text.find_first_not_of(" \t");
+  if (first == std::string_view::npos) return {};
+  const auto last = text.find_last_not_of(" \t");
+  return std::string(text.substr(first, last - first + 1));
+}
+
+// "scene.yaml:3" or just "scene.yaml" when there is no line.
+std::string at_line(const std::string& source, int line) {
+  return line > 0 ? source + ":" + std::to_string(line) : source;
+}
+
+// Levenshtein distance with adjacent transpositions counted as one edit ("angel" -> "angle").
+std::size_t edit_distance(std::string_view a, std::string_view b) {
+  const std::size_t width = b.size() + 1;
+  std::vector<std::size_t> d((a.size() + 1) * width);
+  const auto at = [&](std::size_t i, std::size_t j) -> std::size_t& { return d[i * width + j]; };
+  for (std::size_t i = 0; i <= a.size(); ++i) at(i, 0) = i;
+  for (std::size_t j = 0; j <= b.size(); ++j) at(0, j) = j;
+  for (std::size_t i = 1; i <= a.size(); ++i) {
+    for (std::size_t j = 1; j <= b.size(); ++j) {
+      const std::size_t substitution = at(i - 1, j - 1) + (a[i - 1] == b[j - 1] ? 0 : 1);
+      at(i, j) = std::min({at(i - 1, j) + 1, at(i, j - 1) + 1, substitution});
+      if (i > 1 && j > 1 && a[i - 1] == b[j - 2] && a[i - 2] == b[j - 1]) {
+        at(i, j) = std::min(at(i, j), at(i - 2, j - 2) + 1);
+      }
+    }
+  }
+  return at(a.size(), b.size());
+}
+
+// Offset of the first byte that breaks UTF-8 (overlong forms, surrogates and code points
+// above U+10FFFF included), or nullopt when the text is valid.
+std::optional<std::size_t> first_invalid_utf8(std::string_view text) {
+  std::size_t i = 0;
+  while (i < text.size()) {
+    const auto lead = static_cast<unsigned char>(text[i]);
+    std::size_t length = 0;
+    unsigned char min_second = 0x80;
+    unsigned char max_second = 0xBF;
+    if (lead < 0x80) {
+      length = 1;
+    } else if (lead >= 0xC2 && lead <= 0xDF) {
+      length = 2;
+    } else if (lead >= 0xE0 && lead <= 0xEF) {
+      length = 3;
+      if (lead == 0xE0) min_second = 0xA0;  // overlong
+      if (lead == 0xED) max_second = 0x9F;  // surrogates
+    } else if (lead >= 0xF0 && lead <= 0xF4) {
+      length = 4;
+      if (lead == 0xF0) min_second = 0x90;  // overlong
+      if (lead == 0xF4) max_second = 0x8F;  // above U+10FFFF
+    } else {
+      return i;
+    }
+    if (i + length > text.size()) return i;
+    for (std::size_t k = 1; k < length; ++k) {
+      const auto byte = static_cast<unsigned char>(text[i + k]);
+      const unsigned char lo = k == 1 ? min_second : 0x80;
+      const unsigned char hi = k == 1 ? max_second : 0xBF;
+      if (byte < lo || byte > hi) return i + k;
+    }
+    i += length;
+  }
+  return std::nullopt;
+}
+
+int line_at_offset(std::string_view text, std::size_t offset) {
+  return 1 +
+         static_cast<int>(std::count(text.begin(), text.begin() + static_cast<std::ptrdiff_t>(offset), '\n'));
+}
+
+std::string hex_byte(unsigned char byte) {
+  constexpr std::string_view digits = "0123456789abcdef";
+  return std::string("0x") + digits[byte >> 4] + digits[byte & 0xF];
+}
+
+// ---------------------------------------------------------------------------------------------
+// Number syntax (YAML 1.2 core schema)
+
+struct ParsedInteger {
+  bool negative = false;
+  std::uint64_t magnitude = 0;
+  bool overflow = false;  // more than 2^64 - 1 in magnitude
+};
+
+std::optional<ParsedInteger> parse_integer(std::string_view text) {
+  ParsedInteger parsed;
+  if (!text.empty() && (text[0] == '+' || text[0] == '-')) {
+    parsed.negative = text[0] == '-';
+    text.remove_prefix(1);
+  }
+  if (text.empty() || !std::all_of(text.begin(), text.end(), [](char c) { return c >= '0' && c <= '9'; })) {
+    return std::nullopt;
+  }
+  const auto result = std::from_chars(text.data(), text.data() + text.size(), parsed.magnitude);
+  parsed.overflow = result.ec == std::errc::result_out_of_range;
+  return parsed;
+}
+
+std::optional<long> to_long(const ParsedInteger& parsed) {
+  constexpr auto max_long = static_cast<std::uint64_t>(std::numeric_limits<long>::max());
+  if (parsed.overflow) return std::nullopt;
+  if (!parsed.negative) {
+    if (parsed.magnitude > max_long) return std::nullopt;
+    return static_cast<long>(parsed.magnitude);
+  }
+  if (parsed.magnitude > max_long + 1) return std::nullopt;
+  if (parsed.magnitude == max_long + 1) return std::numeric_limits<long>::min();
+  return -static_cast<long>(parsed.magnitude);
+}
+
+std::size_t count_digits(std::string_view text, std::size_t from) {
+  std::size_t end = from;
+  while (end < text.size() && text[end] >= '0' && text[end] <= '9') ++end;
+  return end - from;
+}
+
+// [-+]? ( \.[0-9]+ | [0-9]+ ( \.[0-9]* )? ) ( [eE] [-+]? [0-9]+ )?
+bool is_decimal_number(std::string_view text) {
+  std::size_t i = 0;
+  if (i < text.size() && (text[i] == '+' || text[i] == '-')) ++i;
+  const std::size_t integer_digits = count_digits(text, i);
+  i += integer_digits;
+  std::size_t fraction_digits = 0;
+  if (i < text.size() && text[i] == '.') {
+    fraction_digits = count_digits(text, i + 1);
+    i += 1 + fraction_digits;
+  }
+  if (integer_digits + fraction_digits == 0) return false;
+  if (i < text.size() && (text[i] == 'e' || text[i] == 'E')) {
+    ++i;
+    if (i < text.size() && (text[i] == '+' || text[i] == '-')) ++i;
+    const std::size_t exponent_digits = count_digits(text, i);
+    if (exponent_digits == 0) return false;
+    i += exponent_digits;
+  }
+  return i == text.size();
+}
+
+std::optional<double> special_float(std::string_view text) {
+  constexpr std::array<std::string_view, 3> infinities{".inf", ".Inf", ".INF"};
+  constexpr std::array<std::string_view, 3> nans{".nan", ".NaN", ".NAN"};
+  if (std::find(nans.begin(), nans.end(), text) != nans.end())
+    return std::numeric_limits<double>::quiet_NaN();
+  double sign = 1.0;
+  if (!text.empty() && (text[0] == '+' || text[0] == '-')) {
+    sign = text[0] == '-' ? -1.0 : 1.0;
+    text.remove_prefix(1);
+  }
+  if (std::find(infinities.begin(), infinities.end(), text) != infinities.end()) return sign * kInfinity;
+  return std::nullopt;
+}
+
+// A number, possibly non-finite (values too large for a double come back as infinities and
+// values too small as NaN, so that both are rejected as "not a finite number").
+std::optional<double> parse_real(std::string_view text) {
+  if (auto special = special_float(text)) return special;
+  if (!is_decimal_number(text)) return std::nullopt;
+  if (text[0] == '+') text.remove_prefix(1);
+  double value = 0.0;
+  const auto result = std::from_chars(text.data(), text.data() + text.size(), value);
+  if (result.ec == std::errc::result_out_of_range) return std::numeric_limits<double>::quiet_NaN();
+  if (result.ec != std::errc{} || result.ptr != text.data() + text.size()) return std::nullopt;
+  return value;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Where a value came from
+
+enum class Origin { file, override_arg, default_value };
+
+struct Entry {
+  std::string key;      // dotted path
+  YAML::Node node;      // the value
+  std::string written;  // the value as the user wrote it
+  Origin origin = Origin::file;
+  int line = 0;        // 1-based line in the scene file; 0 for --set and defaults
+  std::string source;  // scene source name
+
+  // Message prefix naming source, line, key and value.
+  std::string where() const {
+    switch (origin) {
+      case Origin::file:
+        return at_line(source, line) + ": " + key + " = " + written;
+      case Origin::override_arg:
+        return "--set " + key + "=" + written;
+      case Origin::default_value:
+        return source + ": " + key + " = " + written + " (default)";
+    }
+    return key;
+  }
+  // Short reference for messages about another key.
+  std::string location() const {
+    switch (origin) {
+      case Origin::file:
+        return "line " + std::to_string(line);
+      case Origin::override_arg:
+        return "--set";
+      case Origin::default_value:
+        return "default";
+    }
+    return {};
+  }
+};
+
+struct Resolution {
+  Scene scene;
+  std::optional<double> end_time;                     // integration.end_time when given
+  std::map<std::string, Entry, std::less<>> entries;  // by dotted path
+
+  const Entry* find(std::string_view path) const {
+    const auto it = entries.find(path);
+    return it == entries.end() ? nullptr : &it->second;
+  }
+  const Entry& at(std::string_view path) const {
+    const Entry* entry = find(path);
+    if (entry == nullptr) throw std::logic_error("no entry for " + std::string(path));
+    return *entry;
+  }
+};
+
+struct LoadContext {
+  std::string source;                   // file name as given, or the text's source name
+  std::filesystem::path relative_base;  // absolute directory for relative initial.file paths
+};
+
+[[noreturn]] void fail(const Entry& entry, const std::string& problem) {
+  throw SceneError(entry.key, entry.line, entry.where() + ": " + problem);
+}
+
+// ---------------------------------------------------------------------------------------------
+// The schema table
+
+enum class ValueKind { real, integer, unsigned64, boolean, choice, text };
+enum class Presence { defaulted, required, conditional };
+
+using Value = std::variant<double, long, std::uint64_t, bool, std::string>;
+
+struct RealRange {
+  double lo = -kInfinity;
+  double hi = kInfinity;
+  bool lo_inclusive = false;
+  bool hi_inclusive = false;
+
+  bool contains(double x) const {
+    return (lo_inclusive ? x >= lo : x > lo) && (hi_inclusive ? x <= hi : x < hi);
+  }
+};
+constexpr RealRange any_finite() { return {}; }
+constexpr RealRange open_interval(double lo, double hi) { return {lo, hi, false, false}; }
+constexpr RealRange above(double lo) { return {lo, kInfinity, false, false}; }
+constexpr RealRange at_least(double lo) { return {lo, kInfinity, true, false}; }
+constexpr RealRange above_up_to(double lo, double hi) { return {lo, hi, false, true}; }
+
+struct IntRange {
+  long lo = std::numeric_limits<long>::min();
+  long hi = std::numeric_limits<long>::max();
+};
+constexpr IntRange integers_from(long lo) { return {lo, std::numeric_limits<long>::max()}; }
+constexpr IntRange integers_between(long lo, long hi) { return {lo, hi}; }
+
+struct Accessor {
+  void (*apply)(Resolution&, const Value&);    // store a checked value
+  std::optional<Value> (*read)(const Scene&);  // value for resolved_yaml; nullopt: not written
+};
+
+struct KeyDescriptor {
+  std::string_view path{};
+  ValueKind kind = ValueKind::real;
+  Presence presence = Presence::defaulted;
+  std::string_view default_yaml{};  // with Presence::defaulted
+  std::string_view unit{};          // "" for pure numbers and words
+  RealRange real{};
+  IntRange integer{};
+  std::vector<std::string_view> choices{};
+  std::string_view rule{};  // constraint involving other keys, in words
+  Accessor access{};
+};
+
+// clang-format off
+void store(double& field, const Value& value) { field = std::get<double>(value); }
+void store(long& field, const Value& value) { field = std::get<long>(value); }
+void store(std::uint64_t& field, const Value& value) { field = std::get<std::uint64_t>(value); }
+void store(bool& field, const Value& value) { field = std::get<bool>(value); }
+template <class E>
+  requires std::is_enum_v<E>
+void store(E& field, const Value& value) { field = value_named<E>(std::get<std::string>(value)); }
+
+Value as_value(double field) { return field; }
+Value as_value(long field) { return field; }
+Value as_value(std::uint64_t field) { return field; }
+Value as_value(bool field) { return field; }
+template <class E>
+  requires std::is_enum_v<E>
+Value as_value(E field) { return to_string(field); }
+
+// Accessor for a Scene member reached through a chain of member pointers, e.g.
+// SceneField<&Scene::chute, &Scene::Chute::angle_deg> reaches scene.chute.angle_deg.
+template <auto... Members>
+struct SceneField {
+  static void apply(Resolution& resolution, const Value& value) {
+    store((resolution.scene .* ... .* Members), value);
+  }
+  static std::optional<Value> read(const Scene& scene) { return as_value((scene .* ... .* Members)); }
+};
+// clang-format on
+template <auto... Members>
+constexpr Accessor field() {
+  return {SceneField<Members...>::apply, SceneField<Members...>::read};
+}
+
+// initial.file: written to the resolved YAML only when it is used.
+constexpr Accessor initial_file_access() {
+  return {[](Resolution& r, const Value& value) { r.scene.initial.file = std::get<std::string>(value); },
+          [](const Scene& scene) -> std::optional<Value> {
+            if (scene.initial.kind != InitialKind::file) return std::nullopt;
+            return Value{scene.initial.file};
+          }};
+}
+
+// integration.end_time has no Scene field: it becomes integration.steps.
+constexpr Accessor end_time_access() {
+  return {[](Resolution& r, const Value& value) { r.end_time = std::get<double>(value); },
+          [](const Scene&) -> std::optional<Value> { return std::nullopt; }};
+}
+
+constexpr std::string_view kRoughBedRule =
+    "with bed.type rough: radius_ratio < 0.8, because the periodic fit of the rough bed needs "
+    "2*sqrt(R_S(R+R_S)) - R_S > 2 R_S";
+constexpr std::string_view kDisturbanceRule =
+    "disturbance_R < (spacing_R - 2)/2, so that neighbouring lattice discs cannot start overlapping";
+constexpr std::string_view kFirstRowRule =
+    "with a lattice start and bed.type not none: first_row_height_R - disturbance_R > 1 + "
+    "bed.radius_ratio, i.e. the lowest row starts clear of the bed discs/wall";
+constexpr std::string_view kStepsRule = "give exactly one of integration.steps and integration.end_time";
+
+const std::vector<KeyDescriptor>& schema() {
+  using S = Scene;
+  static const std::vector<KeyDescriptor> table = {
+      {.path = "chute.angle_deg",
+       .kind = ValueKind::real,
+       .presence = Presence::required,
+       .unit = "degrees",
+       .real = open_interval(-90, 90),
+       .access = field<&S::chute, &S::Chute::angle_deg>()},
+      {.path = "chute.length_R",
+       .default_yaml = "50",
+       .unit = "units of R",
+       .real = at_least(4),
+       .access = field<&S::chute, &S::Chute::length_R>()},
+      {.path = "chute.gravity",
+       .default_yaml = "9.81",
+       .unit = "m/s^2",
+       .real = at_least(0),
+       .access = field<&S::chute, &S::Chute::gravity>()},
+
+      {.path = "bed.type",
+       .kind = ValueKind::choice,
+       .presence = Presence::required,
+       .choices = choice_names<BedType>(),
+       .access = field<&S::bed, &S::Bed::type>()},
+      {.path = "bed.radius_ratio",
+       .default_yaml = "0.66",
+       .unit = "R_S/R",
+       .real = above_up_to(0, 1),
+       .rule = kRoughBedRule,
+       .access = field<&S::bed, &S::Bed::radius_ratio>()},
+      {.path = "bed.effective_mass",
+       .kind = ValueKind::choice,
+       .default_yaml = "same_as_flow",
+       .choices = choice_names<BedEffectiveMass>(),
+       .access = field<&S::bed, &S::Bed::effective_mass>()},
+
+      {.path = "particles.count",
+       .kind = ValueKind::integer,
+       .default_yaml = "400",
+       .unit = "discs",
+       .integer = integers_between(1, 100'000'000),
+       .rule = "with initial.kind file the file's row count is used",
+       .access = field<&S::particles, &S::Particles::count>()},
+      {.path = "particles.radius",
+       .default_yaml = "10",
+       .unit = "m",
+       .real = above(0),
+       .access = field<&S::particles, &S::Particles::radius>()},
+      {.path = "particles.mass",
+       .default_yaml = "1",
+       .unit = "kg",
+       .real = above(0),
+       .access = field<&S::particles, &S::Particles::mass>()},
+      {.path = "particles.inertia_factor",
+       .default_yaml = "0.5",
+       .unit = "I / (M R^2)",
+       .real = above_up_to(0, 1),
+       .access = field<&S::particles, &S::Particles::inertia_factor>()},
+
+      {.path = "contact.k_N",
+       .default_yaml = "100",
+       .unit = "N/m^1.5",
+       .real = above(0),
+       .access = field<&S::contact, &S::Contact::k_N>()},
+      {.path = "contact.gamma_N",
+       .default_yaml = "1000",
+       .unit = "1/s",
+       .real = at_least(0),
+       .access = field<&S::contact, &S::Contact::gamma_N>()},
+      {.path = "contact.gamma_S",
+       .default_yaml = "300",
+       .unit = "1/s",
+       .real = at_least(0),
+       .access = field<&S::contact, &S::Contact::gamma_S>()},
+      {.path = "contact.mu",
+       .default_yaml = "0.5",
+       .real = at_least(0),
+       .access = field<&S::contact, &S::Contact::mu>()},
+
+      {.path = "effects.normal_damping",
+       .kind = ValueKind::boolean,
+       .default_yaml = "false",
+       .rule = "true: the damping term gamma_N M_eff dxi/dt of eq. 4 (false: elastic Hertz contacts)",
+       .access = field<&S::effects, &S::Effects::normal_damping>()},
+      {.path = "effects.clamp_normal_force",
+       .kind = ValueKind::boolean,
+       .default_yaml = "false",
+       .rule = "true: F_N >= 0, no attraction while discs separate; needs effects.normal_damping (only the "
+               "damping can make F_N negative)",
+       .access = field<&S::effects, &S::Effects::clamp_normal_force>()},
+      {.path = "effects.friction",
+       .kind = ValueKind::choice,
+       .default_yaml = "none",
+       .choices = choice_names<FrictionLaw>(),
+       .rule = "haff_werner: eq. 5, F_S = -sign(v_t) min(gamma_S M_eff |v_t|, mu |F_N|)",
+       .access = field<&S::effects, &S::Effects::friction>()},
+      {.path = "effects.rotation",
+       .kind = ValueKind::boolean,
+       .presence = Presence::conditional,
+       .rule = "follows effects.friction when not given: discs rotate exactly when friction can spin them",
+       .access = field<&S::effects, &S::Effects::rotation>()},
+      {.path = "effects.gravity",
+       .kind = ValueKind::boolean,
+       .default_yaml = "false",
+       .rule = "true: gravity of magnitude chute.gravity along eqs. 1-2",
+       .access = field<&S::effects, &S::Effects::gravity>()},
+
+      {.path = "initial.kind",
+       .kind = ValueKind::choice,
+       .default_yaml = "lattice",
+       .choices = choice_names<InitialKind>(),
+       .access = field<&S::initial, &S::Initial::kind>()},
+      {.path = "initial.spacing_R",
+       .default_yaml = "2.2",
+       .unit = "units of R",
+       .real = above(2),
+       .access = field<&S::initial, &S::Initial::spacing_R>()},
+      {.path = "initial.disturbance_R",
+       .default_yaml = "0.05",
+       .unit = "units of R",
+       .real = at_least(0),
+       .rule = kDisturbanceRule,
+       .access = field<&S::initial, &S::Initial::disturbance_R>()},
+      {.path = "initial.first_row_height_R",
+       .default_yaml = "2.5",
+       .unit = "units of R",
+       .real = any_finite(),
+       .rule = kFirstRowRule,
+       .access = field<&S::initial, &S::Initial::first_row_height_R>()},
+      {.path = "initial.file",
+       .kind = ValueKind::text,
+       .presence = Presence::conditional,
+       .rule = "required when initial.kind is file, not allowed when it is lattice",
+       .access = initial_file_access()},
+
+      {.path = "integration.integrator",
+       .kind = ValueKind::choice,
+       .default_yaml = "gear-3/16",
+       .choices = choice_names<IntegratorKind>(),
+       .access = field<&S::integration, &S::Integration::integrator>()},
+      {.path = "integration.dt",
+       .presence = Presence::required,
+       .unit = "s",
+       .real = above(0),
+       .access = field<&S::integration, &S::Integration::dt>()},
+      {.path = "integration.steps",
+       .kind = ValueKind::integer,
+       .presence = Presence::conditional,
+       .unit = "steps",
+       .integer = integers_from(0),
+       .rule = kStepsRule,
+       .access = field<&S::integration, &S::Integration::steps>()},
+      {.path = "integration.end_time",
+       .presence = Presence::conditional,
+       .unit = "s",
+       .real = at_least(0),
+       .rule = "converted to steps = llround(end_time / dt); give exactly one of "
+               "integration.steps and integration.end_time",
+       .access = end_time_access()},
+
+      {.path = "output.energy_interval",
+       .kind = ValueKind::integer,
+       .default_yaml = "0",
+       .unit = "steps",
+       .integer = integers_from(0),
+       .rule = "0 turns energy output off",
+       .access = field<&S::output, &S::Output::energy_interval>()},
+      {.path = "output.trajectory_interval",
+       .kind = ValueKind::integer,
+       .default_yaml = "0",
+       .unit = "steps",
+       .integer = integers_from(0),
+       .rule = "0 turns trajectory output off",
+       .access = field<&S::output, &S::Output::trajectory_interval>()},
+      {.path = "output.flush_interval",
+       .kind = ValueKind::integer,
+       .default_yaml = "10000",
+       .unit = "steps",
+       .integer = integers_from(1),
+       .access = field<&S::output, &S::Output::flush_interval>()},
+
+      {.path = "profiles.interval",
+       .kind = ValueKind::integer,
+       .default_yaml = "0",
+       .unit = "steps",
+       .integer = integers_from(0),
+       .rule = "0 turns profiles off; a multiple of clusters.check_interval when clusters are on",
+       .access = field<&S::profiles, &S::Profiles::interval>()},
+      {.path = "profiles.average",
+       .kind = ValueKind::integer,
+       .default_yaml = "1",
+       .unit = "sampled frames per written profile",
+       .integer = integers_between(1, 1'000'000'000),
+       .access = field<&S::profiles, &S::Profiles::average>()},
+      {.path = "profiles.bin_width_R",
+       .default_yaml = "1",
+       .unit = "units of R",
+       .real = above(0),
+       .rule = "at most 100000 bins: height_R / bin_width_R <= 100000",
+       .access = field<&S::profiles, &S::Profiles::bin_width_R>()},
+      {.path = "profiles.height_R",
+       .default_yaml = "80",
+       .unit = "units of R",
+       .real = above(0),
+       .access = field<&S::profiles, &S::Profiles::height_R>()},
+
+      {.path = "clusters.interval",
+       .kind = ValueKind::integer,
+       .default_yaml = "0",
+       .unit = "steps",
+       .integer = integers_from(0),
+       .rule = "0 turns cluster tracking off; a multiple of clusters.check_interval",
+       .access = field<&S::clusters, &S::Clusters::interval>()},
+      {.path = "clusters.lambda",
+       .default_yaml = "2.2",
+       .unit = "linking distance / R",
+       .real = above(0),
+       .access = field<&S::clusters, &S::Clusters::lambda>()},
+      {.path = "clusters.min_steps",
+       .kind = ValueKind::integer,
+       .default_yaml = "5000",
+       .unit = "consecutive steps",
+       .integer = integers_from(1),
+       .access = field<&S::clusters, &S::Clusters::min_steps>()},
+      {.path = "clusters.check_interval",
+       .kind = ValueKind::integer,
+       .default_yaml = "1",
+       .unit = "steps",
+       .integer = integers_from(1),
+       .rule = "a pair near at two consecutive checks counts as near in between",
+       .access = field<&S::clusters, &S::Clusters::check_interval>()},
+
+      {.path = "regime.detect_kink",
+       .kind = ValueKind::boolean,
+       .default_yaml = "false",
+       .rule = "needs output.energy_interval > 0",
+       .access = field<&S::regime, &S::Regime::detect_kink>()},
+      {.path = "regime.kink_after_time",
+       .default_yaml = "10",
+       .unit = "s",
+       .real = at_least(0),
+       .access = field<&S::regime, &S::Regime::kink_after_time>()},
+      {.path = "regime.kink_min_slope_ratio",
+       .default_yaml = "3",
+       .unit = "slope after / slope before",
+       .real = at_least(1),
+       .access = field<&S::regime, &S::Regime::kink_min_slope_ratio>()},
+      {.path = "regime.kink_min_sharpness",
+       .default_yaml = "2",
+       .unit = "parabola residual / two-line residual",
+       .real = at_least(1),
+       .access = field<&S::regime, &S::Regime::kink_min_sharpness>()},
+      {.path = "regime.steady_tolerance",
+       .default_yaml = "0",
+       .unit = "relative change of mean kinetic energy",
+       .real = at_least(0),
+       .rule = "0 turns steady-state detection off; needs output.energy_interval > 0",
+       .access = field<&S::regime, &S::Regime::steady_tolerance>()},
+      {.path = "regime.steady_window",
+       .default_yaml = "10",
+       .unit = "s",
+       .real = above(0),
+       .access = field<&S::regime, &S::Regime::steady_window>()},
+      {.path = "regime.stop_at_steady",
+       .kind = ValueKind::boolean,
+       .default_yaml = "false",
+       .rule = "needs regime.steady_tolerance > 0",
+       .access = field<&S::regime, &S::Regime::stop_at_steady>()},
+
+      {.path = "guards.max_overlap",
+       .default_yaml = "1",
+       .unit = "of the smaller radius",
+       .real = above(0),
+       .rule = "the run stops (or warns) when a contact's overlap exceeds this fraction of the smaller radius",
+       .access = field<&S::guards, &S::Guards::max_overlap>()},
+      {.path = "guards.max_step_fraction",
+       .default_yaml = "0.5",
+       .unit = "radii per step",
+       .real = above(0),
+       .rule = "the run stops (or warns) when a disc moves farther than this fraction of its radius in one step",
+       .access = field<&S::guards, &S::Guards::max_step_fraction>()},
+      {.path = "guards.max_energy_residual",
+       .default_yaml = "0.1",
+       .unit = "of the energy in play",
+       .real = above(0),
+       .rule = "checked at every energy sample: |E(t) - E(0)| against the dissipated plus kinetic plus elastic "
+               "energy; an unstable step creates energy (needs output.energy_interval > 0)",
+       .access = field<&S::guards, &S::Guards::max_energy_residual>()},
+      {.path = "guards.on_trip",
+       .kind = ValueKind::choice,
+       .default_yaml = "stop",
+       .choices = choice_names<GuardAction>(),
+       .rule = "stop: exit code 3 with the last good state in the file; warn: record and go on",
+       .access = field<&S::guards, &S::Guards::on_trip>()},
+
+      {.path = "seed", .kind = ValueKind::unsigned64, .default_yaml = "1", .access = field<&S::seed>()},
+  };
+  return table;
+}
+
+const KeyDescriptor* find_key(std::string_view path) {
+  for (const auto& descriptor : schema()) {
+    if (descriptor.path == path) return &descriptor;
+  }
+  return nullptr;
+}
+
+const KeyDescriptor& key_named(std::string_view path) {
+  const KeyDescriptor* descriptor = find_key(path);
+  if (descriptor == nullptr) throw std::logic_error("no schema key " + std::string(path));
+  return *descriptor;
+}
+
+std::vector<std::string_view> section_names() {
+  std::vector<std::string_view> sections;
+  for (const auto& descriptor : schema()) {
+    const auto section = section_of(descriptor.path);
+    if (!section.empty() && std::find(sections.begin(), sections.end(), section) == sections.end()) {
+      sections.push_back(section);
+    }
+  }
+  return sections;
+}
+
+bool is_section(std::string_view name) {
+  const auto sections = section_names();
+  return std::find(sections.begin(), sections.end(), name) != sections.end();
+}
+
+std::vector<std::string_view> leaves_in_section(std::string_view section) {
+  std::vector<std::string_view> leaves;
+  for (const auto& descriptor : schema()) {
+    if (section_of(descriptor.path) == section) leaves.push_back(leaf_of(descriptor.path));
+  }
+  return leaves;
+}
+
+std::vector<std::string_view> top_level_names() {
+  std::vector<std::string_view> names = section_names();
+  for (const auto leaf : leaves_in_section("")) names.push_back(leaf);
+  return names;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Descriptions of valid values
+
+std::string bound_text(std::string_view name, const RealRange& range) {
+  const bool has_lo = std::isfinite(range.lo);
+  const bool has_hi = std::isfinite(range.hi);
+  const std::string lo_op = range.lo_inclusive ? " <= " : " < ";
+  const std::string hi_op = range.hi_inclusive ? " <= " : " < ";
+  const std::string lo_op_reversed = range.lo_inclusive ? " >= " : " > ";
+  if (has_lo && has_hi)
+    return format_exact(range.lo) + lo_op + std::string(name) + hi_op + format_exact(range.hi);
+  if (has_lo) return std::string(name) + lo_op_reversed + format_exact(range.lo);
+  if (has_hi) return std::string(name) + hi_op + format_exact(range.hi);
+  return "any finite number";
+}
+
+std::string integer_bound_text(std::string_view name, const IntRange& range) {
+  if (range.hi == std::numeric_limits<long>::max()) {
+    return "integer " + std::string(name) + " >= " + std::to_string(range.lo);
+  }
+  return "integer " + std::to_string(range.lo) + " <= " + std::string(name) +
+         " <= " + std::to_string(range.hi);
+}
+
+std::string range_text(const KeyDescriptor& key) {
+  const auto name = leaf_of(key.path);
+  switch (key.kind) {
+    case ValueKind::real:
+      return bound_text(name, key.real);
+    case ValueKind::integer:
+      return integer_bound_text(name, key.integer);
+    case ValueKind::unsigned64:
+      return "integer 0 <= " + std::string(name) +
+             " <= " + std::to_string(std::numeric_limits<std::uint64_t>::max());
+    case ValueKind::boolean:
+      return "true or false (yes/no/on/off are not accepted)";
+    case ValueKind::choice:
+      return "one of " + join(key.choices, ", ");
+    case ValueKind::text:
+      return "a file path; a relative one is taken from the scene file's directory";
+  }
+  return {};
+}
+
+std::string with_rule(std::string text, const KeyDescriptor& key) {
+  if (!key.rule.empty()) text += "; " + std::string(key.rule);
+  return text;
+}
+
+// Valid values with unit and cross-key rule, for messages: "-90 < angle_deg < 90 (degrees)".
+std::string valid_text(const KeyDescriptor& key) {
+  std::string text = range_text(key);
+  if (!key.unit.empty()) text += " (" + std::string(key.unit) + ")";
+  return with_rule(text, key);
+}
+
+std::string_view kind_name(ValueKind kind) {
+  switch (kind) {
+    case ValueKind::real:
+      return "number";
+    case ValueKind::integer:
+    case ValueKind::unsigned64:
+      return "integer";
+    case ValueKind::boolean:
+      return "boolean";
+    case ValueKind::choice:
+      return "choice";
+    case ValueKind::text:
+      return "string";
+  }
+  return {};
+}
+
+std::string_view expected_text(ValueKind kind) {
+  switch (kind) {
+    case ValueKind::real:
+      return "a number";
+    case ValueKind::integer:
+    case ValueKind::unsigned64:
+      return "an integer";
+    case ValueKind::boolean:
+      return "a boolean";
+    case ValueKind::choice:
+      return "one of the choices";
+    case ValueKind::text:
+      return "a string";
+  }
+  return {};
+}
+
+// ---------------------------------------------------------------------------------------------
+// Unknown keys
+
+// The valid name closest to `unknown`, comparing full dotted paths and last components.
+std::optional<std::string> nearest_key(std::string_view unknown) {
+  std::vector<std::string_view> candidates = section_names();
+  for (const auto& descriptor : schema()) candidates.push_back(descriptor.path);
+
+  const auto unknown_leaf = leaf_of(unknown);
+  const std::size_t tolerance = std::max<std::size_t>(1, unknown_leaf.size() / 3);
+  const auto length_gap = [](std::string_view a, std::string_view b) {
+    return a.size() > b.size() ? a.size() - b.size() : b.size() - a.size();
+  };
+  std::optional<std::string> best;
+  std::size_t best_score = std::numeric_limits<std::size_t>::max();
+  std::size_t best_full = best_score;
+  for (const auto candidate : candidates) {
+    // The distance is at least the difference in length: a candidate that cannot come within
+    // the tolerance is skipped, so a megabyte-long key costs no O(length x candidate) table.
+    if (std::min(length_gap(unknown, candidate), length_gap(unknown_leaf, leaf_of(candidate))) > tolerance) continue;
+    const std::size_t full = edit_distance(unknown, candidate);
+    const std::size_t score = std::min(full, edit_distance(unknown_leaf, leaf_of(candidate)));
+    if (score < best_score || (score == best_score && full < best_full)) {
+      best = std::string(candidate);
+      best_score = score;
+      best_full = full;
+    }
+  }
+  if (best_score > tolerance) return std::nullopt;
+  return best;
+}
+
+std::string valid_names_near(std::string_view unknown) {
+  const auto section = section_of(unknown);
+  if (!section.empty() && is_section(section)) {
+    return "valid keys in " + std::string(section) + ": " + join(leaves_in_section(section), ", ");
+  }
+  return "valid top-level keys: " + join(top_level_names(), ", ");
+}
+
+// `prefix` names where the key was found ("scene.yaml:3" or "--set chute.x=1").
+SceneError unknown_key_error(const std::string& path, const std::string& prefix, int line) {
+  std::string message = prefix + ": unknown key '" + path + "'";
+  if (const auto suggestion = nearest_key(path)) {
+    message += "; did you mean '" + *suggestion + "'?";
+  } else {
+    message += "; " + valid_names_near(path);
+  }
+  return SceneError(path, line, message);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Reading YAML nodes
+
+int line_of(const YAML::Mark& mark) { return mark.line >= 0 ? mark.line + 1 : 0; }
+
+bool is_quoted(const YAML::Node& node) { return node.IsScalar() && node.Tag() == "!"; }
+
+// Control characters as \xNN: a NUL would end the message where main prints it.
+std::string shown(const std::string& text) {
+  std::string out;
+  for (const char c : text) {
+    const auto byte = static_cast<unsigned char>(c);
+    if (byte < 0x20 || byte == 0x7f) out += "\\x" + hex_byte(byte).substr(2);
+    else out += c;
+  }
+  return out;
+}
+
+std::string written_text(const YAML::Node& node) {
+  if (!node.IsDefined() || node.IsNull()) return "(no value)";
+  if (node.IsScalar()) return is_quoted(node) ? "\"" + shown(node.Scalar()) + "\"" : shown(node.Scalar());
+  YAML::Emitter flow;
+  flow << YAML::Flow << node;
+  std::string text = flow.c_str();
+  constexpr std::size_t kMaxShown = 60;
+  if (text.size() > kMaxShown) text = text.substr(0, kMaxShown) + "...";
+  return text;
+}
+
+std::string_view shape_name(const YAML::Node& node) {
+  if (node.IsNull()) return "no value";
+  if (node.IsMap()) return "a mapping";
+  if (node.IsSequence()) return "a sequence";
+  return is_quoted(node) ? "a quoted string" : "a string";
+}
+
+[[noreturn]] void fail_value(const Entry& entry, const KeyDescriptor& key, const std::string& problem) {
+  fail(entry, problem + "; valid: " + valid_text(key));
+}
+
+// The text of a plain (unquoted, untagged) scalar, as numbers and booleans must be written.
+std::string plain_scalar(const Entry& entry, const KeyDescriptor& key) {
+  const YAML::Node& node = entry.node;
+  if (!node.IsScalar() || node.Tag() != "?") {
+    fail_value(entry, key,
+               "expected " + std::string(expected_text(key.kind)) + ", got " + std::string(shape_name(node)));
+  }
+  return node.Scalar();
+}
+
+std::string any_scalar(const Entry& entry, const KeyDescriptor& key) {
+  if (!entry.node.IsScalar()) {
+    fail_value(
+        entry, key,
+        "expected " + std::string(expected_text(key.kind)) + ", got " + std::string(shape_name(entry.node)));
+  }
+  return entry.node.Scalar();
+}
+
+Value read_real(const Entry& entry, const KeyDescriptor& key) {
+  const auto number = parse_real(plain_scalar(entry, key));
+  if (!number) fail_value(entry, key, "not a number");
+  if (!std::isfinite(*number)) fail_value(entry, key, "not a finite number");
+  if (!key.real.contains(*number)) fail_value(entry, key, "out of range");
+  return *number;
+}
+
+ParsedInteger read_integer_syntax(const Entry& entry, const KeyDescriptor& key) {
+  const std::string text = plain_scalar(entry, key);
+  const auto parsed = parse_integer(text);
+  if (!parsed) fail_value(entry, key, parse_real(text) ? "not an integer" : "not a number");
+  return *parsed;
+}
+
+Value read_integer(const Entry& entry, const KeyDescriptor& key) {
+  const auto value = to_long(read_integer_syntax(entry, key));
+  if (!value || *value < key.integer.lo || *value > key.integer.hi) fail_value(entry, key, "out of range");
+  return *value;
+}
+
+Value read_unsigned64(const Entry& entry, const KeyDescriptor& key) {
+  const ParsedInteger parsed = read_integer_syntax(entry, key);
+  if (parsed.overflow || (parsed.negative && parsed.magnitude != 0)) fail_value(entry, key, "out of range");
+  return parsed.magnitude;
+}
+
+Value read_boolean(const Entry& entry, const KeyDescriptor& key) {
+  const std::string text = plain_scalar(entry, key);
+  if (text == "true") return true;
+  if (text == "false") return false;
+  fail_value(entry, key, "not a boolean");
+}
+
+Value read_choice(const Entry& entry, const KeyDescriptor& key) {
+  const std::string text = any_scalar(entry, key);
+  if (std::find(key.choices.begin(), key.choices.end(), text) == key.choices.end()) {
+    fail_value(entry, key, "not a valid choice");
+  }
+  return text;
+}
+
+Value read_text(const Entry& entry, const KeyDescriptor& key) {
+  const std::string text = any_scalar(entry, key);
+  if (text.empty()) fail_value(entry, key, "empty");
+  // A path is handed to C APIs, which would stop at the NUL and open a different file.
+  if (text.find('\0') != std::string::npos) fail_value(entry, key, "contains a NUL character");
+  return text;
+}
+
+Value read_value(const Entry& entry, const KeyDescriptor& key) {
+  switch (key.kind) {
+    case ValueKind::real:
+      return read_real(entry, key);
+    case ValueKind::integer:
+      return read_integer(entry, key);
+    case ValueKind::unsigned64:
+      return read_unsigned64(entry, key);
+    case ValueKind::boolean:
+      return read_boolean(entry, key);
+    case ValueKind::choice:
+      return read_choice(entry, key);
+    case ValueKind::text:
+      return read_text(entry, key);
+  }
+  throw std::logic_error("unhandled value kind");
+}
+
+// ---------------------------------------------------------------------------------------------
+// Input checks before parsing
+
+void check_size(std::string_view text, const std::string& source) {
+  if (text.size() > kMaxSceneBytes) {
+    throw SceneError("", 0, source + ": larger than 1 MiB; scene files are at most 1 MiB");
+  }
+}
+
+void check_utf8(std::string_view text, const std::string& source) {
+  if (const auto offset = first_invalid_utf8(text)) {
+    const int line = line_at_offset(text, *offset);
+    throw SceneError("", line,
+                     at_line(source, line) + ": byte " + hex_byte(static_cast<unsigned char>(text[*offset])) +
+                         " is not valid UTF-8; scene files must be UTF-8 text");
+  }
+}
+
+// Records where the last YAML document started and where its first node is.
+class DocumentStarts final : public YAML::EventHandler {
+ public:
+  YAML::Mark start;                      // the document (its "---" when there is one)
+  std::optional<YAML::Mark> first_node;  // its top-level node, unless that is empty
+  void OnDocumentStart(const YAML::Mark& mark) override {
+    start = mark;
+    first_node.reset();
+  }
+  void OnDocumentEnd() override {}
+  void OnNull(const YAML::Mark&, YAML::anchor_t) override {}  // an empty document: its start is clearer
+  void OnAlias(const YAML::Mark& mark, YAML::anchor_t) override { node_at(mark); }
+  void OnScalar(const YAML::Mark& mark, const std::string&, YAML::anchor_t, const std::string&) override {
+    node_at(mark);
+  }
+  void OnSequenceStart(const YAML::Mark& mark, const std::string&, YAML::anchor_t,
+                       YAML::EmitterStyle::value) override {
+    node_at(mark);
+  }
+  void OnSequenceEnd() override {}
+  void OnMapStart(const YAML::Mark& mark, const std::string&, YAML::anchor_t, YAML::EmitterStyle::value) override {
+    node_at(mark);
+  }
+  void OnMapEnd() override {}
+
+ private:
+  void node_at(const YAML::Mark& mark) {
+    if (!first_node) first_node = mark;
+  }
+};
+
+// The first document's tree and where a second document starts (nullopt when there is none).
+// Not YAML::LoadAll: in yaml-cpp 0.7 a token that cannot start a node at the top level (a
+// stray ',' as in the text ",") is never consumed, so LoadAll appends empty documents forever
+// and eats all memory (yaml-cpp issue #1040, fixed upstream after 0.8 by PR #1319). Here the
+// parser is driven directly and a document that starts where the previous one started (no
+// token consumed) is reported as malformed YAML at that character.
+std::pair<YAML::Node, std::optional<YAML::Mark>> load_documents(const std::string& text) {
+  std::istringstream stream(text);
+  YAML::Parser parser(stream);
+  DocumentStarts starts;
+  std::vector<YAML::Mark> marks;
+  std::optional<YAML::Mark> second;  // the second document's first node
+  while (marks.size() < 3 && parser.HandleNextDocument(starts)) {
+    if (!marks.empty() && starts.start.pos == marks.back().pos) {
+      const auto offset = static_cast<std::size_t>(std::max(starts.start.pos, 0));
+      const std::string what = offset < text.size() ? "'" + text.substr(offset, 1) + "'" : "end of input";
+      throw YAML::ParserException(starts.start, "unexpected " + what + " where a node should start");
+    }
+    marks.push_back(starts.start);
+    if (marks.size() == 2) second = starts.first_node.value_or(starts.start);
+  }
+  return {YAML::Load(text), second};
+}
+
+YAML::Node parse_document(const std::string& text, const std::string& source) {
+  YAML::Node first;
+  std::optional<YAML::Mark> second;
+  try {
+    std::tie(first, second) = load_documents(text);
+  } catch (const YAML::Exception& error) {
+    const int line = line_of(error.mark);
+    throw SceneError(
+        "", line,
+        at_line(source, line) + ": malformed YAML: " + error.msg +
+            (error.mark.column >= 0 ? " (column " + std::to_string(error.mark.column + 1) + ")" : ""));
+  }
+  if (!first.IsDefined() || first.IsNull()) {
+    throw SceneError("", 0,
+                     source + ": the scene is empty; expected a mapping of sections (" +
+                         join(top_level_names(), ", ") + ")");
+  }
+  if (second) {
+    const int line = line_of(*second);
+    throw SceneError("", line,
+                     at_line(source, line) + ": a second YAML document; a scene file holds exactly one");
+  }
+  const YAML::Node root = first;
+  if (!root.IsMap()) {
+    const int line = line_of(root.Mark());
+    throw SceneError("", line,
+                     at_line(source, line) + ": the top level must be a mapping of sections (" +
+                         join(top_level_names(), ", ") + "), got " + std::string(shape_name(root)));
+  }
+  return root;
+}
+
+// ---------------------------------------------------------------------------------------------
+// From the YAML tree to entries (structure: known keys, no duplicates, sections are mappings)
+
+class DuplicateGuard {
+ public:
+  void check(const std::string& path, int line, const std::string& source) {
+    const auto [it, inserted] = first_line_.emplace(path, line);
+    if (!inserted) {
+      throw SceneError(path, line,
+                       at_line(source, line) + ": duplicate key '" + path + "' (first given at line " +
+                           std::to_string(it->second) + ")");
+    }
+  }
+
+ private:
+  std::map<std::string, int> first_line_;
+};
+
+std::string key_name(const YAML::Node& key, const std::string& section, const std::string& source) {
+  const int line = line_of(key.Mark());
+  if (!key.IsScalar() && !key.IsNull()) {
+    const std::string where = section.empty() ? "the top level" : "section '" + section + "'";
+    throw SceneError(section, line,
+                     at_line(source, line) + ": a key in " + where + " is " + std::string(shape_name(key)) +
+                         "; keys must be plain names");
+  }
+  const std::string name = key.IsNull() ? std::string{} : key.Scalar();
+  return section.empty() ? name : section + "." + name;
+}
+
+void add_file_entry(const std::string& path, const YAML::Node& value, int line, const LoadContext& context,
+                    Resolution& resolution) {
+  resolution.entries[path] = Entry{path, value, written_text(value), Origin::file, line, context.source};
+}
+
+void collect_section(const std::string& section, const YAML::Node& body, int line, const LoadContext& context,
+                     Resolution& resolution) {
+  if (!body.IsMap()) {
+    throw SceneError(section, line,
+                     at_line(context.source, line) + ": " + section + " = " + written_text(body) +
+                         ": a section must be a mapping of keys (" + join(leaves_in_section(section), ", ") +
+                         ")");
+  }
+  DuplicateGuard guard;
+  for (const auto& pair : body) {
+    const std::string path = key_name(pair.first, section, context.source);
+    const int key_line = line_of(pair.first.Mark());
+    guard.check(path, key_line, context.source);
+    if (find_key(path) == nullptr) throw unknown_key_error(path, at_line(context.source, key_line), key_line);
+    add_file_entry(path, pair.second, key_line, context, resolution);
+  }
+}
+
+void collect_entries(const YAML::Node& root, const LoadContext& context, Resolution& resolution) {
+  DuplicateGuard guard;
+  for (const auto& pair : root) {
+    const std::string name = key_name(pair.first, "", context.source);
+    const int line = line_of(pair.first.Mark());
+    guard.check(name, line, context.source);
+    if (is_section(name)) {
+      collect_section(name, pair.second, line, context, resolution);
+    } else if (find_key(name) != nullptr) {
+      add_file_entry(name, pair.second, line, context, resolution);
+    } else {
+      throw unknown_key_error(name, at_line(context.source, line), line);
+    }
+  }
+}
+
+// ---------------------------------------------------------------------------------------------
+// --set overrides
+
+// steps and end_time exclude each other: an override of one replaces the other from the file.
+void drop_file_partner(const std::string& path, Resolution& resolution) {
+  const std::string partner = path == "integration.steps"      ? "integration.end_time"
+                              : path == "integration.end_time" ? "integration.steps"
+                                                               : "";
+  const Entry* entry = resolution.find(partner);
+  if (entry != nullptr && entry->origin == Origin::file) resolution.entries.erase(partner);
+}
+
+void apply_override(const std::string& argument, Resolution& resolution) {
+  const std::string prefix = "--set " + argument;
+  if (const auto offset = first_invalid_utf8(argument)) {
+    throw SceneError(
+        "", 0,
+        prefix + ": byte " + hex_byte(static_cast<unsigned char>(argument[*offset])) + " is not valid UTF-8");
+  }
+  const auto equals = argument.find('=');
+  const std::string path = trim(std::string_view(argument).substr(0, equals));
+  if (equals == std::string::npos || path.empty()) {
+    throw SceneError("", 0, prefix + ": expected dotted.key=value, e.g. --set chute.angle_deg=25");
+  }
+  if (find_key(path) == nullptr) {
+    if (is_section(path)) {
+      throw SceneError(path, 0,
+                       prefix + ": '" + path + "' is a section; set one of its keys (" +
+                           join(leaves_in_section(path), ", ") + ")");
+    }
+    throw unknown_key_error(path, prefix, 0);
+  }
+  const std::string text = argument.substr(equals + 1);
+  YAML::Node value;
+  std::optional<YAML::Mark> second_document;
+  try {
+    std::tie(value, second_document) = load_documents(text);
+  } catch (const YAML::Exception& error) {
+    throw SceneError(
+        path, 0, prefix + ": not a YAML value (" + error.msg + "); valid: " + valid_text(key_named(path)));
+  }
+  if (second_document) {
+    throw SceneError(path, 0,
+                     prefix + ": not a YAML value (a second document); valid: " + valid_text(key_named(path)));
+  }
+  drop_file_partner(path, resolution);
+  resolution.entries[path] = Entry{path, value, text, Origin::override_arg, 0, "--set"};
+}
+
+// ---------------------------------------------------------------------------------------------
+// Per-key validation against the table
+
+const Entry& insert_default(const KeyDescriptor& key, const std::string& source, Resolution& resolution) {
+  const std::string path(key.path);
+  Entry entry{path,
+              YAML::Load(std::string(key.default_yaml)),
+              std::string(key.default_yaml),
+              Origin::default_value,
+              0,
+              source};
+  return resolution.entries[path] = std::move(entry);
+}
+
+void resolve_keys(const std::string& source, Resolution& resolution) {
+  for (const auto& key : schema()) {
+    const Entry* entry = resolution.find(key.path);
+    if (entry == nullptr) {
+      if (key.presence == Presence::required) {
+        throw SceneError(
+            std::string(key.path), 0,
+            source + ": missing required key '" + std::string(key.path) + "'; valid: " + valid_text(key));
+      }
+      if (key.presence == Presence::conditional) continue;
+      entry = &insert_default(key, source, resolution);
+    }
+    key.access.apply(resolution, read_value(*entry, key));
+  }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Cross-key rules
+
+void check_rough_bed_fit(const Resolution& r) {
+  if (r.scene.bed.type != BedType::rough || r.scene.bed.radius_ratio < 0.8) return;
+  fail(r.at("bed.radius_ratio"), "too large for bed.type rough (" + r.at("bed.type").location() +
+                                     "); valid: " + std::string(kRoughBedRule));
+}
+
+void check_lattice_disturbance(const Resolution& r) {
+  const auto& initial = r.scene.initial;
+  const double limit = (initial.spacing_R - 2.0) / 2.0;
+  if (initial.disturbance_R < limit) return;
+  fail(r.at("initial.disturbance_R"),
+       "too large for spacing_R = " + format_exact(initial.spacing_R) + " (" +
+           r.at("initial.spacing_R").location() +
+           "); valid: 0 <= disturbance_R < (spacing_R - 2)/2 = " + format_brief(limit) +
+           " (units of R), so that neighbouring lattice discs cannot start overlapping");
+}
+
+void check_lattice_clears_bed(const Resolution& r) {
+  const Scene& s = r.scene;
+  if (s.initial.kind != InitialKind::lattice || s.bed.type == BedType::none) return;
+  const double lowest_reach = s.initial.first_row_height_R - s.initial.disturbance_R;
+  const double bed_top = 1.0 + s.bed.radius_ratio;
+  if (lowest_reach > bed_top) return;
+  fail(r.at("initial.first_row_height_R"),
+       "the lowest lattice row can touch the bed: first_row_height_R - disturbance_R = " +
+           format_brief(lowest_reach) + " is not > 1 + radius_ratio = " + format_brief(bed_top) +
+           "; valid: first_row_height_R > " + format_brief(s.initial.disturbance_R + bed_top) +
+           " (units of R) with disturbance_R = " + format_exact(s.initial.disturbance_R) +
+           " and bed.radius_ratio = " + format_exact(s.bed.radius_ratio) +
+           ", so that the lowest row starts clear of the bed discs/wall");
+}
+
+void resolve_initial_file(const LoadContext& context, Resolution& r) {
+  const Entry* file = r.find("initial.file");
+  const Entry& kind = r.at("initial.kind");
+  if (r.scene.initial.kind == InitialKind::lattice) {
+    if (file != nullptr) {
+      fail(*file, "not allowed with initial.kind lattice (" + kind.location() +
+                      "); give initial.kind file to start from a file");
+    }
+    return;
+  }
+  if (file == nullptr) {
+    throw SceneError("initial.file", 0,
+                     context.source + ": missing key 'initial.file', required by initial.kind file (" +
+                         kind.location() + "); valid: " + valid_text(key_named("initial.file")));
+  }
+  const std::filesystem::path base =
+      file->origin == Origin::override_arg ? std::filesystem::current_path() : context.relative_base;
+  r.scene.initial.file = (base / std::filesystem::path(r.scene.initial.file)).lexically_normal().string();
+}
+
+void resolve_step_count(const std::string& source, Resolution& r) {
+  const Entry* steps = r.find("integration.steps");
+  const Entry* end_time = r.find("integration.end_time");
+  if (steps != nullptr && end_time != nullptr) {
+    fail(*end_time,
+         "integration.steps is also given (" + steps->location() + "); " + std::string(kStepsRule));
+  }
+  if (steps == nullptr && end_time == nullptr) {
+    throw SceneError("integration.steps", 0,
+                     source + ": missing required key: " + std::string(kStepsRule) +
+                         " (steps: integer >= 0; end_time: s, >= 0)");
+  }
+  if (end_time == nullptr) return;
+  const double ratio = *r.end_time / r.scene.integration.dt;
+  if (!(ratio < static_cast<double>(std::numeric_limits<long>::max()))) {
+    fail(*end_time, "end_time / dt = " + format_brief(ratio) +
+                        " steps is more than a run can count; valid: "
+                        "end_time / dt < 9.2e18");
+  }
+  r.scene.integration.steps = static_cast<long>(std::llround(ratio));
+}
+
+void check_observables(const Resolution& r) {
+  const Scene& s = r.scene;
+  const double bins = s.profiles.height_R / s.profiles.bin_width_R;
+  if (bins > 100000)
+    fail(r.at("profiles.bin_width_R"), "gives " + format_brief(bins) + " bins for profiles.height_R = " +
+                                            format_exact(s.profiles.height_R) +
+                                            "; valid: height_R / bin_width_R <= 100000");
+  const long check = s.clusters.check_interval;
+  if (s.clusters.interval > 0 && s.clusters.interval % check != 0)
+    fail(r.at("clusters.interval"), "is not a multiple of clusters.check_interval = " + std::to_string(check) +
+                                         "; valid: a multiple of check_interval, so each frame is labelled from a "
+                                         "check made at that step");
+  if (s.clusters.interval > 0 && s.profiles.interval > 0 && s.profiles.interval % check != 0)
+    fail(r.at("profiles.interval"), "is not a multiple of clusters.check_interval = " + std::to_string(check) +
+                                         " while clusters are tracked; valid: a multiple of check_interval, so the "
+                                         "cluster density uses a check made at the profile's step");
+  const bool needs_energy = s.regime.detect_kink || s.regime.steady_tolerance > 0;
+  if (needs_energy && s.output.energy_interval == 0)
+    fail(r.at(s.regime.detect_kink ? "regime.detect_kink" : "regime.steady_tolerance"),
+         "needs the energy series; valid: output.energy_interval > 0");
+  if (s.regime.stop_at_steady && s.regime.steady_tolerance == 0)
+    fail(r.at("regime.stop_at_steady"), "needs steady-state detection; valid: regime.steady_tolerance > 0");
+}
+
+// Rotation exists exactly when friction does: without a tangential force nothing could spin a
+// disc, and a frictional disc that cannot turn is not the paper's model.
+void resolve_effects(Resolution& r) {
+  Scene::Effects& e = r.scene.effects;
+  const bool frictional = e.friction != FrictionLaw::none;
+  if (const Entry* rotation = r.find("effects.rotation"); rotation == nullptr) {
+    e.rotation = frictional;
+  } else if (e.rotation && !frictional) {
+    fail(*rotation, "needs friction: nothing could spin a disc without a tangential force (effects.friction = none, " +
+                        r.at("effects.friction").location() + "); valid: false, or effects.friction: haff_werner");
+  } else if (!e.rotation && frictional) {
+    fail(*rotation, "frictional discs must rotate (effects.friction = haff_werner, " +
+                        r.at("effects.friction").location() + "); valid: true, or leave it out");
+  }
+  if (e.clamp_normal_force && !e.normal_damping)
+    fail(r.at("effects.clamp_normal_force"),
+         "has nothing to clamp: without effects.normal_damping the Hertz force is never attractive; valid: false, or "
+         "effects.normal_damping: true");
+}
+
+void apply_cross_key_rules(const LoadContext& context, Resolution& resolution) {
+  resolve_effects(resolution);
+  check_observables(resolution);
+  check_rough_bed_fit(resolution);
+  check_lattice_disturbance(resolution);
+  check_lattice_clears_bed(resolution);
+  resolve_initial_file(context, resolution);
+  resolve_step_count(context.source, resolution);
+}
+
+// ---------------------------------------------------------------------------------------------
+// resolved_yaml
+
+void emit_value(YAML::Emitter& out, const KeyDescriptor& key, const Value& value) {
+  std::visit(
+      [&](const auto& v) {
+        using T = std::decay_t<decltype(v)>;
+        if constexpr (std::is_same_v<T, double>) {
+          out << format_exact(v);
+        } else if constexpr (std::is_same_v<T, std::string>) {
+          if (key.kind == ValueKind::text) out << YAML::DoubleQuoted;
+          out << v;
+        } else {
+          out << v;
+        }
+      },
+      value);
+}
+
+std::string emit_resolved(const Resolution& resolution) {
+  YAML::Emitter out;
+  out << YAML::BeginMap;
+  std::string_view open_section;
+  for (const auto& key : schema()) {
+    const auto value = key.access.read(resolution.scene);
+    if (!value) continue;
+    const auto section = section_of(key.path);
+    if (section != open_section) {
+      if (!open_section.empty()) out << YAML::EndMap;
+      if (!section.empty()) out << YAML::Key << std::string(section) << YAML::Value << YAML::BeginMap;
+      open_section = section;
+    }
+    out << YAML::Key << std::string(leaf_of(key.path)) << YAML::Value;
+    emit_value(out, key, *value);
+    if (key.path == "integration.steps" && resolution.end_time) {
+      out << YAML::Comment("from end_time = " + format_exact(*resolution.end_time) +
+                           " s: steps = llround(end_time / dt)");
+    }
+  }
+  if (!open_section.empty()) out << YAML::EndMap;
+  out << YAML::EndMap;
+  return std::string(out.c_str()) + "\n";
+}
+
+// ---------------------------------------------------------------------------------------------
+
+LoadedScene load_scene(const std::string& text, const LoadContext& context,
+                       const std::vector<std::string>& overrides) {
+  check_size(text, context.source);
+  check_utf8(text, context.source);
+  const YAML::Node root = parse_document(text, context.source);
+
+  Resolution resolution;
+  collect_entries(root, context, resolution);
+  for (const auto& argument : overrides) apply_override(argument, resolution);
+  resolve_keys(context.source, resolution);
+  apply_cross_key_rules(context, resolution);
+
+  LoadedScene loaded;
+  loaded.scene = resolution.scene;
+  loaded.source_path = context.source;
+  loaded.verbatim_yaml = text;
+  loaded.resolved_yaml = emit_resolved(resolution);
+  loaded.overrides = overrides;
+  return loaded;
+}
+
+std::string read_scene_bytes(const std::string& path) {
+  std::error_code error;
+  if (std::filesystem::is_directory(path, error)) {
+    throw IoError("cannot read scene file '" + path + "': it is a directory");
+  }
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw IoError("cannot open scene file '" + path + "': " + std::strerror(errno));
+  std::string bytes(kMaxSceneBytes + 1, '\0');  // one byte more than allowed: enough to tell
+  in.read(bytes.data(), static_cast<std::streamsize>(bytes.size()));
+  if (in.bad()) throw IoError("cannot read scene file '" + path + "': " + std::strerror(errno));
+  bytes.resize(static_cast<std::size_t>(in.gcount()));
+  return bytes;
+}
+
+std::string pad(std::string_view text, std::size_t width) {
+  std::string padded(text);
+  if (padded.size() < width) padded.append(width - padded.size(), ' ');
+  return padded + "  ";
+}
+
+std::string presence_text(const KeyDescriptor& key) {
+  switch (key.presence) {
+    case Presence::required:
+      return "required";
+    case Presence::conditional:
+      return "conditional";
+    case Presence::defaulted:
+      return "default " + std::string(key.default_yaml);
+  }
+  return {};
+}
+
+}  // namespace
+
+LoadedScene load_scene_file(const std::string& path, const std::vector<std::string>& overrides) {
+  const std::string bytes = read_scene_bytes(path);
+  const LoadContext context{path, std::filesystem::absolute(path).parent_path()};
+  return load_scene(bytes, context, overrides);
+}
+
+LoadedScene load_scene_text(const std::string& yaml_text, const std::string& source_name,
+                            const std::vector<std::string>& overrides) {
+  const LoadContext context{source_name, std::filesystem::current_path()};
+  return load_scene(yaml_text, context, overrides);
+}
+
+std::string describe_schema() {
+  std::string text;
+  for (const auto& key : schema()) {
+    text += pad(key.path, 28) + pad(kind_name(key.kind), 8) + pad(key.unit.empty() ? "-" : key.unit, 11) +
+            pad(presence_text(key), 20) + with_rule(range_text(key), key) + "\n";
+  }
+  return text;
+}
+
+}  // namespace chute

@@ -1,0 +1,112 @@
+#include "setup/derived.hpp"
+
+#include <cmath>
+#include <cstdio>
+
+#include "setup/accuracy_limits.hpp"
+#include "setup/bed.hpp"
+#include "setup/initial_state.hpp"
+
+namespace chute {
+
+double hertz_collision_time(double m_eff, double k_N, double speed) {
+  return 3.218 * std::pow(m_eff / k_N, 0.4) * std::pow(speed, -0.2);
+}
+
+namespace {
+double normal_gravity(const Scene& s) {
+  return (s.effects.gravity ? s.chute.gravity : 0.0) * std::cos(s.chute.angle_deg * M_PI / 180.0);
+}
+}  // namespace
+
+double weight_overlap_ratio(double discs, double length, const Scene& s) {
+  const double R = s.particles.radius;
+  const double rows = discs * 2.0 * R / length;
+  const double bottom_force = rows * s.particles.mass * normal_gravity(s) / std::sqrt(3.0);
+  return std::pow(bottom_force / s.contact.k_N, 2.0 / 3.0) / R;
+}
+
+double discs_within_weight_overlap(double limit, double length, const Scene& s) {
+  const double g_n = normal_gravity(s);
+  if (!(g_n > 0) || s.bed.type == BedType::none) return INFINITY;
+  const double R = s.particles.radius;
+  const double bottom_force = s.contact.k_N * std::pow(limit * R, 1.5);
+  const double rows = bottom_force * std::sqrt(3.0) / (s.particles.mass * g_n);
+  return rows * length / (2.0 * R);
+}
+
+DerivedQuantities derive_quantities(const Scene& s) {
+  DerivedQuantities q;
+  const Chute chute = build_chute(s);
+  const Discs discs = initial_discs(s, chute.length);
+  const double R = s.particles.radius, M = s.particles.mass;
+  const double g_normal = normal_gravity(s);
+  q.flow_discs = static_cast<long>(discs.size());
+  q.bed_discs = static_cast<long>(chute.bed.size());
+  q.chute_length = chute.length;
+  q.column_rows = static_cast<double>(q.flow_discs) * 2.0 * R / chute.length;
+  q.weight_overlap_ratio = weight_overlap_ratio(static_cast<double>(q.flow_discs), chute.length, s);
+  const double drop = std::max(0.0, (s.initial.first_row_height_R - 1.0 - s.bed.radius_ratio) * R);
+  q.first_impact_speed = std::sqrt(2.0 * g_normal * drop);
+  const double m_eff = M / 2;
+  q.hertz_time_first_impact =
+      q.first_impact_speed > 0 ? hertz_collision_time(m_eff, s.contact.k_N, q.first_impact_speed) : 0;
+  q.hertz_time_1 = hertz_collision_time(m_eff, s.contact.k_N, 1.0);
+  q.hertz_time_10 = hertz_collision_time(m_eff, s.contact.k_N, 10.0);
+  q.gamma_N_dt = s.contact.gamma_N * s.integration.dt;
+  // Linearised Hertz spring at the resting overlap under one disc's weight.
+  const double rest_overlap = std::pow(M * g_normal / s.contact.k_N, 2.0 / 3.0);
+  const double stiffness = 1.5 * s.contact.k_N * std::sqrt(rest_overlap);
+  const double omega0 = std::sqrt(stiffness / m_eff);
+  q.resting_damping_ratio = omega0 > 0 ? s.contact.gamma_N / (2 * omega0) : 0;
+  q.simulated_time = static_cast<double>(s.integration.steps) * s.integration.dt;
+  // State (11 doubles + image), Gear history (13 doubles), cell entry (16 B) per disc.
+  const double n = static_cast<double>(q.flow_discs);
+  q.memory_bytes = n * (11 * 8 + 4 + 13 * 8 + 16) + static_cast<double>(q.bed_discs) * 40;
+  auto frames = [&](long every) { return every > 0 ? s.integration.steps / every + 1 : 0; };
+  q.energy_frames = frames(s.output.energy_interval);
+  q.trajectory_frames = frames(s.output.trajectory_interval);
+  q.output_bytes = static_cast<double>(q.trajectory_frames) * (n * (7 * 8 + 2 * 4) + 16) +
+                   static_cast<double>(q.energy_frames) * 7 * 24 + 64 * 1024;
+  return q;
+}
+
+std::string format_derived(const DerivedQuantities& q, const Scene& s, double tolerance) {
+  const double R = s.particles.radius;
+  char buf[4096];
+  std::snprintf(
+      buf, sizeof buf,
+      "flow discs                 %ld (R = %g m, M = %g kg)\n"
+      "bed discs                  %ld (%s, R_S = %g m)\n"
+      "chute length L             %.6g m = %.4f R (requested %g R)\n"
+      "close-packed rows          %.1f\n"
+      "overlap under own weight   %.3f R at the bottom contact (Hertz, close-packed column)\n"
+      "first impact speed         %.3g m/s (lowest lattice row onto the bed)\n"
+      "Hertz collision time       %.4g s at first impact, %.4g s at 1 m/s, %.4g s at 10 m/s\n"
+      "steps per collision        %.0f at 10 m/s (t_c / dt)\n"
+      "restitution error          %.2g%% expected at that resolution (%s; docs/accuracy.md)\n"
+      "gamma_N dt                 %.4g\n"
+      "damping ratio at rest      %.3g (contacts are %s)\n"
+      "simulated time             %.6g s in %ld steps of %g s\n"
+      "memory (estimate)          %.3g MB\n"
+      "output size (upper bound)  %.3g MB (%ld trajectory frames, %ld energy samples)\n",
+      q.flow_discs, R, s.particles.mass, q.bed_discs, to_string(s.bed.type).c_str(),
+      s.bed.radius_ratio * R, q.chute_length, q.chute_length / R, s.chute.length_R, q.column_rows,
+      q.weight_overlap_ratio, q.first_impact_speed, q.hertz_time_first_impact, q.hertz_time_1,
+      q.hertz_time_10, q.hertz_time_10 / s.integration.dt,
+      100 * expected_restitution_error(s.integration.integrator, q.hertz_time_10 / s.integration.dt),
+      to_string(s.integration.integrator).c_str(), q.gamma_N_dt, q.resting_damping_ratio,
+      q.resting_damping_ratio > 1 ? "overdamped" : "underdamped", q.simulated_time,
+      s.integration.steps, s.integration.dt, q.memory_bytes / 1e6, q.output_bytes / 1e6,
+      q.trajectory_frames, q.energy_frames);
+  std::string out = buf;
+  if (q.weight_overlap_ratio > 0.3)
+    out += "warning: overlaps under the flow's weight exceed 0.3 R; raise particles.radius or contact.k_N\n";
+  if (q.hertz_time_10 / s.integration.dt < 20)
+    out += "warning: fewer than 20 steps per collision at 10 m/s; lower integration.dt\n";
+  for (const std::string& w : integration_warnings(s, q.hertz_time_first_impact, q.hertz_time_10, tolerance))
+    out += w + "\n";
+  return out;
+}
+
+}  // namespace chute

@@ -1,0 +1,46 @@
+#pragma once
+// What `chute-sim check` prints before a long run: the numbers that tell whether a scene is
+// physical (overlaps small against R), resolvable (collision time against dt) and affordable.
+
+#include <string>
+#include <vector>
+
+#include "core/scene.hpp"
+
+namespace chute {
+
+struct DerivedQuantities {
+  long flow_discs = 0, bed_discs = 0;
+  double chute_length = 0;        // fitted L, m
+  double column_rows = 0;         // N / (discs per close-packed row)
+  double weight_overlap_ratio = 0;// bottom-contact overlap under the flow's weight, / R
+  double first_impact_speed = 0;  // lowest lattice row landing on the bed, m/s
+  double hertz_time_first_impact = 0, hertz_time_1 = 0, hertz_time_10 = 0;  // s
+  double gamma_N_dt = 0;
+  double resting_damping_ratio = 0;  // gamma_N / (2 omega_0) of a disc resting under its weight
+  double simulated_time = 0;
+  double memory_bytes = 0;
+  double output_bytes = 0;  // uncompressed upper bound
+  long energy_frames = 0, trajectory_frames = 0;
+};
+
+// Builds the chute and initial discs (cheap) to count them. Throws like make_engine.
+DerivedQuantities derive_quantities(const Scene& scene);
+
+// Overlap (in R) of the bottom contacts of a pile of `discs` discs resting close-packed on a
+// chute of length `length` under the normal component of gravity: each disc rests on two below
+// at +-30 degrees, so a contact in the bottom row carries rows M g_n / sqrt(3) (Hertz law).
+double weight_overlap_ratio(double discs, double length, const Scene& scene);
+
+// The most discs such a pile can hold with its bottom overlap at `limit` R (infinite without
+// a normal gravity component or without a bed to rest on).
+double discs_within_weight_overlap(double limit, double length, const Scene& scene);
+
+// Elastic collision time of the Hertz law at impact speed v (MODEL.md, Landau-Lifshitz):
+// t_c = 3.218 (M_eff / k_N)^{2/5} v^{-1/5}.
+double hertz_collision_time(double m_eff, double k_N, double speed);
+
+// `tolerance`: the relative restitution error above which `check` warns (docs/accuracy.md).
+std::string format_derived(const DerivedQuantities& q, const Scene& scene, double tolerance = 0.01);
+
+}  // namespace chute

@@ -1,0 +1,179 @@
+// The command line end to end: run a small scene, read the HDF5 file back with h5py
+// (tests/check_run_output.py) and h5dump; bad scenes, existing outputs and blow-ups give the
+// documented exit codes and messages.
+
+#include <sys/wait.h>
+
+#include <catch2/catch.hpp>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <string>
+
+#include "support/shell_support.hpp"
+
+namespace fs = std::filesystem;
+
+namespace {
+
+using Result = chute::testing::ShellResult;
+using chute::testing::shell;
+fs::path fresh_dir(const std::string& name) { return chute::testing::fresh_test_dir("cli", name); }
+
+
+
+fs::path write(const fs::path& path, const std::string& text) {
+  std::ofstream(path) << text;
+  return path;
+}
+
+const std::string kBinary = CHUTE_BINARY;
+
+// 30 discs, 40,000 Gear steps (2 s of landing and flow): well under a second.
+const char* kSmallScene = R"(chute:
+  angle_deg: 20
+  length_R: 12
+bed:
+  type: smooth
+particles:
+  count: 30
+integration:
+  integrator: gear-3/16
+  dt: 5.0e-5
+  steps: 40000
+output:
+  energy_interval: 200
+  trajectory_interval: 2000
+effects:
+  normal_damping: true
+  friction: haff_werner
+  gravity: true
+)";
+
+bool have_h5py() { return shell(std::string(CHUTE_PYTHON) + " -c 'import h5py'").code == 0; }
+
+}  // namespace
+
+TEST_CASE("cli: a small run writes a complete - self-consistent HDF5 file", "[cli]") {
+  const fs::path dir = fresh_dir("run");
+  const fs::path scene = write(dir / "small.yaml", kSmallScene);
+  const fs::path out = dir / "small.h5";
+  const Result r = shell(kBinary + " run " + scene.string() + " -o " + out.string() + " --quiet");
+  INFO(r.output);
+  REQUIRE(r.code == 0);
+  CHECK(r.output.find("output: " + out.string()) != std::string::npos);
+  CHECK(shell("h5dump -H " + out.string()).code == 0);
+  if (!have_h5py()) {
+    WARN("h5py missing for " CHUTE_PYTHON ": skipping the dataset checks");
+    return;
+  }
+  const Result check = shell(std::string(CHUTE_PYTHON) + " " + CHUTE_SOURCE_DIR +
+                             "/tests/support/check_run_output.py " + out.string() + " 30 40000 200 2000 5e-5");
+  INFO(check.output);
+  CHECK(check.code == 0);
+}
+
+TEST_CASE("cli: --set overrides a key and is recorded in the file", "[cli]") {
+  const fs::path dir = fresh_dir("set");
+  const fs::path scene = write(dir / "small.yaml", kSmallScene);
+  const fs::path out = dir / "steep.h5";
+  const Result r = shell(kBinary + " run " + scene.string() + " --set chute.angle_deg=25 --set integration.steps=500 -o " +
+                         out.string() + " -q");
+  INFO(r.output);
+  REQUIRE(r.code == 0);
+  const Result dump = shell("h5dump -a /parameters/angle_deg -d /parameters/overrides " + out.string());
+  CHECK(dump.output.find("25") != std::string::npos);
+  CHECK(dump.output.find("chute.angle_deg=25") != std::string::npos);
+  CHECK(dump.output.find("integration.steps=500") != std::string::npos);
+}
+
+TEST_CASE("cli: bad scenes exit 2 naming the key - the line and the valid range", "[cli]") {
+  const fs::path dir = fresh_dir("bad");
+  struct Case { const char* what; std::string text; std::vector<std::string> expected; };
+  std::string scene = kSmallScene;
+  auto replaced = [&](const std::string& from, const std::string& to) {
+    std::string s = scene;
+    s.replace(s.find(from), from.size(), to);
+    return s;
+  };
+  const Case cases[] = {
+      {"out of range", replaced("angle_deg: 20", "angle_deg: 95"), {"chute.angle_deg", ":2:", "95", "-90 < angle_deg < 90"}},
+      {"wrong type", replaced("count: 30", "count: many"), {"particles.count", ":7:", "many"}},
+      {"unknown key", replaced("angle_deg: 20", "angel_deg: 20"), {"angel_deg", ":2:", "did you mean 'chute.angle_deg'"}},
+      {"missing key", replaced("  dt: 5.0e-5\n", ""), {"integration.dt", "required"}},
+      {"malformed", replaced("type: smooth", "type: [smooth"), {"YAML"}},
+      {"negative dt", replaced("dt: 5.0e-5", "dt: -1"), {"integration.dt", ":10:", "dt > 0"}},
+  };
+  for (const Case& c : cases) {
+    const fs::path path = write(dir / "bad.yaml", c.text);
+    const Result r = shell(kBinary + " run " + path.string() + " -o " + (dir / "never.h5").string());
+    INFO(c.what << ":\n" << r.output);
+    CHECK(r.code == 2);
+    for (const auto& piece : c.expected) CHECK(r.output.find(piece) != std::string::npos);
+    CHECK_FALSE(fs::exists(dir / "never.h5"));  // rejected before any work started
+    CHECK(shell(kBinary + " check " + path.string()).code == 2);
+  }
+  const Result bad_set = shell(kBinary + " check " + write(dir / "ok.yaml", scene).string() + " --set chute.angle_dg=3");
+  CHECK(bad_set.code == 2);
+  CHECK(bad_set.output.find("did you mean 'chute.angle_deg'") != std::string::npos);
+}
+
+TEST_CASE("cli: an existing output is kept unless --overwrite: unreadable inputs exit 4", "[cli]") {
+  const fs::path dir = fresh_dir("io");
+  const fs::path scene = write(dir / "small.yaml", kSmallScene);
+  const fs::path out = write(dir / "precious.h5", "not yours to replace");
+  const std::string run = kBinary + " run " + scene.string() + " --set integration.steps=100 -q -o " + out.string();
+  const Result refused = shell(run);
+  CHECK(refused.code == 4);
+  CHECK(refused.output.find("--overwrite") != std::string::npos);
+  std::ifstream in(out);
+  const std::string kept((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  CHECK(kept == "not yours to replace");
+  CHECK(shell(run + " --overwrite").code == 0);
+  CHECK(shell(kBinary + " run " + (dir / "missing.yaml").string()).code == 4);
+  CHECK(shell(kBinary + " run " + scene.string() + " -q -o " + (dir / "no/such/dir/x.h5").string()).code == 4);
+}
+
+TEST_CASE("cli: the paper's literal time step blows Gear up: exit 3 - the file says why", "[cli]") {
+  const fs::path dir = fresh_dir("blowup");
+  const fs::path out = dir / "blown.h5";
+  const Result r = shell(kBinary + " run " + CHUTE_SOURCE_DIR + "/configs/quick-smooth-20.yaml --set integration.dt=0.001 -q -o " + out.string());
+  INFO(r.output);
+  CHECK(r.code == 3);
+  CHECK(r.output.find("smaller integration.dt") != std::string::npos);
+  const Result dump = shell("h5dump -a /parameters/run_status/status " + out.string());
+  CHECK(dump.code == 0);
+  CHECK(dump.output.find("numerical_failure") != std::string::npos);
+}
+
+TEST_CASE("cli: check prints the derived quantities: --help works for every subcommand", "[cli]") {
+  const Result r = shell(kBinary + " check " + CHUTE_SOURCE_DIR + "/configs/paper-smooth-20.yaml");
+  INFO(r.output);
+  CHECK(r.code == 0);
+  for (const char* piece : {"flow discs                 400", "bed discs                  38", "chute length L             501.6 m",
+                            "overlap under own weight", "Hertz collision time", "gamma_N dt                 0.05", "memory", "output size"})
+    CHECK(r.output.find(piece) != std::string::npos);
+  for (const char* sub : {"", " run", " check"}) CHECK(shell(kBinary + sub + " --help").code == 0);
+  CHECK(shell(kBinary + " frobnicate").code == 1);
+}
+
+TEST_CASE("cli: check warns beyond the measured stability limit and above the accuracy tolerance", "[cli]") {
+  const std::string scene = std::string(CHUTE_SOURCE_DIR) + "/configs/paper-smooth-20.yaml";
+  // Gear at the paper's dt: gamma_N dt = 1, far beyond the measured 0.0595.
+  const Result gear = shell(kBinary + " check " + scene + " --set integration.dt=0.001");
+  CHECK(gear.code == 0);
+  CHECK(gear.output.find("beyond the measured stability limit 0.0595") != std::string::npos);
+  // The config as shipped (Gear at 5e-5 s) and the split method at the paper's dt: no warning.
+  CHECK(shell(kBinary + " check " + scene).output.find("warning") == std::string::npos);
+  const Result split = shell(kBinary + " check " + scene +
+                             " --set integration.integrator=verlet-exact-damping --set integration.dt=0.001");
+  CHECK(split.output.find("warning") == std::string::npos);
+  // A tolerance below the method's measured restitution error (0.07% at 251 steps) warns.
+  const Result strict = shell(kBinary + " check " + scene +
+                              " --set integration.integrator=verlet-exact-damping --set integration.dt=0.001 --tolerance 1e-4");
+  CHECK(strict.output.find("expected restitution error") != std::string::npos);
+  // The split method beyond its own limit (dt / t_c = 0.317): dt = 0.1 s.
+  const Result far = shell(kBinary + " check " + scene +
+                           " --set integration.integrator=verlet-exact-damping --set integration.dt=0.1");
+  CHECK(far.output.find("beyond the measured stability limit") != std::string::npos);
+}

@@ -1,0 +1,379 @@
+// Faults lose nothing: a full disk, SIGINT/SIGTERM, SIGKILL at random moments and an unwritable
+// output directory, each through the CLI binary (CHUTE_BINARY) like tests/system/test_cli.cpp. Every
+// case asserts the documented exit code and what the output file holds afterwards (h5dump, and
+// h5py for the values when /usr/bin/python3 has it).
+
+#include <fcntl.h>
+#include <signal.h>
+#include <spawn.h>
+#include <sys/mount.h>
+#include <sys/stat.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <catch2/catch.hpp>
+#include <algorithm>
+#include <chrono>
+#include <cstdlib>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <optional>
+#include <random>
+#include <regex>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "support/shell_support.hpp"
+
+extern char** environ;
+
+namespace fs = std::filesystem;
+using namespace std::chrono_literals;
+
+namespace {
+
+using Result = chute::testing::ShellResult;
+using chute::testing::shell;
+fs::path fresh_dir(const std::string& name) { return chute::testing::fresh_test_dir("faults", name); }
+
+
+// Single-quoted for the shell (the paths here hold no quote).
+std::string quoted(const fs::path& p) {
+  std::string q(1, '\'');
+  q.append(p.string()).push_back('\'');
+  return q;
+}
+
+
+std::string slurp(const fs::path& path) {
+  std::ifstream in(path);
+  return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+}
+
+const std::string kBinary = CHUTE_BINARY;
+const std::string kQuickScene = std::string(CHUTE_SOURCE_DIR) + "/configs/quick-smooth-20.yaml";
+constexpr long kQuickDiscs = 100;  // particles.count in quick-smooth-20.yaml
+constexpr long kQuickEnergyInterval = 200;
+constexpr long kQuickTrajectoryInterval = 2000;
+
+// A chute-sim run started without a shell, so that signals reach chute-sim itself.
+class Child {
+ public:
+  Child(const std::vector<std::string>& args, const fs::path& log) {
+    std::vector<char*> argv;
+    argv.push_back(const_cast<char*>(kBinary.c_str()));
+    for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
+    argv.push_back(nullptr);
+    posix_spawn_file_actions_t actions;
+    posix_spawn_file_actions_init(&actions);
+    posix_spawn_file_actions_addopen(&actions, STDOUT_FILENO, log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    posix_spawn_file_actions_adddup2(&actions, STDOUT_FILENO, STDERR_FILENO);
+    const int error = posix_spawn(&pid_, kBinary.c_str(), &actions, nullptr, argv.data(), environ);
+    posix_spawn_file_actions_destroy(&actions);
+    REQUIRE(error == 0);
+  }
+  Child(const Child&) = delete;
+  Child& operator=(const Child&) = delete;
+  ~Child() {
+    if (pid_ > 0) {  // a failed assertion left it running
+      ::kill(pid_, SIGKILL);
+      ::waitpid(pid_, nullptr, 0);
+    }
+  }
+
+  void signal(int sig) const { REQUIRE(::kill(pid_, sig) == 0); }
+
+  // The wait status, or nullopt (after killing it) when it did not end within `limit`.
+  std::optional<int> wait_for(std::chrono::milliseconds limit) {
+    const auto deadline = std::chrono::steady_clock::now() + limit;
+    while (true) {
+      int status = 0;
+      const pid_t got = ::waitpid(pid_, &status, WNOHANG);
+      if (got == pid_) {
+        pid_ = -1;
+        return status;
+      }
+      if (std::chrono::steady_clock::now() > deadline) {
+        ::kill(pid_, SIGKILL);
+        ::waitpid(pid_, nullptr, 0);
+        pid_ = -1;
+        return std::nullopt;
+      }
+      std::this_thread::sleep_for(10ms);
+    }
+  }
+
+ private:
+  pid_t pid_ = -1;
+};
+
+bool wait_for_file(const fs::path& path, std::chrono::milliseconds limit) {
+  const auto deadline = std::chrono::steady_clock::now() + limit;
+  while (!fs::exists(path)) {
+    if (std::chrono::steady_clock::now() > deadline) return false;
+    std::this_thread::sleep_for(10ms);
+  }
+  return true;
+}
+
+// Dimensions of a dataset from `h5dump -H -d`, e.g. {23, 100, 2}; empty when h5dump fails.
+std::vector<long> dims_of(const fs::path& file, const std::string& dataset) {
+  const Result r = shell("h5dump -H -d " + dataset + " " + quoted(file));
+  std::smatch m;
+  static const std::regex space(R"re(DATASPACE\s+SIMPLE\s*\{\s*\(\s*([0-9, ]+)\))re");
+  if (r.code != 0 || !std::regex_search(r.output, m, space)) return {};
+  std::vector<long> dims;
+  const std::string list = m[1];
+  static const std::regex number("[0-9]+");
+  for (auto it = std::sregex_iterator(list.begin(), list.end(), number); it != std::sregex_iterator(); ++it)
+    dims.push_back(std::stol(it->str()));
+  return dims;
+}
+
+// The "(0): value" of a scalar attribute from `h5dump -a`, quotes removed; empty on failure.
+std::string attribute_of(const fs::path& file, const std::string& attribute) {
+  const Result r = shell("h5dump -a " + attribute + " " + quoted(file));
+  std::smatch m;
+  static const std::regex value(R"re(\(0\):\s*"?([^"\n]*)"?)re");
+  if (r.code != 0 || !std::regex_search(r.output, m, value)) return {};
+  return m[1];
+}
+
+bool have_h5py() { return shell(std::string(CHUTE_PYTHON) + " -c 'import h5py'").code == 0; }
+
+// Writes a checker that prints the number of trajectory frames after asserting that
+// /particles/flow/position/value has >= 1 frame of `discs` finite positions, and that every
+// other time series of the file is readable and finite.
+fs::path write_h5py_checker(const fs::path& dir) {
+  const fs::path script = dir / "check_values.py";
+  std::ofstream(script) << R"(import sys
+import h5py, numpy as np
+path, discs = sys.argv[1], int(sys.argv[2])
+with h5py.File(path, "r") as f:
+    v = f["particles/flow/position/value"][()]
+    assert v.ndim == 3 and v.shape[0] >= 1 and v.shape[1:] == (discs, 2), v.shape
+    assert np.isfinite(v).all(), "non-finite positions"
+    for name in ("particles/flow/velocity/value", "particles/flow/angular_velocity/value",
+                 "observables/energy/total/value", "observables/energy/kinetic_translational/value"):
+        d = f[name][()]
+        assert np.isfinite(d).all(), name
+    print(v.shape[0])
+)";
+  return script;
+}
+
+Result check_values(const fs::path& script, const fs::path& file, long discs) {
+  return shell(std::string(CHUTE_PYTHON) + " " + quoted(script) + " " + quoted(file) + " " + std::to_string(discs));
+}
+
+// The one line chute-sim writes on an I/O failure names the output file.
+void check_io_failure_message(const Result& r, const fs::path& out, const std::string& reason) {
+  INFO(r.output);
+  CHECK(r.output.find("chute-sim: I/O failure: HDF5 file '" + out.string() + "'") != std::string::npos);
+  CHECK(r.output.find(reason) != std::string::npos);
+  CHECK(std::count(r.output.begin(), r.output.end(), '\n') == 1);  // one line, nothing else
+}
+
+// A tmpfs of `kib` KiB at `dir`, unmounted on destruction; mounted() false when not permitted.
+class SmallDisk {
+ public:
+  SmallDisk(const fs::path& dir, int kib) : dir_(dir) {
+    fs::create_directories(dir_);
+    const std::string options = "size=" + std::to_string(kib) + "k";
+    mounted_ = ::geteuid() == 0 && ::mount("tmpfs", dir_.c_str(), "tmpfs", 0, options.c_str()) == 0;
+  }
+  ~SmallDisk() {
+    if (mounted_) ::umount2(dir_.c_str(), MNT_DETACH);
+  }
+  bool mounted() const { return mounted_; }
+
+ private:
+  fs::path dir_;
+  bool mounted_ = false;
+};
+
+}  // namespace
+
+TEST_CASE("faults: a full disk exits 4 naming the file - and the file keeps what was flushed", "[faults]") {
+  const fs::path dir = fresh_dir("enospc");
+  const SmallDisk disk(dir / "disk", 300);  // the header and first chunks take about 180 KB
+  if (!disk.mounted()) {
+    WARN("cannot mount a small tmpfs here (needs root and CAP_SYS_ADMIN): skipping the ENOSPC case");
+    return;
+  }
+  const fs::path out = dir / "disk" / "full.h5";
+  const Result r = shell("timeout -s KILL 60 " + kBinary + " run " + kQuickScene +
+                         " --set output.trajectory_interval=100 --set output.flush_interval=1000 -q -o " +
+                         quoted(out));
+  INFO(r.output);
+  REQUIRE(r.signal == 0);
+  REQUIRE(r.code == 4);
+  check_io_failure_message(r, out, "No space left on device");
+  // HDF5 truncates the file to its end-of-allocation on close (sparse), so it opens.
+  REQUIRE(shell("h5dump -H " + quoted(out)).code == 0);
+  CHECK(attribute_of(out, "/parameters/run_status/status") == "io_failure");
+  const long last_step = std::stol("0" + attribute_of(out, "/parameters/run_status/last_step"));
+  CHECK(last_step > 0);
+  const auto frames = dims_of(out, "/particles/flow/position/value");
+  REQUIRE(frames.size() == 3);
+  CHECK(frames[0] >= 1);
+  if (!have_h5py()) {
+    WARN("h5py missing for " CHUTE_PYTHON ": skipping the value checks");
+    return;
+  }
+  const Result values = check_values(write_h5py_checker(dir), out, kQuickDiscs);
+  INFO(values.output);
+  CHECK(values.code == 0);
+}
+
+TEST_CASE("faults: a file size limit exits 4 naming the file - no crash and no hang", "[faults]") {
+  const fs::path dir = fresh_dir("efbig");
+  // SIGXFSZ ignored (inherited through exec), so write() returns EFBIG instead of killing.
+  auto limited_run = [&](int kib, const fs::path& out) {
+    return shell("timeout -s KILL 60 bash -c \"trap '' XFSZ; ulimit -f " + std::to_string(kib) + "; exec " +
+                 kBinary + " run " + kQuickScene +
+                 " --set output.trajectory_interval=100 --set output.flush_interval=1000 -q -o " + quoted(out) +
+                 "\"");
+  };
+  SECTION("the limit is reached while the run appends frames") {
+    const fs::path out = dir / "limited.h5";
+    const Result r = limited_run(250, out);
+    INFO(r.output);
+    REQUIRE(r.signal == 0);
+    REQUIRE(r.code == 4);  // before the fix in hdf5_io.cpp: exit by SIGSEGV in HDF5's atexit clean-up
+    check_io_failure_message(r, out, "File too large");
+    REQUIRE(fs::exists(out));
+    CHECK(fs::file_size(out) <= 250 * 1024);
+    // Best effort: HDF5 1.10 writes the superblock with the new end of allocation before the
+    // raw data that no longer fits, and cannot grow the file to it past the limit: the file
+    // then reads as "truncated". Say so instead of failing: the exit code is the contract.
+    shell("h5clear -s " + quoted(out));
+    if (shell("h5dump -H " + quoted(out)).code != 0) {
+      WARN("the size-limited file is not readable by h5dump (HDF5: truncated file); expected with a hard "
+           "RLIMIT_FSIZE, unlike a full disk (see the ENOSPC case)");
+    }
+  }
+  SECTION("the limit is reached while the header is written: no half-written file is left") {
+    const fs::path out = dir / "header.h5";
+    const Result r = limited_run(20, out);
+    INFO(r.output);
+    REQUIRE(r.signal == 0);
+    REQUIRE(r.code == 4);
+    check_io_failure_message(r, out, "File too large");
+    CHECK_FALSE(fs::exists(out));
+  }
+}
+
+TEST_CASE("faults: SIGINT and SIGTERM stop a run with exit 5 - every dataset readable", "[faults]") {
+  const fs::path dir = fresh_dir("signal");
+  const bool h5py = have_h5py();
+  const fs::path checker = write_h5py_checker(dir);
+  for (const int sig : {SIGINT, SIGTERM}) {
+    const std::string name = sig == SIGINT ? "sigint" : "sigterm";
+    INFO(name);
+    const fs::path out = dir / (name + ".h5");
+    const fs::path log = dir / (name + ".log");
+    Child child({"run", kQuickScene, "--set", "integration.end_time=1000", "-q", "-o", out.string()}, log);
+    REQUIRE(wait_for_file(out, 10s));
+    std::this_thread::sleep_for(1s);
+    child.signal(sig);
+    const auto status = child.wait_for(5s);
+    INFO(slurp(log));
+    REQUIRE(status.has_value());  // stopped within 5 s of the signal
+    REQUIRE(WIFEXITED(*status));
+    CHECK(WEXITSTATUS(*status) == 5);
+    CHECK(slurp(log).find("interrupted:") != std::string::npos);
+
+    CHECK(shell("h5dump " + quoted(out) + " > /dev/null").code == 0);  // every dataset, all values
+    CHECK(attribute_of(out, "/parameters/run_status/status") == "interrupted");
+    const long last_step = std::stol("0" + attribute_of(out, "/parameters/run_status/last_step"));
+    CHECK(last_step > 0);
+    CHECK(last_step < 20'000'000);  // end_time / dt: far from done
+    const auto frames = dims_of(out, "/particles/flow/position/value");
+    REQUIRE(frames.size() == 3);
+    CHECK(frames[0] >= 1);
+    CHECK(std::abs(frames[0] - (last_step / kQuickTrajectoryInterval + 1)) <= 1);
+    for (const char* energy : {"total", "kinetic_translational", "elastic", "dissipated_normal"}) {
+      const auto samples = dims_of(out, std::string("/observables/energy/") + energy + "/value");
+      INFO(energy << " last_step " << last_step);
+      REQUIRE(samples.size() == 1);
+      CHECK(std::abs(samples[0] - (last_step / kQuickEnergyInterval + 1)) <= 1);
+    }
+    if (h5py) {
+      const Result values = check_values(checker, out, kQuickDiscs);
+      INFO(values.output);
+      CHECK(values.code == 0);
+    }
+  }
+  if (!h5py) WARN("h5py missing for " CHUTE_PYTHON ": skipping the value checks");
+}
+
+TEST_CASE("faults: SIGKILL at random moments leaves a readable file with every flushed frame", "[faults]") {
+  const fs::path dir = fresh_dir("sigkill");
+  const bool h5py = have_h5py();
+  if (!h5py) WARN("h5py missing for " CHUTE_PYTHON ": checking with h5dump only");
+  const fs::path checker = write_h5py_checker(dir);
+  std::mt19937 random(20240607);  // fixed: the same delays on every run
+  std::uniform_int_distribution<int> delay_ms(200, 2000);
+  for (int kill = 0; kill < 5; ++kill) {
+    const auto delay = std::chrono::milliseconds(delay_ms(random));
+    INFO("kill " << kill << " after " << delay.count() << " ms");
+    const fs::path out = dir / ("killed-" + std::to_string(kill) + ".h5");
+    Child child({"run", kQuickScene, "--set", "integration.end_time=1000", "-q", "-o", out.string()},
+                dir / "killed.log");
+    // The delay counts from the file's creation, not from the launch: on a loaded machine (ctest
+    // -j2 beside other tests) a kill 200 ms after the launch may come before the file exists or
+    // holds its first frame, which is not what this test is about (one unexplained failure so
+    // far, in session 4, may have been that).
+    for (int waited = 0; !fs::exists(out) && waited < 3000; ++waited) std::this_thread::sleep_for(10ms);
+    REQUIRE(fs::exists(out));
+    std::this_thread::sleep_for(delay);
+    child.signal(SIGKILL);
+    const auto status = child.wait_for(5s);
+    REQUIRE(status.has_value());
+    REQUIRE(WIFSIGNALED(*status));
+    CHECK(WTERMSIG(*status) == SIGKILL);
+
+    REQUIRE(fs::exists(out));
+    shell("h5clear -s " + quoted(out));  // fails when there is no status flag to clear: fine
+    const Result dump = shell("h5dump -H " + quoted(out));
+    INFO(dump.output.substr(0, 2000));
+    REQUIRE(dump.code == 0);
+    CHECK(attribute_of(out, "/parameters/run_status/status") == "running");  // never finished
+    const auto frames = dims_of(out, "/particles/flow/position/value");
+    REQUIRE(frames.size() == 3);
+    CHECK(frames[0] >= 1);
+    if (h5py) {
+      const Result values = check_values(checker, out, kQuickDiscs);
+      INFO(values.output);
+      CHECK(values.code == 0);
+    }
+  }
+}
+
+TEST_CASE("faults: an output directory that cannot be written exits 4 naming the file", "[faults]") {
+  const fs::path dir = fresh_dir("unwritable");
+  std::vector<fs::path> outputs;
+  if (::geteuid() == 0) {
+    // root writes through chmod 500: use places no permission bit governs.
+    std::ofstream(dir / "plain-file") << "not a directory";
+    outputs.push_back(dir / "plain-file" / "out.h5");  // ENOTDIR
+    outputs.push_back("/proc/chute-faults-" + std::to_string(::getpid()) + ".h5");  // proc refuses new files
+  } else {
+    fs::create_directories(dir / "read-only");
+    ::chmod((dir / "read-only").c_str(), 0500);
+    outputs.push_back(dir / "read-only" / "out.h5");
+  }
+  for (const fs::path& out : outputs) {
+    const Result r = shell("timeout -s KILL 60 " + kBinary + " run " + kQuickScene + " -q -o " + quoted(out));
+    INFO(out << ":\n" << r.output);
+    CHECK(r.signal == 0);
+    CHECK(r.code == 4);
+    CHECK(r.output.find("chute-sim: I/O failure: HDF5 file '" + out.string() + "'") != std::string::npos);
+    CHECK(r.output.find("cannot create the output file") != std::string::npos);
+    CHECK_FALSE(fs::exists(out));
+  }
+  ::chmod((dir / "read-only").c_str(), 0700);
+}
