@@ -11,7 +11,8 @@
 #include <iostream>
 
 #include "setup/derived.hpp"
-#include "run/engine.hpp"
+#include "core/kinds.hpp"
+#include "run/run_driver.hpp"
 #include "core/errors.hpp"
 #include "scene/scene_loader.hpp"
 #include "version.hpp"
@@ -29,33 +30,36 @@ std::string format_seconds(double s) {
   return buf;
 }
 
-// One line on stderr, rewritten in place: step, simulated time, speed, ETA.
+// One line on stderr, rewritten in place: step, simulated time, speed, ETA. The speed and the ETA
+// are left out until the run has stepped for a while: a rate from no steps would read 0.
 class ProgressLine {
  public:
-  ProgressLine(double dt, bool enabled) : dt_(dt), enabled_(enabled), start_(clock::now()) {}
-  void update(long step, long total) {
+  explicit ProgressLine(bool enabled) : enabled_(enabled) {}
+  void set_dt(double dt) { dt_ = dt; }
+  void update(const chute::Progress& p) {
     if (!enabled_) return;
-    if (first_step_ < 0) first_step_ = step;  // a resumed run starts past 0
-    const double wall = std::chrono::duration<double>(clock::now() - start_).count();
-    const double rate = wall > 0 ? static_cast<double>(step - first_step_) / wall : 0;
-    const double eta = rate > 0 ? static_cast<double>(total - step) / rate : 0;
-    std::fprintf(stderr, "\rstep %ld/%ld (%.1f%%)  %.0f steps/s  ETA %s   ", step, total,
-                 100.0 * static_cast<double>(step) / static_cast<double>(std::max(total, 1L)), rate,
-                 format_seconds(eta).c_str());
-    if (dt_ > 0) std::fprintf(stderr, "t = %.4g s   ", static_cast<double>(step) * dt_);
+    const long done = p.step - p.first_step;
+    const double rate = p.stepping_seconds > 0 ? static_cast<double>(done) / p.stepping_seconds : 0;
+    std::fprintf(stderr, "\rstep %ld/%ld (%.1f%%)", p.step, p.total_steps,
+                 100.0 * static_cast<double>(p.step) / static_cast<double>(std::max(p.total_steps, 1L)));
+    if (dt_ > 0) std::fprintf(stderr, "  t = %.4g s", static_cast<double>(p.step) * dt_);
+    if (done > 0 && rate > 0)
+      std::fprintf(stderr, "  %.0f steps/s  ETA %s", rate,
+                   format_seconds(static_cast<double>(p.total_steps - p.step) / rate).c_str());
+    std::fputs("   ", stderr);
     shown_ = true;
   }
-  ~ProgressLine() {
+  // Ends the line, so that what follows starts on a line of its own.
+  void end() {
     if (shown_) std::fputc('\n', stderr);
+    shown_ = false;
   }
+  ~ProgressLine() { end(); }
 
  private:
-  using clock = std::chrono::steady_clock;
-  double dt_;
+  double dt_ = 0;
   bool enabled_;
-  clock::time_point start_;
   bool shown_ = false;
-  long first_step_ = -1;
 };
 
 std::string default_output_path(const std::string& scene_path) {
@@ -63,6 +67,7 @@ std::string default_output_path(const std::string& scene_path) {
 }
 
 // `resume`: the file of an interrupted run to continue (then there is no scene argument).
+// `quiet`: nothing on stdout and no progress line; warnings and errors still go to stderr.
 int run_command(const std::string& scene_path, const std::vector<std::string>& overrides,
                 std::string output, bool overwrite, bool quiet, int threads, const std::string& resume) {
   chute::RunOptions options;
@@ -70,34 +75,38 @@ int run_command(const std::string& scene_path, const std::vector<std::string>& o
   options.stop_requested = &g_stop;
   std::signal(SIGINT, request_stop);
   std::signal(SIGTERM, request_stop);
-  ProgressLine progress(0, !quiet && isatty(STDERR_FILENO));  // dt unknown before a resume reads it
-  options.progress = [&](long step, long total) { progress.update(step, total); };
-  options.warn = [](const std::string& message) { std::fprintf(stderr, "\nchute-sim: warning: %s\n", message.c_str()); };
+  ProgressLine progress(!quiet && isatty(STDERR_FILENO));
+  options.progress = [&](const chute::Progress& p) { progress.update(p); };
+  options.warn = [&](const std::string& message) {
+    progress.end();
+    std::fprintf(stderr, "chute-sim: warning: %s\n", message.c_str());
+  };
   chute::RunSummary summary;
-  long particles = 0;
   if (!resume.empty()) {
     summary = chute::resume_run(resume, options);
-    particles = static_cast<long>(summary.particles);
   } else {
     const chute::LoadedScene loaded = chute::load_scene_file(scene_path, overrides);
     if (output.empty()) output = default_output_path(scene_path);
     options.output_path = output;
     options.overwrite = overwrite;
-    progress = ProgressLine(loaded.scene.integration.dt, !quiet && isatty(STDERR_FILENO));
+    progress.set_dt(loaded.scene.integration.dt);
     summary = chute::run_scene(loaded, options);
-    particles = static_cast<long>(summary.particles);  // the file's row count for a file start
   }
-  progress.update(summary.steps_done, summary.total_steps);
+  progress.end();
+  const int code = chute::finished_normally(summary.status) ? chute::kExitOk : chute::kExitInterrupted;
+  if (quiet) return code;
   const long done = summary.steps_done - summary.first_step;
   const double rate = summary.wall_seconds > 0 ? static_cast<double>(done) / summary.wall_seconds : 0;
-  std::printf("%s: %ld steps in %.2f s (%.0f steps/s, %.3g particle-steps/s), kernel %s\n", summary.status.c_str(),
-              done, summary.wall_seconds, rate, rate * static_cast<double>(particles), summary.kernel.c_str());
+  const auto particles = static_cast<double>(summary.particles);  // the file's row count for a file start
+  std::printf("%s: %ld steps in %.2f s (%.0f steps/s, %.3g particle-steps/s), kernel %s\n",
+              std::string(chute::name_of(summary.status)).c_str(), done, summary.wall_seconds, rate, rate * particles,
+              summary.kernel.c_str());
   if (summary.first_step > 0) std::printf("resumed at step %ld, now at step %ld\n", summary.first_step, summary.steps_done);
   if (done > 0 && summary.neighbour_builds > 0)
     std::printf("neighbour list: built %ld times, every %.0f steps on average\n", summary.neighbour_builds,
                 static_cast<double>(done) / static_cast<double>(summary.neighbour_builds));
   std::printf("output: %s\n", summary.output_path.c_str());
-  return summary.status == "completed" || summary.status == "steady_state" ? chute::kExitOk : chute::kExitInterrupted;
+  return code;
 }
 
 int check_command(const std::string& scene_path, const std::vector<std::string>& overrides, double tolerance) {
@@ -133,7 +142,7 @@ int main(int argc, char** argv) {
       ->type_name("KEY=VALUE")
       ->allow_extra_args(false);
   CLI::Option* overwrite_option = run->add_flag("--overwrite", overwrite, "Replace an existing output file");
-  run->add_flag("-q,--quiet", quiet, "No progress line");
+  run->add_flag("-q,--quiet", quiet, "Print nothing on success (no progress line, no summary); warnings and errors still go to stderr");
   run->add_option("--threads", threads, "OpenMP threads for the pair forces (Gear, Verlet); any count gives byte-identical output")
       ->check(CLI::Range(1, 256));
   run->add_option("--resume", resume,
@@ -154,6 +163,18 @@ int main(int argc, char** argv) {
   check->add_option("--tolerance", tolerance,
                     "Warn when the expected relative restitution error exceeds this (default 0.01)")
       ->check(CLI::PositiveNumber);
+
+  // CLI11 would answer a mistyped subcommand with "A subcommand is required": name it instead.
+  if (argc > 1 && argv[1][0] != '-') {
+    const std::string word = argv[1];
+    bool known = false;
+    for (const CLI::App* sub : app.get_subcommands({})) known = known || sub->check_name(word);
+    if (!known) {
+      std::fprintf(stderr, "chute-sim: unknown subcommand '%s' (the subcommands are: run, check); see chute-sim --help\n",
+                   word.c_str());
+      return chute::kExitUsage;
+    }
+  }
 
   try {
     app.parse(argc, argv);

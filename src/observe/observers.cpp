@@ -1,6 +1,8 @@
 #include "observe/observers.hpp"
 
 #include <algorithm>
+#include <array>
+#include <span>
 #include <cmath>
 
 namespace chute {
@@ -29,18 +31,93 @@ std::string Observers::describe() const {
   return out.empty() ? "none" : out;
 }
 
-void Observers::begin(RunWriter& writer) const {
-  if (profiles_) {
-    ProfileHeader h;
-    h.bin_edges = profiles_->bin_edges();
-    h.interval = profile_scene_.interval;
-    h.average = profile_scene_.average;
-    h.has_cluster_density = clusters_ != nullptr;
-    writer.begin_profiles(h);
-  }
-  if (clusters_)
-    writer.begin_clusters({cluster_scene_.lambda, cluster_scene_.min_steps, cluster_scene_.check_interval,
-                           cluster_scene_.interval});
+namespace {
+
+// /observables/profiles: one record per averaging window of `average` frames.
+OutputGroup profile_group(const std::vector<double>& bin_edges, long interval, long average, bool with_clusters) {
+  OutputGroup g;
+  g.path = "/observables/profiles";
+  g.attributes = {
+      {"description",
+       std::string("height-binned profiles: bins [edge_k, edge_k+1) of height above the bed's centre line y = 0; "
+                   "each record averages `average_frames` frames sampled every `interval_steps` steps; an "
+                   "incomplete last window is not written")},
+      {"height_origin", std::string("bed centre line y = 0")},
+      {"interval_steps", std::int64_t{interval}},
+      {"average_frames", std::int64_t{average}},
+  };
+  g.fixed = {{"bin_edges", bin_edges, "m", ""}};
+  g.series = {
+      {"step", Element::i64, {}, "", "last sampled step of the window"},
+      {"time", Element::f64, {}, "s", "midpoint of the averaging window"},
+      {"window_start", Element::f64, {}, "s", ""},
+      {"window_end", Element::f64, {}, "s", ""},
+      {"samples", Element::i64, {}, "", "frames averaged in the record"},
+      {"above_top", Element::i64, {}, "", "disc centres above the last bin, summed over the samples"},
+  };
+  const std::size_t bins = bin_edges.empty() ? 0 : bin_edges.size() - 1;
+  const std::vector<Attribute> empty_bins = {
+      {"empty_bins", std::string("NaN where no centre fell in the bin (for centre-based means)")}};
+  auto bin_series = [&](const char* name, const char* unit, const char* description) {
+    g.series.push_back({name, Element::f64, {bins}, unit, description, empty_bins});
+  };
+  bin_series("area_fraction", "1", "fraction of the slab area L w covered by discs (exact disc-slab intersection)");
+  bin_series("number_density", "1/m^2", "disc centres per unit area: mean count / (L w)");
+  bin_series("mean_count", "1", "disc centres in the bin per frame");
+  bin_series("velocity_x", "m/s", "mean velocity along the chute of the centres in the bin (negative: downhill)");
+  bin_series("velocity_y", "m/s", "mean velocity normal to the chute of the centres in the bin");
+  bin_series("temperature", "m^2/s^2",
+             "granular temperature per unit mass, (var v_x + var v_y)/2 over the centres pooled over the window");
+  if (with_clusters)
+    bin_series("cluster_density", "1", "fraction of the bin's centres that belong to a cluster (paper section 3.2)");
+  return g;
+}
+
+// /observables/clusters: one record per cluster frame.
+OutputGroup cluster_group(const Scene::Clusters& c, std::size_t discs) {
+  OutputGroup g;
+  g.path = "/observables/clusters";
+  g.attributes = {
+      {"description",
+       std::string("paper section 3.2: two discs are linked while their centres have stayed within lambda (r_i + "
+                   "r_j)/2 (lambda R for equal discs) for at least min_steps consecutive steps; clusters are the "
+                   "connected components of two or more linked discs")},
+      {"lambda", c.lambda},
+      {"min_steps", std::int64_t{c.min_steps}},
+      {"check_interval_steps", std::int64_t{c.check_interval}},
+      {"interval_steps", std::int64_t{c.interval}},
+  };
+  SeriesSpec ids{"cluster_id", Element::i32, {discs}, "", "per frame and disc: index of its cluster, -1 for none"};
+  ids.compress = true;
+  SeriesSpec sizes{"sizes", Element::i64, {}, "",
+                   "all frames' cluster sizes, concatenated: frame f holds sizes[sizes_offset[f] : sizes_offset[f] + "
+                   "cluster_count[f]], size of cluster k at index k"};
+  sizes.ragged = true;
+  g.series = {
+      {"step", Element::i64, {}, "", ""},
+      {"time", Element::f64, {}, "s", ""},
+      {"cluster_count", Element::i64, {}, "", ""},
+      {"largest", Element::i64, {}, "", "discs in the largest cluster (0: none)"},
+      {"members", Element::i64, {}, "", "discs that belong to a cluster"},
+      ids,
+      sizes,
+      {"sizes_offset", Element::i64, {}, "", ""},
+  };
+  return g;
+}
+
+template <class T>
+Cell one(const T& value) {
+  return std::span<const T>(&value, 1);
+}
+
+}  // namespace
+
+void Observers::begin(OutputSink& sink) {
+  if (profiles_)
+    profile_group_ = sink.declare(
+        profile_group(profiles_->bin_edges(), profile_scene_.interval, profile_scene_.average, clusters_ != nullptr));
+  if (clusters_) cluster_group_ = sink.declare(cluster_group(cluster_scene_, n_));
 }
 
 long Observers::next_due(long step) const {
@@ -50,7 +127,7 @@ long Observers::next_due(long step) const {
   return next;
 }
 
-void Observers::observe(const Discs& d, long step, double time, RunWriter& writer) {
+void Observers::observe(const Discs& d, long step, double time, OutputSink& sink) {
   if (clusters_ && step % cluster_scene_.check_interval == 0) clusters_->check(d, step);
   const bool cluster_frame_due = clusters_ && step % cluster_scene_.interval == 0;
   const bool profile_due = profiles_ && step % profile_scene_.interval == 0;
@@ -59,12 +136,15 @@ void Observers::observe(const Discs& d, long step, double time, RunWriter& write
     labels_step_ = step;
   }
   if (cluster_frame_due) {
-    ClusterFrame f;
-    f.step = step;
-    f.time = time;
-    f.cluster_id = labels_.cluster_id.data();
-    f.sizes = labels_.sizes;
-    writer.append_clusters(f);
+    const std::int64_t step64 = step, count = static_cast<std::int64_t>(labels_.sizes.size());
+    std::int64_t largest = 0, members = 0;
+    for (std::int64_t size : labels_.sizes) largest = std::max(largest, size), members += size;
+    const std::int64_t offset = cluster_sizes_written_;
+    const std::array<Cell, 8> record = {one(step64), one(time), one(count), one(largest), one(members),
+                                        std::span<const std::int32_t>(labels_.cluster_id),
+                                        std::span<const std::int64_t>(labels_.sizes), one(offset)};
+    sink.append(cluster_group_, record);
+    cluster_sizes_written_ += count;
   }
   if (profile_due) {
     static const std::vector<std::uint8_t> kNoClusters;
@@ -72,21 +152,15 @@ void Observers::observe(const Discs& d, long step, double time, RunWriter& write
     if (profiles_->sums().samples >= profile_scene_.average) {
       const ProfileSums& sums = profiles_->sums();
       const ProfileMeans m = profiles_->means();
-      ProfileRecord r;
-      r.step = sums.last_step;
-      r.window_start = sums.first_time;
-      r.window_end = sums.last_time;
-      r.time = 0.5 * (sums.first_time + sums.last_time);
-      r.samples = sums.samples;
-      r.above_top = sums.above_top;
-      r.area_fraction = m.area_fraction;
-      r.number_density = m.number_density;
-      r.mean_count = m.mean_count;
-      r.velocity_x = m.velocity_x;
-      r.velocity_y = m.velocity_y;
-      r.temperature = m.temperature;
-      r.cluster_density = m.cluster_density;
-      writer.append_profile(r);
+      const std::int64_t last_step = sums.last_step, samples = sums.samples, above_top = sums.above_top;
+      const double mid = 0.5 * (sums.first_time + sums.last_time);
+      std::vector<Cell> record = {one(last_step), one(mid), one(sums.first_time), one(sums.last_time), one(samples),
+                                  one(above_top)};
+      for (const std::vector<double>* bins : {&m.area_fraction, &m.number_density, &m.mean_count, &m.velocity_x,
+                                              &m.velocity_y, &m.temperature})
+        record.push_back(std::span<const double>(*bins));
+      if (clusters_) record.push_back(std::span<const double>(m.cluster_density));
+      sink.append(profile_group_, record);
       profiles_->reset();
     }
   }
@@ -102,36 +176,43 @@ bool Observers::on_energy(const EnergySample& e) {
   return steady_ && steady_->reached() && regime_scene_.stop_at_steady;
 }
 
-std::optional<RegimeRecord> Observers::regime(double dt) const {
-  if (!regime_scene_.detect_kink && !steady_) return std::nullopt;
-  RegimeRecord r;
-  r.kink_searched = regime_scene_.detect_kink;
-  r.kink_after_time = regime_scene_.kink_after_time;
-  r.kink_min_slope_ratio = regime_scene_.kink_min_slope_ratio;
-  r.kink_min_sharpness = regime_scene_.kink_min_sharpness;
+void Observers::finish(OutputSink& sink, double dt) const {
+  if (!regime_scene_.detect_kink && !steady_) return;
+  KinkResult k;
+  long kink_step = -1;
   if (regime_scene_.detect_kink) {
     KinkCriteria c;
     c.after_time = regime_scene_.kink_after_time;
     c.min_slope_ratio = regime_scene_.kink_min_slope_ratio;
     c.min_sharpness = regime_scene_.kink_min_sharpness;
-    const KinkResult k = detect_kink(kink_time_, kink_energy_, c);
-    r.kink_detected = k.detected;
-    r.kink_time = k.time;
-    r.kink_step = k.sharpness > 0 ? std::lround(k.time / dt) : -1;  // the best break, detected or not
-    r.slope_before = k.slope_before;
-    r.slope_after = k.slope_after;
-    r.sharpness = k.sharpness;
+    k = detect_kink(kink_time_, kink_energy_, c);
+    kink_step = k.sharpness > 0 ? std::lround(k.time / dt) : -1;  // the best break, detected or not
   }
-  r.steady_searched = steady_ != nullptr;
-  r.steady_tolerance = regime_scene_.steady_tolerance;
-  r.steady_window = regime_scene_.steady_window;
-  if (steady_) {
-    r.steady_reached = steady_->reached();
-    r.steady_step = steady_step_;
-    r.steady_time = steady_->reached_time();
-    r.last_change = steady_->last_change();
-  }
-  return r;
+  const bool steady = steady_ != nullptr, reached = steady && steady_->reached();
+  auto flag = [](bool b) { return std::int32_t{b ? 1 : 0}; };
+  sink.set_attributes(
+      "/observables/regime",
+      {{"description",
+        std::string("markers on the kinetic energy series (translational + rotational): the kink of the smooth-bed "
+                    "curve (paper fig. 3; best two-line fit against the best parabola) and saturation into a steady "
+                    "state (paper fig. 17; relative change of the mean over two consecutive windows)")},
+       {"kink_searched", flag(regime_scene_.detect_kink)},
+       {"kink_detected", flag(regime_scene_.detect_kink && k.detected)},
+       {"kink_step", std::int64_t{regime_scene_.detect_kink ? kink_step : -1}},
+       {"kink_time_s", regime_scene_.detect_kink ? k.time : 0.0},
+       {"slope_before_J_per_s", regime_scene_.detect_kink ? k.slope_before : 0.0},
+       {"slope_after_J_per_s", regime_scene_.detect_kink ? k.slope_after : 0.0},
+       {"kink_sharpness", regime_scene_.detect_kink ? k.sharpness : 0.0},
+       {"kink_after_time_s", regime_scene_.kink_after_time},
+       {"kink_min_slope_ratio", regime_scene_.kink_min_slope_ratio},
+       {"kink_min_sharpness", regime_scene_.kink_min_sharpness},
+       {"steady_searched", flag(steady)},
+       {"steady_reached", flag(reached)},
+       {"steady_step", std::int64_t{steady ? steady_step_ : -1}},
+       {"steady_time_s", steady ? steady_->reached_time() : 0.0},
+       {"steady_tolerance", regime_scene_.steady_tolerance},
+       {"steady_window_s", regime_scene_.steady_window},
+       {"steady_last_change", steady ? steady_->last_change() : 0.0}});
 }
 
 }  // namespace chute

@@ -1,16 +1,22 @@
 #pragma once
 // Observers beyond energies and trajectories: profiles, clusters and the regime markers. Each
 // exists only when the scene asks for it, runs only on the steps it is due, and reads only the
-// disc state (never the kernel), so a scene without observers pays nothing.
+// disc state (never the kernel), so a scene without observers pays nothing. Each declares its
+// output group (core/output.hpp) in begin() and hands records to the sink; none names a file
+// format.
 
+#include <cstdint>
 #include <limits>
+#include <string>
 #include <memory>
 #include <optional>
 #include <vector>
 
 #include "observe/clusters.hpp"
 #include "core/discs.hpp"
-#include "io/hdf5_io.hpp"
+#include "core/output.hpp"
+#include "core/records.hpp"
+#include "core/steps.hpp"
 #include "observe/profiles.hpp"
 #include "observe/regime.hpp"
 #include "core/scene.hpp"
@@ -21,29 +27,27 @@ class Observers {
  public:
   Observers(const Scene& scene, double chute_length, std::size_t n);
 
-  // Writes the headers of the observers that exist.
-  void begin(RunWriter& writer) const;
+  // Declares the output groups of the observers that exist.
+  void begin(OutputSink& sink);
 
   // The first step after `step` at which some observer is due (max long: none).
   long next_due(long step) const;
 
   // Runs what is due at `step` (call at every step the engine stops at).
-  void observe(const Discs& d, long step, double time, RunWriter& writer);
+  void observe(const Discs& d, long step, double time, OutputSink& sink);
 
   // Feeds one energy sample to the regime markers; true once the steady state is reached and
   // the scene asked to stop there.
   bool on_energy(const EnergySample& e);
 
-  // The regime record for the file (kink searched on the samples seen so far).
-  std::optional<RegimeRecord> regime(double dt) const;
+  // Writes the regime markers (the kink searched on the samples seen so far), if the scene asks
+  // for any; called when the run ends, however it ends.
+  void finish(OutputSink& sink, double dt) const;
 
   bool tracks_clusters() const { return clusters_ != nullptr; }
   std::string describe() const;  // e.g. "profiles, clusters, kink"
 
  private:
-  static long next_multiple(long step, long interval) {
-    return interval > 0 ? (step / interval + 1) * interval : std::numeric_limits<long>::max();
-  }
   const Scene::Profiles profile_scene_;
   const Scene::Clusters cluster_scene_;
   const Scene::Regime regime_scene_;
@@ -54,6 +58,8 @@ class Observers {
   std::unique_ptr<SteadyStateDetector> steady_;
   long steady_step_ = -1;
   std::vector<double> kink_time_, kink_energy_;
+  OutputSink::GroupId profile_group_ = 0, cluster_group_ = 0;
+  std::int64_t cluster_sizes_written_ = 0;
   std::size_t n_;
   double length_;
 };

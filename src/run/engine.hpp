@@ -2,15 +2,14 @@
 // The engine: one kernel per (contact law x integrator), chosen once from the scene.
 // advance(n) runs n steps inside the chosen kernel, so the hot loop never branches on effects.
 
-#include <atomic>
-#include <functional>
 #include <memory>
 #include <string>
 #include <vector>
 
 #include "setup/bed.hpp"
 #include "core/discs.hpp"
-#include "io/hdf5_io.hpp"
+#include "core/kinds.hpp"
+#include "core/records.hpp"
 #include "core/scene.hpp"
 
 namespace chute {
@@ -32,7 +31,7 @@ struct GuardLimits {
 // The first guard that tripped, at which step, on which discs.
 struct GuardTrip {
   long step = -1;  // -1: nothing tripped
-  std::string guard;
+  Guard guard = Guard::non_finite_state;
   std::vector<std::int64_t> particles;
   double value = 0, limit = 0;
   bool tripped() const { return step >= 0; }
@@ -106,41 +105,5 @@ class Engine {
 
 // Builds the chute and the initial discs of a scene (throws SceneError / IoError).
 Engine make_engine(const Scene& scene);
-
-struct RunOptions {
-  std::string output_path;
-  bool overwrite = false;
-  // Called about twice a second of wall time with (step, total steps).
-  std::function<void(long, long)> progress;
-  // Called when a guard trips with guards.on_trip: warn.
-  std::function<void(const std::string&)> warn;
-  const std::atomic<bool>* stop_requested = nullptr;  // set by SIGINT/SIGTERM
-  int threads = 1;  // OpenMP threads for the pair forces; the output does not depend on it
-  // >= 0: stop as a signal would, at the first check at or after this step (tests).
-  long stop_at_step = -1;
-};
-
-struct RunSummary {
-  long first_step = 0;  // > 0 for a resumed run
-  long steps_done = 0;  // the step reached
-  long total_steps = 0;
-  std::size_t particles = 0;
-  double wall_seconds = 0;
-  std::string status;  // completed | interrupted
-  std::string kernel;
-  std::string output_path;
-  double max_overlap_ratio = 0;
-  long neighbour_builds = 0;  // during this run (a resume counts from its restart)
-};
-
-// Runs a loaded scene to its end, writing the HDF5 file. Throws SceneError (before any output
-// is created), IoError, NumericalFailure (the file then holds everything up to the failure).
-RunSummary run_scene(const LoadedScene& loaded, const RunOptions& options);
-
-// Continues the interrupted run in `path` (options.output_path is ignored) from its newest
-// complete checkpoint; the scene comes from the file's resolved YAML. Throws UsageError when the
-// run already ended (completed or numerical failure) or has no usable checkpoint, IoError,
-// NumericalFailure as run_scene.
-RunSummary resume_run(const std::string& path, const RunOptions& options);
 
 }  // namespace chute

@@ -6,33 +6,12 @@
 #include "setup/accuracy_limits.hpp"
 #include "setup/bed.hpp"
 #include "setup/initial_state.hpp"
+#include "setup/pile.hpp"
 
 namespace chute {
 
 double hertz_collision_time(double m_eff, double k_N, double speed) {
   return 3.218 * std::pow(m_eff / k_N, 0.4) * std::pow(speed, -0.2);
-}
-
-namespace {
-double normal_gravity(const Scene& s) {
-  return (s.effects.gravity ? s.chute.gravity : 0.0) * std::cos(s.chute.angle_deg * M_PI / 180.0);
-}
-}  // namespace
-
-double weight_overlap_ratio(double discs, double length, const Scene& s) {
-  const double R = s.particles.radius;
-  const double rows = discs * 2.0 * R / length;
-  const double bottom_force = rows * s.particles.mass * normal_gravity(s) / std::sqrt(3.0);
-  return std::pow(bottom_force / s.contact.k_N, 2.0 / 3.0) / R;
-}
-
-double discs_within_weight_overlap(double limit, double length, const Scene& s) {
-  const double g_n = normal_gravity(s);
-  if (!(g_n > 0) || s.bed.type == BedType::none) return INFINITY;
-  const double R = s.particles.radius;
-  const double bottom_force = s.contact.k_N * std::pow(limit * R, 1.5);
-  const double rows = bottom_force * std::sqrt(3.0) / (s.particles.mass * g_n);
-  return rows * length / (2.0 * R);
 }
 
 DerivedQuantities derive_quantities(const Scene& s) {

@@ -27,15 +27,6 @@ struct DerivedQuantities {
 // Builds the chute and initial discs (cheap) to count them. Throws like make_engine.
 DerivedQuantities derive_quantities(const Scene& scene);
 
-// Overlap (in R) of the bottom contacts of a pile of `discs` discs resting close-packed on a
-// chute of length `length` under the normal component of gravity: each disc rests on two below
-// at +-30 degrees, so a contact in the bottom row carries rows M g_n / sqrt(3) (Hertz law).
-double weight_overlap_ratio(double discs, double length, const Scene& scene);
-
-// The most discs such a pile can hold with its bottom overlap at `limit` R (infinite without
-// a normal gravity component or without a bed to rest on).
-double discs_within_weight_overlap(double limit, double length, const Scene& scene);
-
 // Elastic collision time of the Hertz law at impact speed v (MODEL.md, Landau-Lifshitz):
 // t_c = 3.218 (M_eff / k_N)^{2/5} v^{-1/5}.
 double hertz_collision_time(double m_eff, double k_N, double speed);

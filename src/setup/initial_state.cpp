@@ -8,9 +8,10 @@
 #include <sstream>
 
 #include "kernel/cell_list.hpp"
-#include "setup/derived.hpp"
+#include "setup/pile.hpp"
 #include "core/errors.hpp"
-#include "io/hdf5_io.hpp"
+#include "core/format.hpp"
+#include "io/disc_reader.hpp"
 #include "core/random.hpp"
 
 namespace chute {
@@ -81,28 +82,6 @@ Discs from_table(DiscTable&& t, const Scene& s, double L, const std::string& pat
   return d;
 }
 
-std::string brief(double v) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.4g", v);
-  return buf;
-}
-
-// A pile so deep that its own weight presses the bottom discs into each other beyond the overlap
-// guard cannot rest on this chute: the discs cannot be placed without that overlap, and the run
-// would stop at the guard once they settle. `key` names what set the count.
-void check_pile_fits(const Scene& s, double L, std::size_t n, const std::string& key, const std::string& count_text) {
-  const double fit = discs_within_weight_overlap(s.guards.max_overlap, L, s);
-  if (static_cast<double>(n) <= fit) return;
-  const double R = s.particles.radius;
-  throw SceneError(key, 0,
-                   count_text + ": too many discs for the chute: settled close-packed on L = " + brief(L / R) +
-                       " R they would stand " + brief(static_cast<double>(n) * 2.0 * R / L) +
-                       " rows deep, and their weight would press the bottom discs " +
-                       brief(weight_overlap_ratio(static_cast<double>(n), L, s)) +
-                       " R into each other, beyond guards.max_overlap = " + brief(s.guards.max_overlap) +
-                       "; at most " + std::to_string(static_cast<long>(std::floor(fit))) +
-                       " discs fit (or lengthen chute.length_R, raise contact.k_N or particles.radius)");
-}
 
 // Discs from a file that overlap beyond the overlap guard (or share a centre, where the contact
 // has no direction and exerts no force) are rejected by name, before any work.

@@ -1,7 +1,7 @@
 #pragma once
 #include "setup/bed.hpp"
 #include "core/discs.hpp"
-#include "io/hdf5_io.hpp"
+#include "io/disc_reader.hpp"
 #include "core/scene.hpp"
 
 namespace chute {

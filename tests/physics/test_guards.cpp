@@ -10,6 +10,7 @@
 #include <fstream>
 
 #include "run/engine.hpp"
+#include "support/kinds_printing.hpp"
 #include "support/shell_support.hpp"
 #include "support/test_support.hpp"
 
@@ -51,7 +52,7 @@ TEST_CASE("guards: Gear at the paper's dt trips a guard on the step it goes wron
   REQUIRE(trip.tripped());
   CHECK(engine.step() == trip.step);  // the kernel stopped right after the bad step
   CHECK(trip.step > before);
-  CHECK((trip.guard == "step length" || trip.guard == "overlap" || trip.guard == "non-finite state"));
+  CHECK((trip.guard == chute::Guard::step_length || trip.guard == chute::Guard::overlap || trip.guard == chute::Guard::non_finite_state));
   CHECK_FALSE(trip.particles.empty());
   CHECK(trip.value > trip.limit);
 }
@@ -72,7 +73,7 @@ TEST_CASE("guards: a disc below the bed's centre line trips the tunnelling guard
   Engine engine(s, chute, d);
   engine.advance(100);
   REQUIRE(engine.trip().tripped());
-  CHECK(engine.trip().guard == "below the bed");
+  CHECK(engine.trip().guard == chute::Guard::below_bed);
   CHECK(engine.trip().particles == std::vector<std::int64_t>{1});
   CHECK(engine.trip().step == 1);
 }

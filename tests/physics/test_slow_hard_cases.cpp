@@ -15,7 +15,9 @@
 #include "kernel/cell_list.hpp"
 #include "run/engine.hpp"
 #include "core/errors.hpp"
-#include "io/hdf5_io.hpp"
+#include "io/disc_reader.hpp"
+#include "io/run_reader.hpp"
+#include "io/run_writer.hpp"
 #include "setup/initial_state.hpp"
 #include "scene/scene_loader.hpp"
 #include "support/shell_support.hpp"
@@ -58,7 +60,7 @@ ResidualWatch run_watched(Engine& engine, long steps, long every, double* deepes
   watch.sample(engine);
   for (long done = 0; done < steps; done += every) {
     engine.advance(std::min(every, steps - done));
-    INFO("step " << engine.step() << ": " << engine.trip().guard);
+    INFO("step " << engine.step() << ": " << chute::name_of(engine.trip().guard));
     REQUIRE_FALSE(engine.trip().tripped());
     watch.sample(engine);
     if (deepest) *deepest = std::max(*deepest, engine.max_overlap_ratio());

@@ -58,7 +58,7 @@ TEST_CASE("cli: a small run writes a complete - self-consistent HDF5 file", "[cl
   const fs::path dir = fresh_dir("run");
   const fs::path scene = write(dir / "small.yaml", kSmallScene);
   const fs::path out = dir / "small.h5";
-  const Result r = shell(kBinary + " run " + scene.string() + " -o " + out.string() + " --quiet");
+  const Result r = shell(kBinary + " run " + scene.string() + " -o " + out.string());
   INFO(r.output);
   REQUIRE(r.code == 0);
   CHECK(r.output.find("output: " + out.string()) != std::string::npos);
@@ -154,7 +154,43 @@ TEST_CASE("cli: check prints the derived quantities: --help works for every subc
                             "overlap under own weight", "Hertz collision time", "gamma_N dt                 0.05", "memory", "output size"})
     CHECK(r.output.find(piece) != std::string::npos);
   for (const char* sub : {"", " run", " check"}) CHECK(shell(kBinary + sub + " --help").code == 0);
-  CHECK(shell(kBinary + " frobnicate").code == 1);
+  const Result unknown = shell(kBinary + " rnu configs/quick-smooth-20.yaml");
+  CHECK(unknown.code == 1);
+  CHECK(unknown.output.find("unknown subcommand 'rnu'") != std::string::npos);
+}
+
+TEST_CASE("cli: -q prints nothing on success - without it the summary names status and output", "[cli]") {
+  const fs::path dir = fresh_dir("quiet");
+  const fs::path scene = write(dir / "small.yaml", kSmallScene);
+  const Result quiet = shell(kBinary + " run " + scene.string() + " --set integration.steps=200 -q -o " +
+                             (dir / "q.h5").string());
+  CHECK(quiet.code == 0);
+  CHECK(quiet.output.empty());
+  CHECK(fs::file_size(dir / "q.h5") > 0);
+  const Result loud = shell(kBinary + " run " + scene.string() + " --set integration.steps=200 -o " +
+                            (dir / "l.h5").string());
+  CHECK(loud.code == 0);
+  CHECK(loud.output.rfind("completed: 200 steps", 0) == 0);
+}
+
+TEST_CASE("cli: on a terminal the progress line never shows a rate of no steps and ends before the summary", "[cli]") {
+  // `script` runs the command on a pseudo-terminal, where the progress line is on.
+  if (shell("command -v script").code != 0) {
+    WARN("script (util-linux) missing: skipping the terminal check");
+    return;
+  }
+  const fs::path dir = fresh_dir("progress");
+  const fs::path out = dir / "p.h5";
+  const Result r = shell("script -qec '" + kBinary + " run " + CHUTE_SOURCE_DIR +
+                         "/configs/quick-smooth-20.yaml --set integration.end_time=30 -o " + out.string() +
+                         "' /dev/null");
+  INFO(r.output);
+  REQUIRE(r.code == 0);
+  CHECK(r.output.find("step ") != std::string::npos);  // the progress line was shown
+  CHECK(r.output.find(" 0 steps/s") == std::string::npos);
+  // The summary starts a line of its own, after the last rewrite of the progress line.
+  CHECK(r.output.find("\ncompleted: ") != std::string::npos);
+  CHECK(r.output.find("   completed: ") == std::string::npos);
 }
 
 TEST_CASE("cli: check warns beyond the measured stability limit and above the accuracy tolerance", "[cli]") {

@@ -275,7 +275,7 @@ TEST_CASE("faults: SIGINT and SIGTERM stop a run with exit 5 - every dataset rea
     INFO(name);
     const fs::path out = dir / (name + ".h5");
     const fs::path log = dir / (name + ".log");
-    Child child({"run", kQuickScene, "--set", "integration.end_time=1000", "-q", "-o", out.string()}, log);
+    Child child({"run", kQuickScene, "--set", "integration.end_time=1000", "-o", out.string()}, log);
     REQUIRE(wait_for_file(out, 10s));
     std::this_thread::sleep_for(1s);
     child.signal(sig);

@@ -10,8 +10,12 @@
 #include <random>
 
 #include "run/engine.hpp"
+#include "support/kinds_printing.hpp"
+#include "run/run_driver.hpp"
 #include "core/errors.hpp"
-#include "io/hdf5_io.hpp"
+#include "io/disc_reader.hpp"
+#include "io/run_reader.hpp"
+#include "io/run_writer.hpp"
 #include "scene/scene_loader.hpp"
 #include "support/shell_support.hpp"
 
@@ -77,9 +81,9 @@ FullAndStopped full_and_stopped(const std::string& name, const std::string& inte
   const fs::path dir = fresh_dir(name);
   const LoadedScene loaded = load_scene_text(scene_yaml(integrator, dt, 1000), "resume-test");
   FullAndStopped f{dir / "full.h5", dir / "cut.h5", {}};
-  REQUIRE(run_to(loaded, f.full).status == "completed");
+  REQUIRE(run_to(loaded, f.full).status == chute::RunStatus::completed);
   const RunSummary stopped = run_to(loaded, f.cut, 730);
-  REQUIRE(stopped.status == "interrupted");
+  REQUIRE(stopped.status == chute::RunStatus::interrupted);
   f.stored = read_stored_run(f.cut.string());
   REQUIRE(f.stored.checkpoints.size() == 2);
   REQUIRE(f.stored.checkpoints[0].step == stopped.steps_done);
@@ -106,11 +110,11 @@ TEST_CASE("resume: every integrator continues bit for bit after a stop between c
     const LoadedScene loaded = load_scene_text(scene_yaml(integrator, dt, steps), "resume-test");
     const fs::path full = dir / "full.h5", cut = dir / "cut.h5";
     fs::remove(full), fs::remove(cut);
-    REQUIRE(run_to(loaded, full).status == "completed");
+    REQUIRE(run_to(loaded, full).status == chute::RunStatus::completed);
     // Stopped at the first check from 71 % of the run on: between two flushes, so the
     // checkpoint written at the stop is the one resumed from.
     const RunSummary stopped = run_to(loaded, cut, steps * 71 / 100 + 3);
-    REQUIRE(stopped.status == "interrupted");
+    REQUIRE(stopped.status == chute::RunStatus::interrupted);
     REQUIRE(stopped.steps_done < steps);
     REQUIRE(stopped.steps_done % (steps / 5) != 0);
     // Not vacuous: the discs are in contact when the run stops (stored elastic energy).
@@ -118,7 +122,7 @@ TEST_CASE("resume: every integrator continues bit for bit after a stop between c
     CHECK(read_dataset_doubles(cut.string(), "/particles/flow/position/step").size() <
           read_dataset_doubles(full.string(), "/particles/flow/position/step").size());
     const RunSummary resumed = resume_run(cut.string(), {});
-    CHECK(resumed.status == "completed");
+    CHECK(resumed.status == chute::RunStatus::completed);
     CHECK(resumed.first_step == stopped.steps_done);
     CHECK(resumed.steps_done == steps);
     require_identical_series(full, cut);
@@ -169,7 +173,7 @@ TEST_CASE("resume: a completed run and a file without checkpoint are refused wit
   const fs::path dir = fresh_dir("refuse");
   const LoadedScene loaded = load_scene_text(scene_yaml("verlet-exact-damping", 2e-3, 500), "resume-test");
   const fs::path done = dir / "done.h5";
-  REQUIRE(run_to(loaded, done).status == "completed");
+  REQUIRE(run_to(loaded, done).status == chute::RunStatus::completed);
   try {
     resume_run(done.string(), {});
     FAIL("a completed run was resumed");

@@ -17,7 +17,9 @@
 #include <vector>
 
 #include "core/errors.hpp"
-#include "io/hdf5_io.hpp"
+#include "io/disc_reader.hpp"
+#include "io/run_reader.hpp"
+#include "io/run_writer.hpp"
 
 #ifndef CHUTE_PYTHON
 #define CHUTE_PYTHON "/usr/bin/python3"
@@ -192,7 +194,7 @@ void write_sample_file(const std::string& path, std::size_t n, std::size_t nbed,
     const FrameData d = sample_frame(n, f);
     w->append_frame(d.view(100L * (f + 1), 0.1 * (f + 1)));
   }
-  w->write_run_status("completed", 200, "all steps done");
+  w->write_run_status(chute::RunStatus::completed, 200, "all steps done");
   w->close();
 }
 
@@ -359,7 +361,7 @@ TEST_CASE("hdf5: a run that dies right after create leaves a readable file", "[h
             auto w = RunWriter::create(path2, false, sample_meta(), sample_static(3, 2));
             const FrameData d = sample_frame(3, 1);
             w->append_frame(d.view(7, 0.007));
-            w->write_run_status("interrupted", 7, "signal");  // flushes
+            w->write_run_status(chute::RunStatus::interrupted, 7, "signal");  // flushes
             w.release();
           }) == 3);
   const DiscTable t = chute::read_discs_hdf5(path2);
@@ -376,7 +378,7 @@ TEST_CASE("hdf5: close is idempotent: use after close throws", "[hdf5]") {
   w->close();
   CHECK_THROWS_AS(w->append_energy(sample_energy(0)), IoError);
   CHECK_THROWS_AS(w->append_frame(sample_frame(3, 0).view(1, 0.1)), IoError);
-  CHECK_THROWS_AS(w->write_run_status("completed", 1, ""), IoError);
+  CHECK_THROWS_AS(w->write_run_status(chute::RunStatus::completed, 1, ""), IoError);
   CHECK_THROWS_AS(w->flush(), IoError);
   w.reset();
 }

@@ -11,6 +11,7 @@
 
 #include "core/contact_law.hpp"
 #include "setup/derived.hpp"
+#include "setup/pile.hpp"
 #include "run/engine.hpp"
 #include "core/errors.hpp"
 #include "setup/initial_state.hpp"

@@ -12,9 +12,12 @@
 
 #include "observe/clusters.hpp"
 #include "run/engine.hpp"
+#include "support/kinds_printing.hpp"
+#include "run/run_driver.hpp"
 #include "observe/observers.hpp"
 #include "observe/profiles.hpp"
 #include "observe/regime.hpp"
+#include "support/memory_sink.hpp"
 #include "support/test_support.hpp"
 
 using namespace chute;
@@ -333,36 +336,10 @@ TEST_CASE("a run with constant kinetic energy stops at its steady state", "[regi
   const RunSummary summary = run_scene(loaded, options);
   std::filesystem::remove(options.output_path);
   std::filesystem::remove(csv);
-  CHECK(summary.status == "steady_state");
+  CHECK(summary.status == chute::RunStatus::steady_state);
   CHECK(summary.steps_done >= 6000);  // two full windows, then one more with the criterion holding
   CHECK(summary.steps_done <= 6200);
 }
-
-namespace {
-// Keeps what the observers write, for checks without a file.
-struct CapturingWriter final : RunWriter {
-  ProfileHeader profile_header;
-  std::vector<ProfileRecord> profiles;
-  std::vector<std::vector<std::int32_t>> cluster_ids;
-  std::vector<std::vector<std::int64_t>> cluster_sizes;
-  std::size_t n = 0;
-  void append_energy(const EnergySample&) override {}
-  void append_frame(const FrameView&) override {}
-  void write_run_status(const std::string&, long, const std::string&) override {}
-  void write_failure(const FailureRecord&) override {}
-  void begin_profiles(const ProfileHeader& h) override { profile_header = h; }
-  void append_profile(const ProfileRecord& r) override { profiles.push_back(r); }
-  void begin_clusters(const ClusterHeader&) override {}
-  void append_clusters(const ClusterFrame& f) override {
-    cluster_ids.emplace_back(f.cluster_id, f.cluster_id + n);
-    cluster_sizes.push_back(f.sizes);
-  }
-  void write_regime(const RegimeRecord&) override {}
-  void write_checkpoint(const CheckpointRecord&) override {}
-  void flush() override {}
-  void close() override {}
-};
-}  // namespace
 
 TEST_CASE("profiles of a settling packing account for every disc and its whole area", "[profiles]") {
   // 60 discs dropped on the smooth bed: whatever the flow does, the binned covered area adds up
@@ -381,39 +358,49 @@ TEST_CASE("profiles of a settling packing account for every disc and its whole a
   s.clusters.check_interval = 1;
   Engine engine = make_engine(s);
   Observers observers(s, engine.chute().length, engine.discs().size());
-  CapturingWriter writer;
-  writer.n = engine.discs().size();
-  observers.begin(writer);
+  MemorySink sink;
+  observers.begin(sink);
   for (long step = 0; step <= 3000; ++step) {
     if (step > 0) engine.advance(1);
-    observers.observe(engine.discs(), engine.step(), engine.time(), writer);
+    observers.observe(engine.discs(), engine.step(), engine.time(), sink);
   }
-  REQUIRE(writer.profiles.size() == 15);  // 61 sampled frames, 4 per record
+  const std::string profiles = "/observables/profiles", clusters = "/observables/clusters";
+  const auto& area_fraction = sink.series(profiles, "area_fraction");
+  REQUIRE(area_fraction.size() == 15);  // 61 sampled frames, 4 per record
   const double w = 0.7 * s.particles.radius, length = engine.chute().length;
   const double disc_area = 60 * M_PI * s.particles.radius * s.particles.radius;
-  for (const ProfileRecord& r : writer.profiles) {
+  for (std::size_t r = 0; r < area_fraction.size(); ++r) {
     double covered = 0, centres = 0;
-    for (std::size_t k = 0; k < r.area_fraction.size(); ++k) {
-      covered += r.area_fraction[k] * length * w;
-      centres += r.mean_count[k];
-      CHECK(r.area_fraction[k] <= 1.0);
+    for (std::size_t k = 0; k < area_fraction[r].size(); ++k) {
+      covered += area_fraction[r][k] * length * w;
+      centres += sink.series(profiles, "mean_count")[r][k];
+      CHECK(area_fraction[r][k] <= 1.0);
     }
-    CHECK(r.above_top == 0);
+    CHECK(sink.series(profiles, "above_top")[r][0] == 0);
     CHECK(centres == Approx(60.0).epsilon(1e-12));
     CHECK(covered == Approx(disc_area).epsilon(1e-9));
-    CHECK(r.samples == 4);
-    CHECK(r.window_end - r.window_start == Approx(3 * 50 * 1e-3));
+    CHECK(sink.series(profiles, "samples")[r][0] == 4);
+    CHECK(sink.series(profiles, "window_end")[r][0] - sink.series(profiles, "window_start")[r][0] ==
+          Approx(3 * 50 * 1e-3));
   }
   // Cluster frames: ids and sizes agree, and once settled (3 s) the packing is linked.
-  REQUIRE(writer.cluster_ids.size() == 31);
-  for (std::size_t f = 0; f < writer.cluster_ids.size(); ++f) {
-    std::vector<std::int64_t> counted(writer.cluster_sizes[f].size(), 0);
-    for (std::int32_t id : writer.cluster_ids[f])
+  const auto& cluster_ids = sink.series(clusters, "cluster_id");
+  const auto& cluster_sizes = sink.series(clusters, "sizes");  // one ragged record per frame
+  REQUIRE(cluster_ids.size() == 31);
+  REQUIRE(cluster_sizes.size() == 31);
+  double sizes_before = 0;
+  for (std::size_t f = 0; f < cluster_ids.size(); ++f) {
+    std::vector<double> counted(cluster_sizes[f].size(), 0);
+    for (double id : cluster_ids[f])
       if (id >= 0) ++counted.at(static_cast<std::size_t>(id));
-    CHECK(counted == writer.cluster_sizes[f]);
+    CHECK(counted == cluster_sizes[f]);
+    CHECK(sink.series(clusters, "cluster_count")[f][0] == static_cast<double>(cluster_sizes[f].size()));
+    CHECK(sink.series(clusters, "sizes_offset")[f][0] == sizes_before);
+    sizes_before += static_cast<double>(cluster_sizes[f].size());
   }
-  CHECK_FALSE(writer.cluster_sizes.front().size() > 0);  // nothing can be linked at step 0
-  std::int64_t members_at_end = 0;
-  for (auto size : writer.cluster_sizes.back()) members_at_end += size;
+  CHECK_FALSE(cluster_sizes.front().size() > 0);  // nothing can be linked at step 0
+  double members_at_end = 0;
+  for (double size : cluster_sizes.back()) members_at_end += size;
   CHECK(members_at_end > 30);
+  CHECK(sink.series(clusters, "members").back()[0] == members_at_end);
 }

@@ -1,0 +1,89 @@
+#include "io/disc_reader.hpp"
+
+#include "io/h5_toolkit.hpp"
+
+namespace chute {
+using namespace h5;
+namespace {
+
+DiscTable read_chute_output(const Ctx& c, hid_t file) {
+  DiscTable t;
+  const std::string pos_name = "/particles/flow/position/value";
+  OpenDataset pos = open_numeric(c, file, pos_name);
+  if (pos.dims.size() != 3 || pos.dims[2] != 2 || pos.dims[0] == 0) {
+    if (pos.dims.size() == 3 && pos.dims[0] == 0) c.fail(pos_name + " has no frames (shape " + shape_string(pos.dims) + ")");
+    bad_shape(c, pos_name, pos.dims, "(frames >= 1, N, 2)");
+  }
+  const hsize_t n = pos.dims[1];
+  const std::string ns = std::to_string(n);
+  read_pair_columns(c, pos, pos_name, pos.dims[0] - 1, t.x, t.y);
+
+  const std::string vel_name = "/particles/flow/velocity/value";
+  if (object_exists(c, file, vel_name)) {
+    OpenDataset vel = open_numeric(c, file, vel_name);
+    if (vel.dims.size() != 3 || vel.dims[0] == 0 || vel.dims[1] != n || vel.dims[2] != 2) {
+      bad_shape(c, vel_name, vel.dims, "(frames >= 1, " + ns + ", 2)");
+    }
+    read_pair_columns(c, vel, vel_name, vel.dims[0] - 1, t.vx, t.vy);
+  } else {
+    t.vx.assign(n, 0.0);
+    t.vy.assign(n, 0.0);
+  }
+
+  const std::string om_name = "/particles/flow/angular_velocity/value";
+  if (object_exists(c, file, om_name)) {
+    OpenDataset om = open_numeric(c, file, om_name);
+    if (om.dims.size() != 2 || om.dims[0] == 0 || om.dims[1] != n) {
+      bad_shape(c, om_name, om.dims, "(frames >= 1, " + ns + ")");
+    }
+    t.omega = read_last_frame(c, om, om_name);
+  } else {
+    t.omega.assign(n, 0.0);
+  }
+  t.radius = read_vector(c, file, "/particles/flow/radius", n);
+  t.mass = read_vector(c, file, "/particles/flow/mass", n);
+  return t;
+}
+
+DiscTable read_top_level(const Ctx& c, hid_t file) {
+  DiscTable t;
+  if (!object_exists(c, file, "/position")) {
+    c.fail("has neither /particles/flow/position/value (a chute-sim output) nor a top-level dataset "
+           "position (N, 2)");
+  }
+  OpenDataset pos = open_numeric(c, file, "/position");
+  if (pos.dims.size() != 2 || pos.dims[1] != 2) bad_shape(c, "position", pos.dims, "(N, 2)");
+  const hsize_t n = pos.dims[0];
+  const std::string ns = std::to_string(n);
+  read_pair_columns(c, pos, "position", 0, t.x, t.y);
+
+  if (object_exists(c, file, "/velocity")) {
+    OpenDataset vel = open_numeric(c, file, "/velocity");
+    if (vel.dims.size() != 2 || vel.dims[0] != n || vel.dims[1] != 2) bad_shape(c, "velocity", vel.dims, "(" + ns + ", 2)");
+    read_pair_columns(c, vel, "velocity", 0, t.vx, t.vy);
+  } else {
+    t.vx.assign(n, 0.0);
+    t.vy.assign(n, 0.0);
+  }
+  if (object_exists(c, file, "/angular_velocity")) {
+    OpenDataset om = open_numeric(c, file, "/angular_velocity");
+    if (om.dims.size() != 1 || om.dims[0] != n) bad_shape(c, "angular_velocity", om.dims, "(" + ns + ",)");
+    t.omega = read_all(c, om, "angular_velocity");
+  } else {
+    t.omega.assign(n, 0.0);
+  }
+  t.radius = read_vector(c, file, "/radius", n);
+  t.mass = read_vector(c, file, "/mass", n);
+  return t;
+}
+
+}  // namespace
+
+DiscTable read_discs_hdf5(const std::string& path) {
+  const Ctx c(path);
+  const Handle file = open_for_reading(c, path);
+  if (object_exists(c, file.get(), "/particles/flow/position/value")) return read_chute_output(c, file.get());
+  return read_top_level(c, file.get());
+}
+
+}  // namespace chute

@@ -1,0 +1,29 @@
+#pragma once
+// Reading a run's file back: what `run --resume` needs, and any numeric dataset (tests).
+
+#include <string>
+#include <vector>
+
+#include "io/run_writer.hpp"
+
+namespace chute {
+
+// What `run --resume` needs from a run's file. Throws IoError when it cannot be read.
+struct StoredRun {
+  std::string status, message;  // /parameters/run_status, as stored
+  long last_step = 0;
+  std::string scene_path, scene_yaml_resolved;
+  double chute_length = 0;
+  std::vector<double> flow_radius, flow_mass, flow_inertia, bed_x, bed_y, bed_radius;
+  std::vector<long> energy_steps, frame_steps;  // as stored (may run past the checkpoints)
+  // Slots whose checksum holds, newest first; only the newest holds its arrays.
+  std::vector<CheckpointRecord> checkpoints;
+};
+StoredRun read_stored_run(const std::string& path);
+// A checkpoint of read_stored_run's without its arrays, read again with them (checksum checked).
+CheckpointRecord read_checkpoint(const std::string& path, const CheckpointRecord& header);
+
+// A whole numeric dataset of any file, converted to double (tests compare runs bit for bit).
+std::vector<double> read_dataset_doubles(const std::string& path, const std::string& dataset);
+
+}  // namespace chute
