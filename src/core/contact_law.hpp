@@ -2,10 +2,19 @@
 // The contact force law of Pöschel (1993), eqs. 3-7, as small value types whose capabilities
 // are known at compile time. A frictionless law has no tangential part at all, so the kernel
 // built from it never reads or writes angular velocities (MercuryDPM's "empty" friction).
-// Sign conventions follow shared/MODEL.md; where the paper's text slips, the comment says so.
+// Each part carries everything the kernels ask of it, as a HOOMD-blue evaluator does: the force,
+// the elastic force and its energy (the energy ledger, the split method's conservative pass),
+// and the exact impulse of its dissipative term over a time h (the split method's
+// relaxation, kernel/split_damping.hpp). Signs as in docs/model.md#contact-law-eqs-37; where
+// the paper's text slips, the comment says so. The laws a scene can name are registered in
+// core/contact_laws.hpp.
 
+#include <algorithm>
 #include <cmath>
 #include <string>
+#include <string_view>
+
+#include "core/scene.hpp"
 
 namespace chute {
 
@@ -44,11 +53,14 @@ inline double hertz_elastic_energy(double k_N, double overlap) {
 // Normal part without damping: the elastic Hertz spring alone (never attractive).
 struct HertzElasticNormal {
   double k_N = 0;
-  static constexpr double gamma_N = 0;
   static constexpr bool damps() { return false; }
   static constexpr bool clamps() { return false; }
   static const char* name() { return "hertz-elastic"; }
-  [[gnu::always_inline]] double force(double, double overlap, double) const { return hertz_elastic_force(k_N, overlap); }
+  [[gnu::always_inline]] double elastic_force(double overlap) const { return hertz_elastic_force(k_N, overlap); }
+  double elastic_energy(double overlap) const { return hertz_elastic_energy(k_N, overlap); }
+  [[gnu::always_inline]] double force(double, double overlap, double) const { return elastic_force(overlap); }
+  // No dissipative term: nothing to relax.
+  double damping_impulse(double, double, double, double, double) const { return 0; }
 };
 
 // Normal part: Hertz spring with linear normal damping; Clamp removes the attraction that the
@@ -61,10 +73,38 @@ struct HertzDampedNormal {
   static constexpr bool clamps() { return Clamp; }
   static const char* name() { return Clamp ? "hertz-damped-clamped" : "hertz-damped"; }
 
+  [[gnu::always_inline]] double elastic_force(double overlap) const { return hertz_elastic_force(k_N, overlap); }
+  double elastic_energy(double overlap) const { return hertz_elastic_energy(k_N, overlap); }
   [[gnu::always_inline]] double force(double m_eff, double overlap, double overlap_rate) const {
     const double f = damped_hertz_normal_force(k_N, gamma_N, m_eff, overlap, overlap_rate);
     if constexpr (Clamp) return f > 0 ? f : 0.0;
     return f;
+  }
+
+  // The damping term alone over a time h, solved exactly: the normal relative velocity u of a
+  // pair of reduced inverse mass inv_mu decays as u' = -gamma_N M_eff inv_mu u, so
+  // u(h) = u0 exp(-gamma_N M_eff inv_mu h); returns the impulse along n that does this. Clamped,
+  // the total normal impulse over h stays >= 0: the damping takes back at most the spring's
+  // `spring_impulse`.
+  double damping_impulse(double u0, double m_eff, double inv_mu, double h, double spring_impulse) const {
+    const double u1 = u0 * std::exp(-gamma_N * m_eff * inv_mu * h);
+    double p = (u1 - u0) / inv_mu;
+    if constexpr (Clamp) p = std::max(p, -spring_impulse);
+    return p;
+  }
+};
+
+// The paper's normal law as a scene names it (contact.normal_law: hertz), in its three forms:
+// elastic, damped, damped and clamped (effects.normal_damping, effects.clamp_normal_force).
+struct HertzNormalLaw {
+  static constexpr std::string_view scene_name = "hertz";
+  using Elastic = HertzElasticNormal;
+  template <bool Clamp>
+  using Damped = HertzDampedNormal<Clamp>;
+  static Elastic elastic(const Scene::Contact& c) { return {c.k_N}; }
+  template <bool Clamp>
+  static Damped<Clamp> damped(const Scene::Contact& c) {
+    return {c.k_N, c.gamma_N};
   }
 };
 
@@ -82,6 +122,15 @@ struct HaffWernerFriction {
   static const char* name() { return "haff-werner"; }
   [[gnu::always_inline]] double force(double m_eff, double slip, double normal_force) const {
     return haff_werner_tangential_force(gamma_S, mu, m_eff, slip, normal_force);
+  }
+  // The viscous term alone over a time h, solved exactly as damping_impulse does for the normal
+  // part: the slip w of inverse mass inv_k (rotation included) decays at gamma_S M_eff inv_k;
+  // the impulse is capped by Coulomb's mu |normal impulse over h|.
+  double slip_impulse(double w0, double m_eff, double inv_k, double h, double normal_impulse) const {
+    const double w1 = w0 * std::exp(-gamma_S * m_eff * inv_k * h);
+    const double q = (w1 - w0) / inv_k;
+    const double cap = mu * std::abs(normal_impulse);
+    return std::clamp(q, -cap, cap);
   }
 };
 
@@ -125,8 +174,8 @@ struct ContactLaw {
     ContactResponse out;
     const double overlap_rate = -(c.dvx * c.nx + c.dvy * c.ny);
     const double fn = normal.force(c.m_eff, c.overlap, overlap_rate);
-    // Exact for clamped and unclamped: loss = (F_N - k xi^{3/2}) xi_dot.
-    out.power_normal = (fn - hertz_elastic_force(normal.k_N, c.overlap)) * overlap_rate;
+    // Exact for clamped and unclamped: loss = (F_N - elastic force) xi_dot.
+    out.power_normal = (fn - normal.elastic_force(c.overlap)) * overlap_rate;
     out.fx = fn * c.nx;
     out.fy = fn * c.ny;
     if constexpr (Friction::has_tangential) {

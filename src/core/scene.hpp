@@ -40,6 +40,7 @@ struct Scene {
   } particles;
 
   struct Contact {
+    std::string normal_law = "hertz";  // a name registered in core/contact_laws.hpp
     double k_N = 100.0;      // N / m^1.5
     double gamma_N = 1000.0; // 1/s
     double gamma_S = 300.0;  // 1/s

@@ -31,18 +31,6 @@ struct ForceSetup {
   bool flat_wall = false;               // frictional wall on y = 0
 };
 
-// A touching pair as the conservative pass found it, kept for the relaxation substeps.
-struct ContactRecord {
-  std::uint32_t i;
-  std::uint32_t j;  // flow disc if < n; otherwise immovable (bed disc or wall)
-  double nx, ny, overlap, lever_i, lever_j, m_eff;
-};
-
-// Energy removed directly by relaxation substeps since the last take_losses().
-struct RelaxationLosses {
-  double normal = 0, tangential = 0;
-};
-
 // Rates summed over all contacts at the last evaluation.
 struct ForceTally {
   double power_normal = 0;
@@ -170,48 +158,24 @@ class ChuteForces {
     });
   }
 
-  // Conservative part only (gravity and the Hertz spring of eq. 4), recording every contact
-  // for relax(); used by the split integrator, which treats the dissipative parts exactly.
-  void conservative(Discs& d) {
-    const std::size_t n = d.size();
+  // The pass over the discs (gravity as the starting force, the guard quantities, the neighbour
+  // list's test) and then every touching pair handed to visit(i, j, kinematics), with no pair
+  // loop: for a method that applies the contact forces its own way (kernel/split_damping.hpp).
+  // The extremes are located at once, since such a method changes the state again before the
+  // guards are checked.
+  template <class Visit>
+  void pass_then_visit_contacts(Discs& d, Visit&& visit) {
     if (pass_over_discs<false>(d, [](std::size_t) {}, [](std::size_t) {})) rebuild_list(d);
-    // The split method changes the state again before its guards are checked: locate now.
     locate_extremes(d);
-    contacts_.clear();
-    visit_listed_contacts(d, [&](std::size_t i, std::size_t j, const ContactKinematics& c) {
-      const double f = hertz_elastic_force(law_.normal.k_N, c.overlap);
-      d.fx[i] += f * c.nx;
-      d.fy[i] += f * c.ny;
-      if (j < n) d.fx[j] -= f * c.nx, d.fy[j] -= f * c.ny;
-      contacts_.push_back({static_cast<std::uint32_t>(i), j < n ? static_cast<std::uint32_t>(j) : kImmovable,
-                           c.nx, c.ny, c.overlap, c.lever_i, c.lever_j, c.m_eff});
-    });
+    visit_listed_contacts(d, visit);
   }
 
-  // Applies, contact by contact, the exact solution over a time h of the linear dissipative
-  // parts of eqs. 4-5 alone (Shardlow-style splitting). For one pair, the normal relative
-  // velocity u obeys u' = -lambda u with lambda = gamma_N M_eff / mu (mu the pair's reduced
-  // mass; 1 for two free discs with eq. 7's M_eff), so u(h) = u exp(-lambda h); the slip w
-  // decays likewise at gamma_S M_eff K (K the inverse mass of the slip coordinate, rotation
-  // included) until the Coulomb cap mu |F_N| h limits the impulse. Each update conserves the
-  // pair's momentum and angular momentum and never adds kinetic energy, whatever gamma h is.
-  // Sweeps run forward or backward so that two half steps compose symmetrically.
-  void relax(Discs& d, double h, bool forward) {
-    const std::size_t count = contacts_.size();
-    for (std::size_t k = 0; k < count; ++k) relax_one(d, contacts_[forward ? k : count - 1 - k], h);
-  }
-
-  RelaxationLosses take_losses() {
-    const RelaxationLosses out = losses_;
-    losses_ = {};
-    return out;
-  }
-
-  // Elastic energy stored in all contacts at the current positions (MODEL.md bookkeeping).
+  // Elastic energy stored in all contacts at the current positions
+  // (docs/model.md#energy-bookkeeping).
   double elastic_energy(const Discs& d) {
     double sum = 0;
     for_each_contact(d, [&](std::size_t, std::size_t, const ContactKinematics& c) {
-      sum += hertz_elastic_energy(law_.normal.k_N, c.overlap);
+      sum += law_.normal.elastic_energy(c.overlap);
     });
     return sum;
   }
@@ -650,51 +614,6 @@ class ChuteForces {
   double bed_effective_mass(double m_i) const {
     return setup_.bed_infinite_mass ? m_i : effective_mass(m_i, setup_.bed_mass);
   }
-  static constexpr std::uint32_t kImmovable = static_cast<std::uint32_t>(-1);
-
-  void relax_one(Discs& d, const ContactRecord& c, double h) {
-    const std::size_t i = c.i, j = c.j;
-    const bool free_j = j != kImmovable;
-    const double inv_mi = 1.0 / d.mass[i], inv_mj = free_j ? 1.0 / d.mass[j] : 0.0;
-    const double vxj = free_j ? d.vx[j] : 0.0, vyj = free_j ? d.vy[j] : 0.0;
-    // Normal: impulse p on i along n (and -p on j).
-    const double u0 = (d.vx[i] - vxj) * c.nx + (d.vy[i] - vyj) * c.ny;
-    const double inv_mu = inv_mi + inv_mj;
-    const double spring_impulse = hertz_elastic_force(law_.normal.k_N, c.overlap) * h;
-    double p = 0;
-    if (law_.normal.damps()) {
-      const double u1 = u0 * std::exp(-law_.normal.gamma_N * c.m_eff * inv_mu * h);
-      p = (u1 - u0) / inv_mu;
-      if (law_.normal.clamps()) p = std::max(p, -spring_impulse);  // total normal force >= 0 over the substep
-      apply_impulse(d, i, j, free_j, p * c.nx, p * c.ny, inv_mi, inv_mj);
-      losses_.normal -= p * (u0 + (u0 + p * inv_mu)) * 0.5;  // kinetic energy removed, >= 0
-    }
-    if constexpr (Law::uses_rotation) {
-      if (!law_.friction.active()) return;
-      const double tx = -c.ny, ty = c.nx;
-      const double inv_ii = 1.0 / d.inertia[i], inv_ij = free_j ? 1.0 / d.inertia[j] : 0.0;
-      const double wj = free_j ? d.omega[j] : 0.0;
-      const double vxj2 = free_j ? d.vx[j] : 0.0, vyj2 = free_j ? d.vy[j] : 0.0;
-      const double w0 = (d.vx[i] - vxj2) * tx + (d.vy[i] - vyj2) * ty - (c.lever_i * d.omega[i] + c.lever_j * wj);
-      const double inv_k = inv_mi + inv_mj + c.lever_i * c.lever_i * inv_ii + c.lever_j * c.lever_j * inv_ij;
-      const double w1 = w0 * std::exp(-law_.friction.gamma_S * c.m_eff * inv_k * h);
-      double q = (w1 - w0) / inv_k;
-      const double cap = law_.friction.mu * std::abs(spring_impulse + p);  // mu |F_N| h
-      q = std::clamp(q, -cap, cap);
-      apply_impulse(d, i, j, free_j, q * tx, q * ty, inv_mi, inv_mj);
-      d.omega[i] -= c.lever_i * q * inv_ii;
-      if (free_j) d.omega[j] -= c.lever_j * q * inv_ij;
-      losses_.tangential -= q * (w0 + (w0 + q * inv_k)) * 0.5;
-    }
-  }
-
-  static void apply_impulse(Discs& d, std::size_t i, std::size_t j, bool free_j, double jx, double jy,
-                            double inv_mi, double inv_mj) {
-    d.vx[i] += jx * inv_mi;
-    d.vy[i] += jy * inv_mi;
-    if (free_j) d.vx[j] -= jx * inv_mj, d.vy[j] -= jy * inv_mj;
-  }
-
   void note_overlap(double overlap, double r, std::size_t i, std::size_t j) {
     if (!(overlap > tally_.max_overlap_ratio * r)) return;  // divides only for a new maximum
     tally_.max_overlap_ratio = overlap / r, tally_.overlap_i = i, tally_.overlap_j = j;
@@ -889,14 +808,12 @@ class ChuteForces {
   ForceSetup setup_;
   NeighbourList list_;
   ForceTally tally_;
-  std::vector<ContactRecord> contacts_;
   std::vector<PairBlock> blocks_;
   BedProgress bed_progress_;
   bool uniform_allowed_ = true, uniform_ = false;
   double uniform_radius_ = 0, uniform_mass_ = 0, uniform_inertia_ = 0;
   std::size_t chunk_ = 2048;  // one per block in flight (threads: a batch)
   int threads_ = 1;
-  RelaxationLosses losses_;
 };
 
 }  // namespace chute

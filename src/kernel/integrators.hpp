@@ -239,30 +239,34 @@ class GearPredictorCorrector : public RunWithMaterials<GearPredictorCorrector<Ro
   std::vector<Group> groups_;
 };
 
-// Velocity Verlet's two halves: half kick and drift (with the periodic wrap), then half kick.
+// Velocity Verlet's half kick of disc i: v += (dt/2) F / M and, with Spin, omega += (dt/2) T / I.
+template <bool Spin, class Mass, class Inertia>
+[[gnu::always_inline]] inline void half_kick(const DiscPointers& p, std::size_t i, double half, Mass mass,
+                                             Inertia inertia) {
+  const double k = half / mass(i);
+  p.vx[i] += k * p.fx[i];
+  p.vy[i] += k * p.fy[i];
+  if constexpr (Spin) p.omega[i] += half * p.torque[i] / inertia(i);
+}
+
+// Velocity Verlet's two halves as loops of their own: half kick and drift (with the periodic
+// wrap), then half kick.
 template <bool Spin>
 void verlet_kick_drift(Discs& d, double dt, double length) {
   const double half = 0.5 * dt;
+  const DiscPointers p(d);
   for (std::size_t i = 0; i < d.size(); ++i) {
-    const double kick = half / d.mass[i];
-    d.vx[i] += kick * d.fx[i];
-    d.vy[i] += kick * d.fy[i];
+    half_kick<Spin>(p, i, half, PerDisc{p.mass}, PerDisc{p.inertia});
     d.x[i] += dt * d.vx[i];
     d.y[i] += dt * d.vy[i];
     wrap_periodic(d.x[i], d.image[i], length);
-    if constexpr (Spin) d.omega[i] += half * d.torque[i] / d.inertia[i];
   }
 }
 
 template <bool Spin>
 void verlet_kick(Discs& d, double dt) {
-  const double half = 0.5 * dt;
-  for (std::size_t i = 0; i < d.size(); ++i) {
-    const double kick = half / d.mass[i];
-    d.vx[i] += kick * d.fx[i];
-    d.vy[i] += kick * d.fy[i];
-    if constexpr (Spin) d.omega[i] += half * d.torque[i] / d.inertia[i];
-  }
+  const DiscPointers p(d);
+  for (std::size_t i = 0; i < d.size(); ++i) half_kick<Spin>(p, i, 0.5 * dt, PerDisc{p.mass}, PerDisc{p.inertia});
 }
 
 // Velocity Verlet as DEM codes run it (LAMMPS fix nve/sphere): half kick, drift, forces at the
@@ -302,14 +306,9 @@ class VelocityVerlet : public RunWithMaterials<VelocityVerlet<Rotation>> {
                 Inertia inertia) {
     const double half = 0.5 * dt;
     const DiscPointers p(d);
-    double *x = p.x, *y = p.y, *vx = p.vx, *vy = p.vy, *omega = p.omega;
-    const double *fx = p.fx, *fy = p.fy, *torque = p.torque;
-    auto kick = [=](std::size_t i) {
-      const double k = half / mass(i);
-      vx[i] += k * fx[i];
-      vy[i] += k * fy[i];
-      if constexpr (Rotation) omega[i] += half * torque[i] / inertia(i);
-    };
+    double *x = p.x, *y = p.y;
+    const double *vx = p.vx, *vy = p.vy;
+    auto kick = [=](std::size_t i) { half_kick<Rotation>(p, i, half, mass, inertia); };
     auto drift = [=](std::size_t i) {  // evaluate_after wraps x
       x[i] += dt * vx[i];
       y[i] += dt * vy[i];
@@ -324,54 +323,6 @@ class VelocityVerlet : public RunWithMaterials<VelocityVerlet<Rotation>> {
       if (after_step()) break;
     }
     if (done > 0) verlet_kick<Rotation>(d, dt);
-    return done;
-  }
-};
-
-}  // namespace chute
-
-namespace chute {
-
-// Strang splitting of the paper's law: velocity Verlet for the conservative forces (Hertz
-// spring, gravity), and the linear dissipative parts (normal damping, viscous friction with its
-// Coulomb cap) as exact pairwise relaxations over half steps before and after it:
-//   relax(dt/2, forward) . Verlet(dt) . relax(dt/2, backward).
-// The damping rates gamma_N dt ~ 1 that make explicit methods blow up (docs/physics.md) only
-// set how far each pair relaxes; the step is limited by the Hertz spring's frequency instead.
-// The Force must provide conservative(Discs&) and relax(Discs&, h, forward).
-template <bool Rotation>
-class VerletExactDamping {
- public:
-  static const char* name() { return "verlet-exact-damping"; }
-  static constexpr bool relaxes_contacts = true;
-  // Nothing beyond the discs: the conservative forces and the contact list depend on the
-  // positions only, so start() recomputes them bit for bit (and Discs::fx, fy keep them too).
-  std::vector<NamedArray> state_views() const { return {}; }
-  void set_state(std::vector<NamedArray>) {}
-
-  template <class Force>
-  void start(Discs& d, Force& force, double) {
-    force.conservative(d);
-  }
-
-  template <class Force>
-  void step(Discs& d, Force& force, double dt, double length) {
-    force.relax(d, 0.5 * dt, true);
-    verlet_kick_drift<false>(d, dt, length);  // conservative forces exert no torque
-    force.conservative(d);
-    verlet_kick<false>(d, dt);
-    force.relax(d, 0.5 * dt, false);
-  }
-
-  // Up to `steps` steps, calling after_step() after each (true: stop).
-  template <class Force, class AfterStep>
-  long run(Discs& d, Force& force, double dt, double length, long steps, AfterStep&& after_step) {
-    long done = 0;
-    while (done < steps) {
-      step(d, force, dt, length);
-      ++done;
-      if (after_step()) break;
-    }
     return done;
   }
 };

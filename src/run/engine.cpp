@@ -5,11 +5,18 @@
 #include <cmath>
 #include <variant>
 
-#include "kernel/chute_forces.hpp"
+#include <optional>
+#include <stdexcept>
+#include <tuple>
+#include <utility>
+
+#include "core/contact_laws.hpp"
 #include "core/errors.hpp"
 #include "core/kinds.hpp"
-#include "setup/initial_state.hpp"
+#include "kernel/chute_forces.hpp"
 #include "kernel/integrators.hpp"
+#include "kernel/split_damping.hpp"
+#include "setup/initial_state.hpp"
 
 namespace chute {
 
@@ -17,7 +24,7 @@ namespace {
 
 template <class Law, class Integrator>
 struct Kernel {
-  ChuteForces<Law> forces;
+  ForcesFor<Law, Integrator> forces;
   Integrator integrator;
 
   std::string name() const {
@@ -82,48 +89,96 @@ struct Kernel {
   }
 };
 
-template <class... Laws>
-struct KernelVariant {
-  using type = std::variant<Kernel<Laws, GearPredictorCorrector<Laws::uses_rotation>>...,
-                            Kernel<Laws, VelocityVerlet<Laws::uses_rotation>>...,
-                            Kernel<Laws, VerletExactDamping<Laws::uses_rotation>>...>;
+// ----- the compile-time axes: law (normal form x friction) x integrator -----------------------
+// Every form of every registered normal law (core/contact_laws.hpp): elastic, damped, damped and
+// clamped.
+template <class Family>
+using FormsOf = std::tuple<typename Family::Elastic, typename Family::template Damped<false>,
+                           typename Family::template Damped<true>>;
+template <class List>
+struct NormalFormsOf;
+template <class... Families>
+struct NormalFormsOf<NormalLawList<Families...>> {
+  using type = decltype(std::tuple_cat(std::declval<FormsOf<Families>>()...));
 };
+using NormalForms = NormalFormsOf<RegisteredNormalLaws>::type;
+using FrictionForms = std::tuple<NoFriction, HaffWernerFriction>;
 
-// Six laws (normal: elastic | damped | damped and clamped; friction: none | Haff-Werner) times
-// three integrator families: 18 kernels, the only place where that product is spelled out.
-using AnyKernel = KernelVariant<ContactLaw<HertzElasticNormal, NoFriction>,
-                                ContactLaw<HertzDampedNormal<false>, NoFriction>,
-                                ContactLaw<HertzDampedNormal<true>, NoFriction>,
-                                ContactLaw<HertzElasticNormal, HaffWernerFriction>,
-                                ContactLaw<HertzDampedNormal<false>, HaffWernerFriction>,
-                                ContactLaw<HertzDampedNormal<true>, HaffWernerFriction>>::type;
+// Every (normal form, friction) pair as a law.
+template <class Normal, class Frictions>
+struct LawsWith;
+template <class Normal, class... Friction>
+struct LawsWith<Normal, std::tuple<Friction...>> {
+  using type = std::tuple<ContactLaw<Normal, Friction>...>;
+};
+template <class Normals, class Frictions>
+struct LawsOf;
+template <class... Normal, class Frictions>
+struct LawsOf<std::tuple<Normal...>, Frictions> {
+  using type = decltype(std::tuple_cat(std::declval<typename LawsWith<Normal, Frictions>::type>()...));
+};
+using Laws = LawsOf<NormalForms, FrictionForms>::type;
+
+// Every law with each of the three integrator families: the only place where the product is
+// spelled out (for the paper's law: 3 normal forms x 2 frictions x 3 integrators, 18 kernels).
+template <class LawTuple>
+struct KernelVariant;
+template <class... L>
+struct KernelVariant<std::tuple<L...>> {
+  using type = std::variant<Kernel<L, GearPredictorCorrector<L::uses_rotation>>...,
+                            Kernel<L, VelocityVerlet<L::uses_rotation>>...,
+                            Kernel<L, VerletExactDamping<L::uses_rotation>>...>;
+};
+using AnyKernel = KernelVariant<Laws>::type;
 
 template <class Law>
 AnyKernel kernel_for_law(const Law& law, const Scene& s, BedDiscs bed, const ForceSetup& setup) {
-  ChuteForces<Law> forces(law, std::move(bed), setup);
+  auto with = [&]<class Integrator>(Integrator integrator) -> AnyKernel {
+    return Kernel<Law, Integrator>{ForcesFor<Law, Integrator>(law, std::move(bed), setup), std::move(integrator)};
+  };
   switch (s.integration.integrator) {
     case IntegratorKind::gear_3_16:
-      return Kernel<Law, GearPredictorCorrector<Law::uses_rotation>>{std::move(forces), GearPredictorCorrector<Law::uses_rotation>(3.0 / 16.0)};
+      return with(GearPredictorCorrector<Law::uses_rotation>(3.0 / 16.0));
     case IntegratorKind::gear_3_20:
-      return Kernel<Law, GearPredictorCorrector<Law::uses_rotation>>{std::move(forces), GearPredictorCorrector<Law::uses_rotation>(3.0 / 20.0)};
+      return with(GearPredictorCorrector<Law::uses_rotation>(3.0 / 20.0));
     case IntegratorKind::verlet_exact_damping:
-      return Kernel<Law, VerletExactDamping<Law::uses_rotation>>{std::move(forces), {}};
+      return with(VerletExactDamping<Law::uses_rotation>{});
     case IntegratorKind::velocity_verlet:
       break;
   }
-  return Kernel<Law, VelocityVerlet<Law::uses_rotation>>{std::move(forces), {}};
+  return with(VelocityVerlet<Law::uses_rotation>{});
+}
+
+template <class Forms>
+struct VariantOf;
+template <class... Form>
+struct VariantOf<std::tuple<Form...>> {
+  using type = std::variant<Form...>;
+};
+using AnyNormal = VariantOf<NormalForms>::type;
+using AnyFriction = VariantOf<FrictionForms>::type;
+
+// The form of a normal law a scene's effects ask for.
+template <class Family>
+AnyNormal normal_form(const Scene& s) {
+  if (!s.effects.normal_damping) return Family::elastic(s.contact);
+  if (s.effects.clamp_normal_force) return Family::template damped<true>(s.contact);
+  return Family::template damped<false>(s.contact);
+}
+template <class... Families>
+AnyNormal chosen_normal(const Scene& s, NormalLawList<Families...>) {
+  std::optional<AnyNormal> chosen;
+  ((s.contact.normal_law == Families::scene_name ? (chosen = normal_form<Families>(s), true) : false) || ...);
+  if (!chosen) throw std::logic_error("contact.normal_law '" + s.contact.normal_law + "' is not registered");
+  return *chosen;
 }
 
 // The one place where scene switches become types.
 AnyKernel make_kernel(const Scene& s, BedDiscs bed, const ForceSetup& setup) {
-  using Normal = std::variant<HertzElasticNormal, HertzDampedNormal<false>, HertzDampedNormal<true>>;
-  using Friction = std::variant<NoFriction, HaffWernerFriction>;
-  const Normal normal = !s.effects.normal_damping       ? Normal{HertzElasticNormal{s.contact.k_N}}
-                        : s.effects.clamp_normal_force ? Normal{HertzDampedNormal<true>{s.contact.k_N, s.contact.gamma_N}}
-                                                       : Normal{HertzDampedNormal<false>{s.contact.k_N, s.contact.gamma_N}};
-  const Friction friction = s.effects.friction == FrictionLaw::haff_werner
-                                ? Friction{HaffWernerFriction{s.contact.gamma_S, s.contact.mu}}
-                                : Friction{NoFriction{}};
+  const AnyNormal normal = chosen_normal(s, RegisteredNormalLaws{});
+  const AnyFriction friction = s.effects.friction == FrictionLaw::haff_werner
+                                   ? AnyFriction{HaffWernerFriction{s.contact.gamma_S, s.contact.mu}}
+                                   : AnyFriction{NoFriction{}};
   return std::visit(
       [&](const auto& n, const auto& f) {
         using Law = ContactLaw<std::decay_t<decltype(n)>, std::decay_t<decltype(f)>>;
@@ -134,7 +189,7 @@ AnyKernel make_kernel(const Scene& s, BedDiscs bed, const ForceSetup& setup) {
 
 std::string describe_effects(const Scene& s) {
   const bool friction = s.effects.friction == FrictionLaw::haff_werner;
-  std::string e = s.effects.normal_damping ? "normal=hertz+linear-damping" : "normal=hertz";
+  std::string e = "normal=" + s.contact.normal_law + (s.effects.normal_damping ? "+linear-damping" : "");
   e += s.effects.clamp_normal_force ? ", clamp=on" : ", clamp=off";
   e += friction ? ", friction=haff-werner, rotation=on" : ", friction=none, rotation=off";
   e += s.effects.gravity ? ", gravity=on" : ", gravity=off";

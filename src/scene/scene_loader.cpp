@@ -42,6 +42,7 @@
 #include <variant>
 #include <vector>
 
+#include "core/contact_laws.hpp"
 #include "core/errors.hpp"
 
 namespace chute {
@@ -454,6 +455,7 @@ void store(double& field, const Value& value) { field = std::get<double>(value);
 void store(long& field, const Value& value) { field = std::get<long>(value); }
 void store(std::uint64_t& field, const Value& value) { field = std::get<std::uint64_t>(value); }
 void store(bool& field, const Value& value) { field = std::get<bool>(value); }
+void store(std::string& field, const Value& value) { field = std::get<std::string>(value); }
 template <class E>
   requires std::is_enum_v<E>
 void store(E& field, const Value& value) { field = value_named<E>(std::get<std::string>(value)); }
@@ -462,6 +464,7 @@ Value as_value(double field) { return field; }
 Value as_value(long field) { return field; }
 Value as_value(std::uint64_t field) { return field; }
 Value as_value(bool field) { return field; }
+Value as_value(const std::string& field) { return field; }
 template <class E>
   requires std::is_enum_v<E>
 Value as_value(E field) { return to_string(field); }
@@ -566,6 +569,12 @@ const std::vector<KeyDescriptor>& schema() {
        .real = above_up_to(0, 1),
        .access = field<&S::particles, &S::Particles::inertia_factor>()},
 
+      {.path = "contact.normal_law",
+       .kind = ValueKind::choice,
+       .default_yaml = "hertz",
+       .choices = {RegisteredNormalLaws::names.begin(), RegisteredNormalLaws::names.end()},
+       .rule = "hertz: eq. 4, F_N = k_N xi^{3/2} (+ gamma_N M_eff dxi/dt with effects.normal_damping)",
+       .access = field<&S::contact, &S::Contact::normal_law>()},
       {.path = "contact.k_N",
        .default_yaml = "100",
        .unit = "N/m^1.5",

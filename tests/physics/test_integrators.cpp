@@ -6,6 +6,7 @@
 #include <cmath>
 
 #include "kernel/integrators.hpp"
+#include "kernel/split_damping.hpp"
 #include "support/test_support.hpp"
 
 using namespace chute;

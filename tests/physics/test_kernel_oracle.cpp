@@ -17,6 +17,7 @@
 #include "core/contact_law.hpp"
 #include "setup/initial_state.hpp"
 #include "kernel/integrators.hpp"
+#include "kernel/split_damping.hpp"
 #include "core/scene.hpp"
 
 using namespace chute;
@@ -30,10 +31,16 @@ struct GeneralNormal {
   bool damps() const { return damping; }
   bool clamps() const { return clamp; }
   static const char* name() { return "general"; }
+  double elastic_force(double overlap) const { return hertz_elastic_force(k_N, overlap); }
+  double elastic_energy(double overlap) const { return hertz_elastic_energy(k_N, overlap); }
   double force(double m_eff, double overlap, double overlap_rate) const {
     const double f = damping ? damped_hertz_normal_force(k_N, gamma_N, m_eff, overlap, overlap_rate)
                              : hertz_elastic_force(k_N, overlap);
     return clamp ? (f > 0 ? f : 0.0) : f;
+  }
+  double damping_impulse(double u0, double m_eff, double inv_mu, double h, double spring_impulse) const {
+    double p = (u0 * std::exp(-gamma_N * m_eff * inv_mu * h) - u0) / inv_mu;
+    return clamp ? std::max(p, -spring_impulse) : p;
   }
 };
 
@@ -45,6 +52,10 @@ struct GeneralFriction {
   static const char* name() { return "general"; }
   double force(double m_eff, double slip, double normal_force) const {
     return on ? haff_werner_tangential_force(gamma_S, mu, m_eff, slip, normal_force) : 0.0;
+  }
+  double slip_impulse(double w0, double m_eff, double inv_k, double h, double normal_impulse) const {
+    const double q = (w0 * std::exp(-gamma_S * m_eff * inv_k * h) - w0) / inv_k;
+    return std::clamp(q, -mu * std::abs(normal_impulse), mu * std::abs(normal_impulse));
   }
 };
 
@@ -111,7 +122,7 @@ bool same_bits(const std::vector<double>& a, const std::vector<double>& b) {
 template <class Law, template <bool> class Integrator, class Configure, class... Args>
 Discs run_with(const Law& law, const Scene& s, long steps, bool scrambled, Configure&& configure, Args... args) {
   const Chute chute = build_chute(s);
-  ChuteForces<Law> forces(law, chute.bed, setup_of(s, chute));
+  ForcesFor<Law, Integrator<Law::uses_rotation>> forces(law, chute.bed, setup_of(s, chute));
   configure(forces);
   Integrator<Law::uses_rotation> integrator(args...);
   Discs d = moving_start(s, chute.length);
@@ -127,7 +138,7 @@ Discs run_with(const Law& law, const Scene& s, long steps, bool scrambled, Confi
 
 template <class Law, template <bool> class Integrator, class... Args>
 Discs run(const Law& law, const Scene& s, long steps, Args... args) {
-  return run_with<Law, Integrator>(law, s, steps, false, [](ChuteForces<Law>&) {}, args...);
+  return run_with<Law, Integrator>(law, s, steps, false, [](ForcesFor<Law, Integrator<Law::uses_rotation>>&) {}, args...);
 }
 
 template <class Normal, class Friction, template <bool> class Integrator, class... Args>
@@ -138,7 +149,7 @@ void compare(const Effects& e, Normal normal, Friction friction, double dt, Args
   using Law = ContactLaw<Normal, Friction>;
   bool uniform = false, general_discs = true;
   double overlap = 0;
-  const Discs special = run_with<Law, Integrator>({normal, friction}, s, steps, false, [&](ChuteForces<Law>& f) {
+  const Discs special = run_with<Law, Integrator>({normal, friction}, s, steps, false, [&](ForcesFor<Law, Integrator<Law::uses_rotation>>& f) {
     uniform = f.uniform_discs();
     overlap = f.tally().max_overlap_ratio;
   }, args...);
@@ -146,7 +157,7 @@ void compare(const Effects& e, Normal normal, Friction friction, double dt, Args
   // The loops that read every disc's radius, mass and moment of inertia (the pair loop, the
   // per-disc pass, the integrator's update): the same bits as the ones that take them as the
   // constants they are here.
-  const Discs gathered = run_with<Law, Integrator>({normal, friction}, s, steps, false, [&](ChuteForces<Law>& f) {
+  const Discs gathered = run_with<Law, Integrator>({normal, friction}, s, steps, false, [&](ForcesFor<Law, Integrator<Law::uses_rotation>>& f) {
     f.set_uniform_kernel(false);
     general_discs = !f.uniform_discs();
   }, args...);
@@ -220,13 +231,13 @@ void compare_chunkings(double dt, Args... args) {
   std::size_t far = 0;
   double overlap = 0;
   ForceTally chunked_tally, whole_tally;
-  const Discs chunked = run_with<Law, Integrator>(law, s, steps, true, [&](ChuteForces<Law>& f) {
+  const Discs chunked = run_with<Law, Integrator>(law, s, steps, true, [&](ForcesFor<Law, Integrator<Law::uses_rotation>>& f) {
     if (f.neighbour_builds() == 0) f.set_chunking(12, 40);
     far = f.far_pairs();
     overlap = f.tally().max_overlap_ratio;
     chunked_tally = f.tally();
   }, args...);
-  const Discs whole = run_with<Law, Integrator>(law, s, steps, true, [&](ChuteForces<Law>& f) {
+  const Discs whole = run_with<Law, Integrator>(law, s, steps, true, [&](ForcesFor<Law, Integrator<Law::uses_rotation>>& f) {
     if (f.neighbour_builds() == 0) f.set_chunking(400, 40);
     whole_tally = f.tally();
   }, args...);
@@ -239,10 +250,10 @@ void compare_chunkings(double dt, Args... args) {
   // Eight threads, each adding the responses to its own range of 50 discs: pairs reach up to
   // about 40 discs back across every range boundary, and the boundaries fall at all places
   // relative to the blocks of 256 pairs.
-  const Discs threaded = run_with<Law, Integrator>(law, s, steps, true, [](ChuteForces<Law>& f) {
+  const Discs threaded = run_with<Law, Integrator>(law, s, steps, true, [](ForcesFor<Law, Integrator<Law::uses_rotation>>& f) {
     if (f.neighbour_builds() == 0) f.set_chunking(400, 40), f.set_threads(8);
   }, args...);
-  const Discs plain = run_with<Law, Integrator>(law, s, steps, true, [](ChuteForces<Law>&) {}, args...);
+  const Discs plain = run_with<Law, Integrator>(law, s, steps, true, [](ForcesFor<Law, Integrator<Law::uses_rotation>>&) {}, args...);
   CHECK(far > 0);
   for (auto member : {&Discs::x, &Discs::y, &Discs::vx, &Discs::vy, &Discs::omega})
     CHECK(same_bits(threaded.*member, whole.*member));

@@ -799,7 +799,7 @@ TEST_CASE("to_string names every enumerator", "[scene_loader]") {
 
 TEST_CASE("describe_schema lists every key once", "[scene_loader]") {
   const std::string schema = chute::describe_schema();
-  CHECK(std::count(schema.begin(), schema.end(), '\n') == 51);  // 51 keys
+  CHECK(std::count(schema.begin(), schema.end(), '\n') == 52);  // 52 keys
   CHECK_THAT(schema, Contains("chute.angle_deg"));
   CHECK_THAT(schema, Contains("-90 < angle_deg < 90"));
   CHECK_THAT(schema, Contains("integration.end_time"));
@@ -865,4 +865,15 @@ TEST_CASE("effects are off unless asked and rotation follows friction", "[scene_
   const SceneError moved = error_of(kMinimal + "contact:\n  friction: none\n");
   CHECK(moved.key() == "contact.friction");
   CHECK_THAT(moved.what(), Contains("effects.friction"));
+}
+
+TEST_CASE("contact.normal_law takes the registered laws' names only", "[scene_loader]") {
+  CHECK(load("chute:\n  angle_deg: 20\nbed:\n  type: smooth\nintegration:\n  dt: 1e-4\n  steps: 1\n").scene.contact.normal_law ==
+        "hertz");
+  const SceneError e = error_of("chute:\n  angle_deg: 20\nbed:\n  type: smooth\ncontact:\n  normal_law: hooke\n"
+                                "integration:\n  dt: 1e-4\n  steps: 1\n");
+  CHECK(e.key() == "contact.normal_law");
+  CHECK(e.line() == 6);
+  CHECK_THAT(e.what(), Contains("hertz"));
+  CHECK_THAT(e.what(), Contains("hooke"));
 }

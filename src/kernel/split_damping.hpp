@@ -1,0 +1,165 @@
+#pragma once
+// The split-damping method (integration.integrator: verlet-exact-damping): the contact law's
+// conservative part integrated by velocity Verlet, its dissipative parts solved exactly, pair by
+// pair, over half steps on either side. The pair loop of kernel/chute_forces.hpp is not used:
+// the contacts are visited once per step, their elastic forces applied and the contacts kept
+// for the relaxations.
+
+#include <cstdint>
+#include <type_traits>
+#include <vector>
+
+#include "core/discs.hpp"
+#include "kernel/chute_forces.hpp"
+#include "kernel/integrators.hpp"
+
+namespace chute {
+
+// A touching pair as the conservative pass found it, kept for the relaxation substeps.
+struct ContactRecord {
+  std::uint32_t i;
+  std::uint32_t j;  // flow disc, or kImmovable (a bed disc or the wall)
+  double nx, ny, overlap, lever_i, lever_j, m_eff;
+};
+inline constexpr std::uint32_t kImmovable = static_cast<std::uint32_t>(-1);
+
+// Energy removed directly by relaxation substeps since the last take_losses().
+struct RelaxationLosses {
+  double normal = 0, tangential = 0;
+};
+
+// A chute's forces as the split method needs them: the conservative part (gravity and the
+// law's elastic force) and the exact relaxation of the dissipative part.
+template <class Law>
+class SplitDampingForces : public ChuteForces<Law> {
+ public:
+  using ChuteForces<Law>::ChuteForces;
+
+  // Gravity and the elastic force of every contact, recording each contact for relax().
+  void conservative(Discs& d) {
+    const std::size_t n = d.size();
+    contacts_.clear();
+    const Law& law = this->law();
+    this->pass_then_visit_contacts(d, [&](std::size_t i, std::size_t j, const ContactKinematics& c) {
+      const double f = law.normal.elastic_force(c.overlap);
+      d.fx[i] += f * c.nx;
+      d.fy[i] += f * c.ny;
+      if (j < n) d.fx[j] -= f * c.nx, d.fy[j] -= f * c.ny;
+      contacts_.push_back({static_cast<std::uint32_t>(i), j < n ? static_cast<std::uint32_t>(j) : kImmovable, c.nx,
+                           c.ny, c.overlap, c.lever_i, c.lever_j, c.m_eff});
+    });
+  }
+
+  // Applies, contact by contact, the exact solution over a time h of the law's dissipative
+  // parts alone (Shardlow-style splitting: the law's damping_impulse and slip_impulse). Each
+  // update conserves the pair's momentum and angular momentum and never adds kinetic energy,
+  // whatever gamma h is. Sweeps run forward or backward so that two half steps compose
+  // symmetrically.
+  void relax(Discs& d, double h, bool forward) {
+    const std::size_t count = contacts_.size();
+    for (std::size_t k = 0; k < count; ++k) relax_one(d, contacts_[forward ? k : count - 1 - k], h);
+  }
+
+  RelaxationLosses take_losses() {
+    const RelaxationLosses out = losses_;
+    losses_ = {};
+    return out;
+  }
+
+ private:
+  void relax_one(Discs& d, const ContactRecord& c, double h) {
+    const Law& law = this->law();
+    const std::size_t i = c.i, j = c.j;
+    const bool free_j = j != kImmovable;
+    const double inv_mi = 1.0 / d.mass[i], inv_mj = free_j ? 1.0 / d.mass[j] : 0.0;
+    const double vxj = free_j ? d.vx[j] : 0.0, vyj = free_j ? d.vy[j] : 0.0;
+    // Normal: impulse p on i along n (and -p on j).
+    const double u0 = (d.vx[i] - vxj) * c.nx + (d.vy[i] - vyj) * c.ny;
+    const double inv_mu = inv_mi + inv_mj;
+    const double spring_impulse = law.normal.elastic_force(c.overlap) * h;
+    double p = 0;
+    if (law.normal.damps()) {
+      p = law.normal.damping_impulse(u0, c.m_eff, inv_mu, h, spring_impulse);
+      apply_impulse(d, i, j, free_j, p * c.nx, p * c.ny, inv_mi, inv_mj);
+      losses_.normal -= p * (u0 + (u0 + p * inv_mu)) * 0.5;  // kinetic energy removed, >= 0
+    }
+    if constexpr (Law::uses_rotation) {
+      if (!law.friction.active()) return;
+      const double tx = -c.ny, ty = c.nx;
+      const double inv_ii = 1.0 / d.inertia[i], inv_ij = free_j ? 1.0 / d.inertia[j] : 0.0;
+      const double wj = free_j ? d.omega[j] : 0.0;
+      const double vxj2 = free_j ? d.vx[j] : 0.0, vyj2 = free_j ? d.vy[j] : 0.0;
+      const double w0 = (d.vx[i] - vxj2) * tx + (d.vy[i] - vyj2) * ty - (c.lever_i * d.omega[i] + c.lever_j * wj);
+      const double inv_k = inv_mi + inv_mj + c.lever_i * c.lever_i * inv_ii + c.lever_j * c.lever_j * inv_ij;
+      const double q = law.friction.slip_impulse(w0, c.m_eff, inv_k, h, spring_impulse + p);
+      apply_impulse(d, i, j, free_j, q * tx, q * ty, inv_mi, inv_mj);
+      d.omega[i] -= c.lever_i * q * inv_ii;
+      if (free_j) d.omega[j] -= c.lever_j * q * inv_ij;
+      losses_.tangential -= q * (w0 + (w0 + q * inv_k)) * 0.5;
+    }
+  }
+
+  static void apply_impulse(Discs& d, std::size_t i, std::size_t j, bool free_j, double jx, double jy,
+                            double inv_mi, double inv_mj) {
+    d.vx[i] += jx * inv_mi;
+    d.vy[i] += jy * inv_mi;
+    if (free_j) d.vx[j] -= jx * inv_mj, d.vy[j] -= jy * inv_mj;
+  }
+
+  std::vector<ContactRecord> contacts_;
+  RelaxationLosses losses_;
+};
+
+// The forces an integrator steps with: the split method relaxes its contacts itself.
+template <bool Rotation>
+class VerletExactDamping;
+template <class Law, class Integrator>
+using ForcesFor =
+    std::conditional_t<requires { Integrator::relaxes_contacts; }, SplitDampingForces<Law>, ChuteForces<Law>>;
+
+// Strang splitting of the paper's law: velocity Verlet for the conservative forces (Hertz
+// spring, gravity), and the linear dissipative parts (normal damping, viscous friction with its
+// Coulomb cap) as exact pairwise relaxations over half steps before and after it:
+//   relax(dt/2, forward) . Verlet(dt) . relax(dt/2, backward).
+// The damping rates gamma_N dt ~ 1 that make explicit methods blow up
+// (docs/model.md#time-step-and-stability) only set how far each pair relaxes; the step is
+// limited by the Hertz spring's frequency instead. The Force must provide conservative(Discs&)
+// and relax(Discs&, h, forward): SplitDampingForces for a chute.
+template <bool Rotation>
+class VerletExactDamping {
+ public:
+  static const char* name() { return "verlet-exact-damping"; }
+  static constexpr bool relaxes_contacts = true;
+  // Nothing beyond the discs: the conservative forces and the contact list depend on the
+  // positions only, so start() recomputes them bit for bit (and Discs::fx, fy keep them too).
+  std::vector<NamedArray> state_views() const { return {}; }
+  void set_state(std::vector<NamedArray>) {}
+
+  template <class Force>
+  void start(Discs& d, Force& force, double) {
+    force.conservative(d);
+  }
+
+  template <class Force>
+  void step(Discs& d, Force& force, double dt, double length) {
+    force.relax(d, 0.5 * dt, true);
+    verlet_kick_drift<false>(d, dt, length);  // conservative forces exert no torque
+    force.conservative(d);
+    verlet_kick<false>(d, dt);
+    force.relax(d, 0.5 * dt, false);
+  }
+
+  // Up to `steps` steps, calling after_step() after each (true: stop).
+  template <class Force, class AfterStep>
+  long run(Discs& d, Force& force, double dt, double length, long steps, AfterStep&& after_step) {
+    long done = 0;
+    while (done < steps) {
+      step(d, force, dt, length);
+      ++done;
+      if (after_step()) break;
+    }
+    return done;
+  }
+};
+
+}  // namespace chute
