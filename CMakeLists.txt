@@ -55,7 +55,7 @@ target_link_libraries(chute-sim PRIVATE chute_core CLI11::CLI11)
 enable_testing()
 add_subdirectory(tests)
 
-# Fuzzing the scene loader (tests/fuzz/, scripts/fuzz.sh): off by default, needs clang.
+# Fuzzing the scene loader (tests/fuzz/, scripts/tools/fuzz.sh): off by default, needs clang.
 option(CHUTE_FUZZ "Build the libFuzzer harness in tests/fuzz/ (clang only)" OFF)
 if(CHUTE_FUZZ)
   add_subdirectory(tests/fuzz)

@@ -1,5 +1,5 @@
 #!/usr/bin/python3
-"""chute-sim vs LAMMPS on the paper's smooth-bed chute (issue 6). Entry point: scripts/benchmark.sh.
+"""chute-sim vs LAMMPS on the paper's smooth-bed chute (issue 6). Entry point: scripts/experiments/benchmark.sh.
 
 What it does (every number it prints is measured in this run):
   1. settle: chute-sim runs the paper's scene (configs/paper-smooth-20.yaml: 400 discs, smooth
@@ -705,7 +705,8 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--quick", action="store_true", help="small workloads, one repetition (under a minute)")
     ap.add_argument("--out", default="/tmp/chute-bench")
-    ap.add_argument("--chute-sim", default=os.path.join(ROOT, "build", "chute-sim"))
+    ap.add_argument("--chute-sim", default=os.environ.get("CHUTE_BIN") or os.path.join(ROOT, "build", "chute-sim"),
+                    help="the chute-sim binary (default: $CHUTE_BIN, else build/chute-sim)")
     ap.add_argument("--lmp", default=shutil.which("lmp") or "lmp")
     a = ap.parse_args()
     a.settle = 10.0
@@ -733,7 +734,7 @@ def main():
     a.profile_energy_interval = 0
     t0 = time.time()
     meta = dict(date=datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:%M UTC"),
-                command=" ".join(["scripts/benchmark.sh"] + sys.argv[1:]),
+                command=" ".join(["scripts/experiments/benchmark.sh"] + sys.argv[1:]),
                 machine=f"{platform.node()}, {os.cpu_count()} cores, {platform.processor() or platform.machine()}, "
                         f"{cpu_model()}, shared with other jobs (see load average)",
                 chute_version=subprocess.run([a.chute_sim, "--version"], capture_output=True, text=True).stdout.strip(),

@@ -1,11 +1,21 @@
-"""Readers for chute-sim HDF5 outputs, shared by paper_figures.py, paper_claims.py and summarize.py.
+"""Readers for chute-sim HDF5 outputs, shared by every analysis script: scripts/analysis/
+(paper_figures.py, paper_claims.py, work_precision.py, overlap_stats.py), scripts/tools/
+(summarize.py, run_summary.py, which put scripts/analysis on sys.path) and the batch scripts'
+status checks (scripts/experiments/*.sh, through the command line below).
 
 Needs h5py and numpy (use /usr/bin/python3). Every reader tolerates missing groups (a run that
 stopped early, or a scene with an observable turned off) and returns None / NaN for them.
+
+The energy-balance residual is defined once, here: energy_residual() / max_energy_residual().
+
+Command line (for shell scripts):
+  /usr/bin/python3 scripts/analysis/chute_data.py status FILE.h5   prints the run_status
+      (completed, steady_state, numerical_failure, interrupted, ...); exit 1 if unreadable.
 """
 import glob
 import os
 import re
+import sys
 
 import h5py
 import numpy as np
@@ -58,6 +68,9 @@ class Run:
             fl = f.get("/particles/flow")
             self.radius = fl["radius"][()] if fl is not None and "radius" in fl else None
             self.N = int(len(self.radius)) if self.radius is not None else 0
+            # the periodic length as the simulator wraps it (box/edges[0]; chute_length_m otherwise)
+            self.box_length = (float(fl["box/edges"][0]) if fl is not None and "box/edges" in fl
+                               else self.L)
             if fl is not None and "position" in fl:
                 self.traj_step = fl["position/step"][()]
                 self.traj_time = fl["position/time"][()]
@@ -148,14 +161,36 @@ class Run:
                 cid = self.clusters["cluster_id"][j[0]]
         return float(self.traj_time[i]), pos, vel, cid
 
+    def frames_between(self, t_from=-np.inf, t_to=np.inf):
+        """Indices of the trajectory frames with t_from <= time <= t_to."""
+        return np.nonzero((self.traj_time >= t_from) & (self.traj_time <= t_to))[0]
+
+    def trajectory(self, name="position", frames=None):
+        """/particles/flow/<name>/value (position, velocity: (frames, N, 2); angular_velocity:
+        (frames, N)) of the trajectory frames `frames`: None (all), an int (one frame, without
+        the frame axis) or indices in increasing order, as from frames_between. Empty when the
+        file has no such frames."""
+        with h5py.File(self.path, "r") as f:
+            key = f"/particles/flow/{name}/value"
+            if key not in f:
+                return np.zeros((0, self.N, 2) if name != "angular_velocity" else (0, self.N))
+            d = f[key]
+            if frames is None:
+                return d[()]
+            if np.isscalar(frames):
+                return d[int(frames)]
+            idx = np.asarray(frames, dtype=np.int64)
+            if len(idx) == 0:
+                return np.zeros((0,) + d.shape[1:], dtype=d.dtype)
+            # one contiguous read, then the selection (h5py's fancy indexing is slow)
+            return d[idx[0]:idx[-1] + 1][idx - idx[0]]
+
     def velocities_x(self, t_from):
         """v_x of all discs in all trajectory frames with time >= t_from, flattened."""
-        idx = np.nonzero(self.traj_time >= t_from)[0]
+        idx = self.frames_between(t_from)
         if len(idx) == 0:
             return np.zeros(0)
-        with h5py.File(self.path, "r") as f:
-            v = f["/particles/flow/velocity/value"][idx[0]:idx[-1] + 1, :, 0]
-        return np.asarray(v).ravel()
+        return np.asarray(self.trajectory("velocity", idx)[:, :, 0]).ravel()
 
     # ---- profiles
     def profile_record(self, t=None, kind="contains"):
@@ -179,6 +214,56 @@ class Run:
     def bin_centres(self):
         e = self.profiles["bin_edges"]
         return 0.5 * (e[1:] + e[:-1])
+
+
+# ---- the energy balance
+ENERGY_IN_PLAY = ("dissipated_normal", "dissipated_tangential", "kinetic_translational",
+                  "kinetic_rotational", "elastic")
+
+
+def energy_residual(run):
+    """Energy-balance residual of a run at every energy sample: (time, residual), two arrays.
+
+        residual(t) = |E(t) - E(0)| / E_play(t)
+
+    E is /observables/energy/total (T + T_r + E_el + U + E_dissipated, constant in exact
+    arithmetic) and E(0) its first sample. The residual is RELATIVE TO THE ENERGY IN PLAY AT
+    THE SAME SAMPLE, E_play(t) = dissipated_normal + dissipated_tangential +
+    kinetic_translational + kinetic_rotational + elastic (the potential energy U is not in
+    it): the definition of the simulator's own guard (guards.max_energy_residual, checked at
+    every energy sample by the `record` lambda of advance_to_end in src/run/), so that a run
+    that trips the guard has a residual above its limit here too. Samples with E_play <= 0
+    (nothing moving or dissipated yet) are NaN, as the guard skips them. A run without energy
+    output gives two empty arrays; a file cut short while its series were written uses their
+    common length.
+    """
+    t, E = run.E("total")
+    parts = [run.E(k)[1] for k in ENERGY_IN_PLAY]
+    if len(E) == 0 or any(len(p) == 0 for p in parts):
+        return np.zeros(0), np.zeros(0)
+    n = min([len(E)] + [len(p) for p in parts])
+    t, E = np.asarray(t[:n], dtype=float), np.asarray(E[:n], dtype=float)
+    in_play = np.sum([np.asarray(p[:n], dtype=float) for p in parts], axis=0)
+    with np.errstate(all="ignore"):
+        res = np.abs(E - E[0]) / np.where(in_play > 0, in_play, np.nan)
+    return t, res
+
+
+def max_energy_residual(run):
+    """Largest energy_residual(run) over the run's energy samples (the definition is there):
+    the number the simulator's guard compares with guards.max_energy_residual. NaN when the
+    run has no energy samples with energy in play."""
+    _, res = energy_residual(run)
+    return float(np.nanmax(res)) if np.isfinite(res).any() else np.nan
+
+
+def run_status(path):
+    """/parameters/run_status status of a file (completed, steady_state, numerical_failure,
+    interrupted, ...) without reading the rest; "unknown" when the file has none. Raises
+    when the file cannot be read."""
+    with h5py.File(path, "r") as f:
+        rs = f.get("/parameters/run_status")
+        return _s(rs.attrs.get("status", "unknown")) if rs is not None else "unknown"
 
 
 def load(path):
@@ -245,3 +330,19 @@ def read_wall(out, case, seed):
         except OSError:
             pass
     return np.nan
+
+
+def _main(argv):
+    if len(argv) == 3 and argv[1] == "status":
+        try:
+            print(run_status(argv[2]))
+        except Exception as exc:  # noqa: BLE001 (any h5py/OS error: the caller says "unreadable")
+            print(f"chute_data: cannot read {argv[2]}: {exc}", file=sys.stderr)
+            return 1
+        return 0
+    print(__doc__.split("Command line (for shell scripts):")[1].rstrip(), file=sys.stderr)
+    return 2
+
+
+if __name__ == "__main__":
+    sys.exit(_main(sys.argv))

@@ -2,12 +2,15 @@
 touching pairs (flow-flow and flow-bed) in the last frame, and the largest overlap over all
 frames, both in units of R. Also the flow's median and top height in the last frame.
 
-usage: /usr/bin/python3 scripts/overlap_stats.py OUT.h5 [OUT.h5 ...]
+usage: /usr/bin/python3 scripts/analysis/overlap_stats.py OUT.h5 [OUT.h5 ...]
 """
+import os
 import sys
 
-import h5py
 import numpy as np
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import chute_data as cd  # noqa: E402
 
 
 def overlaps(pos, radius, bed_pos, bed_radius, length):
@@ -29,19 +32,14 @@ def overlaps(pos, radius, bed_pos, bed_radius, length):
 
 print(f"{'file':40s} {'R/m':>6s} {'mean xi/R':>10s} {'max xi/R':>9s} {'median h/m':>11s} {'top h/m':>8s}")
 for path in sys.argv[1:]:
-    with h5py.File(path, "r") as f:
-        flow = f["particles/flow"]
-        radius = flow["radius"][()]
-        length = float(flow["box/edges"][0])
-        bed_pos = f["particles/bed/position"][()]
-        bed_radius = f["particles/bed/radius"][()]
-        frames = flow["position/value"]
-        R = float(np.median(radius))
-        worst = 0.0
-        for k in range(frames.shape[0]):
-            ov = overlaps(frames[k], radius, bed_pos, bed_radius, length)
-            if len(ov):
-                worst = max(worst, float(ov.max()) / R)
-        last = frames[-1]
-        ov = overlaps(last, radius, bed_pos, bed_radius, length)
-        print(f"{path:40s} {R:6.3g} {ov.mean() / R:10.3f} {worst:9.3f} {np.median(last[:, 1]):11.1f} {last[:, 1].max():8.1f}")
+    r = cd.Run(path)
+    radius, length, bed_pos, bed_radius = r.radius, r.box_length, r.bed_pos, r.bed_radius
+    R = float(np.median(radius))
+    worst = 0.0
+    for k in range(len(r.traj_time)):
+        ov = overlaps(r.trajectory("position", k), radius, bed_pos, bed_radius, length)
+        if len(ov):
+            worst = max(worst, float(ov.max()) / R)
+    last = r.trajectory("position", len(r.traj_time) - 1)
+    ov = overlaps(last, radius, bed_pos, bed_radius, length)
+    print(f"{path:40s} {R:6.3g} {ov.mean() / R:10.3f} {worst:9.3f} {np.median(last[:, 1]):11.1f} {last[:, 1].max():8.1f}")

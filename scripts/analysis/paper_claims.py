@@ -1,7 +1,7 @@
 #!/usr/bin/python3
 """Checks the paper's claims against a reproduce-paper.sh output directory.
 
-Usage: /usr/bin/python3 scripts/paper_claims.py OUT
+Usage: /usr/bin/python3 scripts/analysis/paper_claims.py OUT
   reads OUT/runs/<case>/seed<k>.h5 (and OUT/logs/*/seed<k>.wall, OUT/wall_time.txt) and writes
   OUT/claims.md and OUT/claims.csv: one row per claim with the paper's statement, our metric,
   our value over seeds (a fraction, or median [IQR] over seeds, never a single run), the
@@ -404,7 +404,7 @@ def main(argv):
         f.write("# Paper claims vs chute-sim (Poeschel 1993)\n\n")
         f.write(f"Output directory: `{os.path.abspath(out)}`. Values are over seeds: a fraction, or "
                 "median [interquartile range] (n = seeds with a value). Metric definitions and "
-                "thresholds: `scripts/paper_claims.py` docstring.\n\n")
+                "thresholds: `scripts/analysis/paper_claims.py` docstring.\n\n")
         f.write("| id | paper's claim | our metric | our value | verdict threshold | verdict |\n")
         f.write("|---|---|---|---|---|---|\n")
         for r in rows:

@@ -1,7 +1,7 @@
 #!/usr/bin/python3
 """Renders the paper's figures from a reproduce-paper.sh output directory.
 
-Usage: /usr/bin/python3 scripts/paper_figures.py OUT
+Usage: /usr/bin/python3 scripts/analysis/paper_figures.py OUT
   reads OUT/runs/<case>/seed<k>.h5 and writes PNGs (100 dpi, 6x4 in) to OUT/figures:
   fig03_smooth_energy.png, fig12_rough_energy.png, fig17_steady_energy.png
       kinetic translational and rotational energy vs time; each seed thin, median bold; a circle

@@ -4,15 +4,19 @@ Runs chute-sim (the CLI, so every number goes through the product) over a grid a
 each against a reference that does not share the method's error:
   1. binary collisions: restitution coefficient and contact time vs impact speed, clamped and
      unclamped, against data/collision_reference.csv (pure-Python RK4 at 1e-6 s);
-  2. the paper's smooth-bed chute: energy-balance residual per simulated second (reference-free),
+  2. the paper's smooth-bed chute: energy-balance residual per simulated second (reference-free;
+     the largest |E(t) - E(0)| relative to the energy in play at the same sample, i.e.
+     dissipated + kinetic + elastic, as the simulator's guard, chute_data.energy_residual,
+     divided by the simulated time),
      and the time-averaged kinetic energy, velocity and density profiles against the finest-dt
      run of the same method family, with the seed-to-seed spread as the noise floor;
   3. the cost of each (integrator, dt): wall seconds per simulated second of the chute and
      particle-steps per second, median over the seeds (repetitions) of the same run;
-  4. the largest stable dt of each method, by bisection on the chute's landing phase.
+  4. the largest stable dt of each method, by bisection on the chute's landing phase (unstable:
+     a guard stopped the run, or its energy residual, the same definition, exceeds 0.1).
 Writes OUT/results.csv, OUT/results.h5, OUT/stability.csv, OUT/report.md and OUT/*.png.
 
-usage: /usr/bin/python3 scripts/work_precision.py [--quick] [--out DIR] [--jobs N] [--binary PATH]
+usage: /usr/bin/python3 scripts/analysis/work_precision.py [--quick] [--out DIR] [--jobs N] [--binary PATH]
 """
 import argparse
 import csv
@@ -30,10 +34,17 @@ import warnings
 import h5py
 import numpy as np
 
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import chute_data as cd  # noqa: E402  (the shared reader, and the energy residual's one definition)
+
 warnings.filterwarnings("ignore", message="Mean of empty slice")
 
-ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-BINARY = os.path.join(ROOT, "build", "chute-sim")
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))  # scripts/analysis/ -> repo
+# Part of every cache file's name (OUT/cache): raised whenever a cached statistic changes its
+# definition, so that an older report's cache is not mixed in. 2: the energy residual against
+# the energy in play (chute_data.energy_residual), was against the energy dissipated by the end.
+CACHE_VERSION = 2
+BINARY = os.environ.get("CHUTE_BIN") or os.path.join(ROOT, "build", "chute-sim")
 PAPER = os.path.join(ROOT, "configs", "paper-smooth-20.yaml")
 COLLISION = os.path.join(ROOT, "configs", "two-disc-collision.yaml")
 INTEGRATORS = ["gear-3/16", "gear-3/20", "velocity-verlet", "verlet-exact-damping"]
@@ -109,11 +120,10 @@ def measure_collision(tmp, integrator, dt, clamp, speed, gamma, t_ref):
         "--set", f"contact.gamma_N={gamma}", "--set", f"effects.clamp_normal_force={'true' if clamp else 'false'}",
         "--set", "output.trajectory_interval=1", "--set", "output.energy_interval=0",
     ])
-    with h5py.File(out, "r") as f:
-        x = f["particles/flow/position/value"][:, :, 0]
-        vx = f["particles/flow/velocity/value"][:, :, 0]
-        t = f["particles/flow/position/time"][()]
-        length = float(f["particles/flow/box/edges"][0])
+    r = cd.Run(out)
+    x = r.trajectory("position")[:, :, 0]
+    vx = r.trajectory("velocity")[:, :, 0]
+    t, length = r.traj_time, r.box_length
     os.remove(out)
     dx = x[:, 1] - x[:, 0]
     dx -= length * np.round(dx / length)
@@ -169,33 +179,26 @@ def chute_run(cfg, tmp, integrator, dt, seed, clamp=False, end=None, frames=True
 
 
 def chute_statistics(path, window, bin_width):
-    with h5py.File(path, "r") as f:
-        status = f["parameters/run_status"].attrs["status"]
-        e = f["observables/energy"]
-        t = e["total/time"][()]
-        T = e["kinetic_translational/value"][()]
-        total = e["total/value"][()]
-        diss = e["dissipated_normal/value"][-1] + e["dissipated_tangential/value"][-1]
-        n = f["particles/flow/radius"].shape[0]
-        steps = int(f["parameters/run_status"].attrs["last_step"])
-        stats = {"status": status, "t_end": float(t[-1]), "n": n, "steps": steps,
-                 "residual_per_s": float(np.max(np.abs(total - total[0])) / max(diss, 1e-300) / max(t[-1], 1e-300)),
-                 "T_mean": float(np.mean(T[(t >= window[0]) & (t <= window[1])])) if t[-1] >= window[1] else math.nan}
-        if "position" in f["particles/flow"] and status == "completed":
-            ft = f["particles/flow/position/time"][()]
-            sel = np.nonzero((ft >= window[0]) & (ft <= window[1]))[0]
-            y = f["particles/flow/position/value"][sel, :, 1]
-            vx = f["particles/flow/velocity/value"][sel, :, 0]
-            length = float(f["particles/flow/box/edges"][0])
-            # Fixed bins (the same for every run, so profiles compare bin by bin); discs above
-            # the top edge (a gas blown up by an unstable step) fall outside the profile.
-            edges = np.arange(0.0, 80 * bin_width + 0.5 * bin_width, bin_width)
-            counts, _ = np.histogram(y.ravel(), edges)
-            vsum, _ = np.histogram(y.ravel(), edges, weights=vx.ravel())
-            stats["edges"] = edges
-            stats["density"] = counts / (len(sel) * length * bin_width)  # discs per m^2
-            with np.errstate(invalid="ignore"):
-                stats["velocity"] = np.where(counts > 0, vsum / np.maximum(counts, 1), np.nan)
+    r = cd.Run(path)
+    status = r.status
+    t, T = r.E("kinetic_translational")
+    stats = {"status": status, "t_end": float(t[-1]), "n": r.N, "steps": int(r.last_step),
+             "residual_per_s": cd.max_energy_residual(r) / max(t[-1], 1e-300),
+             "T_mean": float(np.mean(T[(t >= window[0]) & (t <= window[1])])) if t[-1] >= window[1] else math.nan}
+    if len(r.traj_time) and status == "completed":
+        sel = r.frames_between(window[0], window[1])
+        y = r.trajectory("position", sel)[:, :, 1]
+        vx = r.trajectory("velocity", sel)[:, :, 0]
+        length = r.box_length
+        # Fixed bins (the same for every run, so profiles compare bin by bin); discs above
+        # the top edge (a gas blown up by an unstable step) fall outside the profile.
+        edges = np.arange(0.0, 80 * bin_width + 0.5 * bin_width, bin_width)
+        counts, _ = np.histogram(y.ravel(), edges)
+        vsum, _ = np.histogram(y.ravel(), edges, weights=vx.ravel())
+        stats["edges"] = edges
+        stats["density"] = counts / (len(sel) * length * bin_width)  # discs per m^2
+        with np.errstate(invalid="ignore"):
+            stats["velocity"] = np.where(counts > 0, vsum / np.maximum(counts, 1), np.nan)
     return stats
 
 
@@ -214,7 +217,7 @@ def chute_grid(cfg, jobs, tmp, log, cache):
     def one(k):
         # Each run's statistics are kept in OUT/cache, so an interrupted report resumes where it
         # stopped (delete the folder, or pass --fresh, to measure everything again).
-        cached = os.path.join(cache, f"chute-{k[0].replace('/', '_')}-{k[1]:g}-{k[2]}-{cfg['chute_end']:g}.npz")
+        cached = os.path.join(cache, f"chute-{k[0].replace('/', '_')}-{k[1]:g}-{k[2]}-{cfg['chute_end']:g}-v{CACHE_VERSION}.npz")
         if os.path.exists(cached):
             with np.load(cached, allow_pickle=False) as z:
                 s = {key: (z[key].item() if z[key].ndim == 0 else z[key]) for key in z.files}
@@ -291,21 +294,18 @@ def summarise_chute(cfg, runs):
 # 4. stability limits
 
 def unstable(cfg, tmp, integrator, dt, clamp):
-    cached = os.path.join(cfg["cache"], f"stability-{integrator.replace('/', '_')}-{dt:.6g}-{clamp}-{cfg['stability_end']:g}.txt")
+    cached = os.path.join(cfg["cache"], f"stability-{integrator.replace('/', '_')}-{dt:.6g}-{clamp}-{cfg['stability_end']:g}-v{CACHE_VERSION}.txt")
     if os.path.exists(cached):
         code, residual = open(cached).read().split()
         code, residual = int(code), float(residual)
     else:
         path, code, _ = chute_run(cfg, tmp, integrator, dt, 1, clamp, end=cfg["stability_end"], frames=False)
-        with h5py.File(path, "r") as f:
-            e = f["observables/energy"]
-            total = e["total/value"][()]
-            diss = e["dissipated_normal/value"][-1] + e["dissipated_tangential/value"][-1]
-            residual = float(np.max(np.abs(total - total[0])) / max(diss, 1e-300))
+        residual = cd.max_energy_residual(cd.Run(path))
         os.remove(path)
         with open(cached, "w") as f:
             f.write(f"{code} {residual!r}\n")
-    # a guard tripped (exit 3), or the run created energy: more than 10% of what it dissipated
+    # a guard tripped (exit 3), or the run created energy: a residual above 10 % of the energy in
+    # play (chute_data.energy_residual; the guard's default limit, so mostly the guard's verdict)
     return code == 3 or residual > 0.1, code, residual
 
 
@@ -403,7 +403,7 @@ def plots(out, collisions, rows, limits, cfg):
                 if noise:
                     ax.axhline(noise[0], color=colours[i], ls="--", lw=0.8, alpha=0.6)
         ax.set_xlabel("wall seconds per simulated second")
-        ax.set_ylabel("relative error vs finest dt of the family" if noise_key else "|E(t) - E(0)| / E_dissipated / t")
+        ax.set_ylabel("relative error vs finest dt of the family" if noise_key else "max |E(t) - E(0)| / E_in play(t) / t")
         ax.set_title(label + ("\n(dashed: seed-to-seed noise floor)" if noise_key else ""), fontsize=9)
         ax.grid(True, which="both", alpha=0.3)
         ax.legend(fontsize=7)
@@ -455,7 +455,7 @@ def write_outputs(out, cfg, collisions, rows, limits, elapsed):
         for r in table:
             w.writerow({k: r.get(k, "") for k in fields})
     with h5py.File(os.path.join(out, "results.h5"), "w") as f:
-        f.attrs["generated_by"] = "scripts/work_precision.py" + (" --quick" if cfg is QUICK else "")
+        f.attrs["generated_by"] = "scripts/analysis/work_precision.py" + (" --quick" if cfg is QUICK else "")
         f.attrs["seeds"] = cfg["seeds"]
         f.attrs["window_s"] = cfg["window"]
         for k in fields:
@@ -482,7 +482,7 @@ def write_outputs(out, cfg, collisions, rows, limits, elapsed):
 
     reused = (f" ({cfg['reused']} of {cfg['total_runs']} chute runs reused from an earlier run's cache, so this "
               f"time is not the grid's)" if cfg.get("reused") else "")
-    lines = [f"Generated by `scripts/work-precision.sh{' --quick' if cfg is QUICK else ''}` in {elapsed / 60:.1f} min "
+    lines = [f"Generated by `scripts/experiments/work-precision.sh{' --quick' if cfg is QUICK else ''}` in {elapsed / 60:.1f} min "
              f"on {os.cpu_count()} cores{reused}; seeds {cfg['seeds']}, chute runs of {cfg['chute_end']} s, statistics over "
              f"t in {cfg['window']} s. Costs are medians over the seeds, two runs at a time.", "",
              "Errors of the chute statistics are relative to the finest-dt run of the same family (Gear: gear-3/16 at its "
@@ -490,6 +490,9 @@ def write_outputs(out, cfg, collisions, rows, limits, elapsed):
              "`T paired` is the mean over seeds of T(seed) / T_ref(seed) - 1, ± its standard error: the same seed starts from "
              "the same lattice, so it resolves biases far below the unpaired noise. `T paired (finest)` does the same against "
              "the finest run of all methods.", "",
+             "`residual / s` is the energy-balance residual, the largest |E(t) - E(0)| over the run relative to the energy in "
+             "play at the same sample (dissipated + kinetic + elastic: the simulator's guard's definition, "
+             "`chute_data.energy_residual`), divided by the simulated time; median over the stable seeds.", "",
              "| integrator | dt / s | γ_N dt | restitution err | contact-time err | restitution err (clamped) | stable chute runs | T err | T noise | T paired | T paired (finest) | v(h) err | v(h) noise | ρ(h) err | residual / s | wall s per sim s | particle-steps/s |",
              "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
     for r in table:
@@ -527,7 +530,7 @@ def main():
     ap.add_argument("--out", default=os.path.join(ROOT, "out", "work-precision"))
     ap.add_argument("--jobs", type=int, default=os.cpu_count() or 2)
     ap.add_argument("--fresh", action="store_true", help="ignore the cached runs of an earlier report")
-    ap.add_argument("--binary", default=BINARY, help="the chute-sim executable (default: build/chute-sim)")
+    ap.add_argument("--binary", default=BINARY, help="the chute-sim executable (default: $CHUTE_BIN, else build/chute-sim)")
     a = ap.parse_args()
     globals()["BINARY"] = os.path.abspath(a.binary)
     cfg = QUICK if a.quick else FULL

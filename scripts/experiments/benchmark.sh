@@ -1,12 +1,17 @@
 #!/usr/bin/env bash
 # chute-sim vs LAMMPS on the paper's smooth-bed chute (issue 6): runs bench/run_bench.py and prints
 # its markdown tables (also written, with a CSV and every log, to --out, default /tmp/chute-bench).
-#   scripts/benchmark.sh            # full benchmark, about 6 minutes on 2 quiet cores
-#   scripts/benchmark.sh --quick    # small workloads, one repetition, under a minute
+#   scripts/experiments/benchmark.sh            # full benchmark, about 6 minutes on 2 quiet cores
+#   scripts/experiments/benchmark.sh --quick    # small workloads, one repetition, under a minute
+#   scripts/experiments/benchmark.sh --help     # bench/run_bench.py's options
 # From a clean clone: installs chute-sim's dependencies and Debian's lammps package when missing
 # (apt-get, as root or with sudo) and builds chute-sim (Release) when build/chute-sim is missing.
+# Environment: CHUTE_BIN, a chute-sim binary to measure instead of build/chute-sim (then nothing
+# is built; it should be a Release build; a relative path is from the calling directory).
 set -euo pipefail
-cd "$(dirname "$0")/.."
+case "${1:-}" in -h|--help) exec /usr/bin/python3 "$(dirname "$0")/../../bench/run_bench.py" --help ;; esac
+if [ -n "${CHUTE_BIN:-}" ]; then case "$CHUTE_BIN" in /*) ;; *) CHUTE_BIN="$PWD/$CHUTE_BIN" ;; esac; export CHUTE_BIN; fi
+cd "$(dirname "$0")/../.."
 sudo=""
 [ "$(id -u)" -ne 0 ] && sudo="sudo"
 bash scripts/install-deps.sh
@@ -15,14 +20,19 @@ if ! command -v lmp > /dev/null; then
   export DEBIAN_FRONTEND=noninteractive
   $sudo apt-get install -y -qq lammps || { $sudo apt-get update -qq && $sudo apt-get install -y -qq lammps; }
 fi
-if [ ! -x build/chute-sim ]; then
-  cmake -S . -B build -DCMAKE_BUILD_TYPE=Release > /dev/null
+if [ -n "${CHUTE_BIN:-}" ]; then
+  [ -x "$CHUTE_BIN" ] || { echo "benchmark: CHUTE_BIN=$CHUTE_BIN is not an executable" >&2; exit 2; }
+  echo "benchmark: measuring CHUTE_BIN=$CHUTE_BIN (not built here)"
+else
+  if [ ! -x build/chute-sim ]; then
+    cmake -S . -B build -DCMAKE_BUILD_TYPE=Release > /dev/null
+  fi
+  # Always make sure the binary is current and Release (a stale or Debug build would skew the numbers).
+  grep -q "CMAKE_BUILD_TYPE:STRING=Release" build/CMakeCache.txt || {
+    echo "benchmark: build/ is not a Release build; reconfiguring it as Release"
+    cmake -S . -B build -DCMAKE_BUILD_TYPE=Release > /dev/null
+  }
+  cmake --build build -j "$(nproc)" --target chute-sim > /dev/null
 fi
-# Always make sure the binary is current and Release (a stale or Debug build would skew the numbers).
-grep -q "CMAKE_BUILD_TYPE:STRING=Release" build/CMakeCache.txt || {
-  echo "benchmark: build/ is not a Release build; reconfiguring it as Release"
-  cmake -S . -B build -DCMAKE_BUILD_TYPE=Release > /dev/null
-}
-cmake --build build -j "$(nproc)" --target chute-sim > /dev/null
 command -v perf > /dev/null || echo "benchmark: perf not found (apt-get install linux-perf): no profile by phase"
 exec /usr/bin/python3 bench/run_bench.py "$@"

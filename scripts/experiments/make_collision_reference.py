@@ -7,7 +7,7 @@ solved by classical RK4 at 1e-6 s, checked against a run at 2e-6 s (the file rec
 difference), with the end of contact interpolated inside the last step. Pure Python, on
 purpose sharing no code with the simulator or its C++ tests.
 
-usage: /usr/bin/python3 scripts/make_collision_reference.py > data/collision_reference.csv
+usage: /usr/bin/python3 scripts/experiments/make_collision_reference.py > data/collision_reference.csv
 """
 import math
 
@@ -38,7 +38,7 @@ def collide(speed, gamma, clamp, h, max_time=5.0):
     return float("nan"), 0.0
 
 
-print("# binary head-on collision, k_N = 100 N/m^1.5, M_eff = 0.5 kg; made by scripts/make_collision_reference.py")
+print("# binary head-on collision, k_N = 100 N/m^1.5, M_eff = 0.5 kg; made by scripts/experiments/make_collision_reference.py")
 print("speed_m_s,gamma_N_1_s,clamp,contact_time_s,restitution,contact_time_change_at_2h,restitution_change_at_2h")
 for clamp in (0, 1):
     for gamma in (0.0, 0.5, 2.0):

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Reproduces the figures and claims of T. Poeschel, J. Phys. I France 3 (1993) with chute-sim.
 #
-# Usage: scripts/reproduce-paper.sh [--quick] [--fresh] [--out DIR] [--jobs N] [--with-gear]
+# Usage: scripts/experiments/reproduce-paper.sh [--quick] [--fresh] [--out DIR] [--jobs N] [--with-gear]
 #                                   [--deadline MINUTES]
 #   --quick      2 seeds and short end times (smooth-20 and rough-20 30 s, steady-10 40 s, cheap
 #                variants 20 s, dt/4, N = 1000 and gear 8 s), about 30 s on 2 free cores;
@@ -37,8 +37,14 @@
 #                    the per-simulated-second cost of cluster tracking the same.
 #   smooth-20-gear   (--with-gear, seeds 1..4) integrator gear-3/16 at dt = 5e-5 s, step keys
 #                    scaled by 20, clusters.check_interval = 20.
+#
+# Environment: CHUTE_BIN, the chute-sim binary (default build/chute-sim, built by scripts/build.sh
+# when missing; a relative path is from the calling directory). The runs go through
+# scripts/tools/run-one.sh, the figures and claims through scripts/analysis/paper_figures.py and
+# paper_claims.py.
 set -euo pipefail
-cd "$(dirname "$0")/.."
+if [ -n "${CHUTE_BIN:-}" ]; then case "$CHUTE_BIN" in /*) ;; *) CHUTE_BIN="$PWD/$CHUTE_BIN" ;; esac; export CHUTE_BIN; fi
+cd "$(dirname "$0")/../.."
 root=$(pwd)
 PY=/usr/bin/python3
 quick=0; fresh=0; out=""; jobs=2; gear=0
@@ -61,7 +67,8 @@ out=$(cd "$out" && pwd)
 [ -e "$out/STOP" ] && { echo "reproduce-paper: removing stale $out/STOP"; rm -f "$out/STOP"; }
 
 t_start=$(date +%s)
-[ -x build/chute-sim ] || bash scripts/build.sh
+[ -n "${CHUTE_BIN:-}" ] || { [ -x build/chute-sim ] || bash scripts/build.sh; }
+[ -x "${CHUTE_BIN:-build/chute-sim}" ] || { echo "reproduce-paper: no chute-sim at ${CHUTE_BIN:-build/chute-sim}" >&2; exit 2; }
 
 S=configs/reproduce/smooth-20.yaml
 R=configs/reproduce/rough-20.yaml
@@ -98,14 +105,9 @@ scale_steps() {  # step keys of the reproduce scenes (dt = 1e-3 s) times factor 
   fi
 } > "$out/matrix.tsv"
 
-status_of() {  # run_status of an HDF5 file, or "missing"
+status_of() {  # run_status of an HDF5 file (the shared reader), or "missing" / "unreadable"
   [ -f "$1" ] || { echo missing; return; }
-  $PY - "$1" <<'PYEOF' 2>/dev/null || echo unreadable
-import sys, h5py
-with h5py.File(sys.argv[1], "r") as f:
-    s = f["/parameters/run_status"].attrs["status"]
-    print(s.decode() if isinstance(s, bytes) else s)
-PYEOF
+  $PY scripts/analysis/chute_data.py status "$1" 2>/dev/null || echo unreadable
 }
 
 # Task order: seed rounds (all cheap cases for seed 1, then seed 2, ...), then the expensive
@@ -130,13 +132,13 @@ ntask=$(wc -l < "$tasks")
 echo "reproduce-paper: $ntask runs to do, $nskip already done, $jobs parallel jobs, output $out"
 if [ "$ntask" -gt 0 ]; then
   # a failing run never stops the batch: the figures and claims still run on what is there
-  { xargs -P "$jobs" -L 1 bash scripts/run-one.sh < "$tasks" ||
+  { xargs -P "$jobs" -L 1 bash scripts/tools/run-one.sh < "$tasks" ||
       echo "reproduce-paper: xargs exit $? (a run script failed; see $out/logs)"; } | tee "$out/batch.log"
 fi
 t_runs=$(date +%s)
 
 echo "reproduce-paper: figures"
-$PY scripts/paper_figures.py "$out" || echo "paper_figures.py failed (exit $?)" >&2
+$PY scripts/analysis/paper_figures.py "$out" || echo "paper_figures.py failed (exit $?)" >&2
 t_fig=$(date +%s)
 {
   echo "total_wall_s=$((t_fig - t_start))"
@@ -147,7 +149,7 @@ t_fig=$(date +%s)
   echo "date=$(date -u +%Y-%m-%dT%H:%M:%SZ)"
 } > "$out/wall_time.txt"
 echo "reproduce-paper: claims"
-$PY scripts/paper_claims.py "$out" || echo "paper_claims.py failed (exit $?)" >&2
+$PY scripts/analysis/paper_claims.py "$out" || echo "paper_claims.py failed (exit $?)" >&2
 t_end=$(date +%s)
 [ -f "$out/claims.md" ] && printf "\nTotal wall time of reproduce-paper.sh (runs, figures, claims): %s s.\n" "$((t_end - t_start))" >> "$out/claims.md"
 sed -i "s/^total_wall_s=.*/total_wall_s=$((t_end - t_start))/" "$out/wall_time.txt"

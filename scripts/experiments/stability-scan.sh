@@ -3,9 +3,13 @@
 # (400 discs, paper constants, R = 10 m) for 10 s of landing and flow, per integrator, dt and
 # normal-force clamp, two runs at a time. A run that trips a guard stops with exit code 3
 # (its file says which guard). About 6 minutes on 2 cores.
-# usage: scripts/stability-scan.sh [OUTDIR]
+# usage: scripts/experiments/stability-scan.sh [OUTDIR]     (then scripts/tools/run_summary.py on the files)
+#   Environment: CHUTE_BIN, the chute-sim binary (default build/chute-sim; a relative path is
+#   from the calling directory).
 set -euo pipefail
-cd "$(dirname "$0")/.."
+if [ -n "${CHUTE_BIN:-}" ]; then case "$CHUTE_BIN" in /*) ;; *) CHUTE_BIN="$PWD/$CHUTE_BIN" ;; esac; fi
+cd "$(dirname "$0")/../.."
+bin=${CHUTE_BIN:-build/chute-sim}
 out=${1:-out/stability-scan}
 mkdir -p "$out"
 cases=(
@@ -20,11 +24,11 @@ cases=(
 run_case() {
   set -- $1
   name="${1//\//_}-dt$2-clamp$3"
-  build/chute-sim run configs/paper-smooth-20.yaml -q --overwrite --set integration.integrator="$1" \
+  "$bin" run configs/paper-smooth-20.yaml -q --overwrite --set integration.integrator="$1" \
     --set integration.dt="$2" --set effects.clamp_normal_force="$3" --set integration.end_time=10 \
     --set output.energy_interval=1 --set output.trajectory_interval=0 -o "$out/$name.h5" > /dev/null 2>&1 || true
 }
 export -f run_case
-export out
+export out bin
 printf '%s\n' "${cases[@]}" | xargs -P 2 -I{} bash -c 'run_case "{}"'
-/usr/bin/python3 scripts/run_summary.py "$out"/*.h5
+/usr/bin/python3 scripts/tools/run_summary.py "$out"/*.h5

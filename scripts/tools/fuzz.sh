@@ -2,18 +2,18 @@
 # Fuzzes the scene loader with libFuzzer (Debian's clang 14, ASan + UBSan) for SECONDS of CPU
 # on one core (default 300), then prints what it found.
 #
-#   bash scripts/fuzz.sh [SECONDS]
+#   bash scripts/tools/fuzz.sh [SECONDS]
 #
 # Installs clang and libclang-rt-14-dev from Debian if missing, builds tests/fuzz/scene_loader_fuzz.cpp
 # into build-fuzz/ (CMake option CHUTE_FUZZ, only the fuzz target), seeds build-fuzz/corpus from
-# configs/*.yaml and tests/fuzz/seeds/, uses the dictionary fuzz/scene.dict, and runs. The corpus is
+# configs/*.yaml and tests/fuzz/seeds/, uses the dictionary tests/fuzz/scene.dict, and runs. The corpus is
 # kept between runs. Findings (crash-*, timeout-*, oom-*, leak-*) land in build-fuzz/findings/;
 # minimise one with
 #   build-fuzz/tests/fuzz/scene_loader_fuzz -minimize_crash=1 -runs=10000 build-fuzz/findings/crash-...
 # and turn it into a case in tests/fuzz/test_scene_fuzz_regressions.cpp.
 # Exit status: 0 when the run found nothing, 1 when it left findings, 2 on set-up failure.
 set -euo pipefail
-cd "$(dirname "$0")/.."
+cd "$(dirname "$0")/../.."   # the repository (this script is in scripts/tools/)
 
 seconds="${1:-300}"
 build=build-fuzz

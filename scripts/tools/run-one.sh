@@ -1,8 +1,10 @@
 #!/usr/bin/env bash
-# One chute-sim run for the batch scripts (reproduce-paper.sh, sweep-angle.sh).
-# Usage: scripts/run-one.sh OUT.h5 LOGBASE SCENE.yaml [--set key=value ...]
-#   Runs `build/chute-sim run SCENE -o OUT.h5 --overwrite -q [--set ...]`, writes stdout and
-#   stderr to LOGBASE.log and "wall_s=<seconds> rc=<exit code>" to LOGBASE.wall.
+# One chute-sim run for the batch scripts (scripts/experiments/reproduce-paper.sh, sweep-angle.sh).
+# Usage: scripts/tools/run-one.sh OUT.h5 LOGBASE SCENE.yaml [--set key=value ...]
+#   Runs `$CHUTE_BIN run SCENE -o OUT.h5 --overwrite -q [--set ...]` (CHUTE_BIN: default this
+#   checkout's build/chute-sim; a relative path is from the calling directory, as are OUT.h5,
+#   LOGBASE and SCENE), writes stdout and stderr to LOGBASE.log and
+#   "wall_s=<seconds> rc=<exit code>" to LOGBASE.wall.
 #   Always exits 0 so that one failed run (exit 3, numerical failure) does not stop the batch;
 #   the run's status is in the HDF5 file (/parameters/run_status) and in LOGBASE.wall.
 #   Stopping a batch gracefully: the run is skipped (nothing written) when the environment
@@ -10,9 +12,9 @@
 #   in the directory of OUT.h5 or one or two levels above it (e.g. `touch out/reproduce/STOP`);
 #   runs already going finish, and the batch script goes on to its figures and summaries.
 set -uo pipefail
-here="$(cd "$(dirname "$0")/.." && pwd)"
+here="$(cd "$(dirname "$0")/../.." && pwd)"   # the repository (this script is in scripts/tools/)
 out="$1"; logbase="$2"; scene="$3"; shift 3
-bin="$here/build/chute-sim"
+bin="${CHUTE_BIN:-$here/build/chute-sim}"
 d1=$(dirname "$out"); d2=$(dirname "$d1"); d3=$(dirname "$d2")
 if [ -e "$d1/STOP" ] || [ -e "$d2/STOP" ] || [ -e "$d3/STOP" ] ||
    { [ -n "${CHUTE_BATCH_DEADLINE:-}" ] && [ "$(date +%s)" -ge "$CHUTE_BATCH_DEADLINE" ]; }; then

@@ -1,7 +1,7 @@
 #!/usr/bin/python3
 """One summary row per chute-sim output file.
 
-Usage: /usr/bin/python3 scripts/summarize.py FILE.h5 [FILE.h5 ...] -o DIR [--plot-x angle_deg]
+Usage: /usr/bin/python3 scripts/tools/summarize.py FILE.h5 [FILE.h5 ...] -o DIR
   Works on any chute-sim outputs (observables that a scene turned off give NaN). Writes
   DIR/summary.csv, DIR/summary.h5 (one dataset per column in group /summary) and, when the files
   span more than one angle, DIR/velocity_vs_angle.png: the mean flow velocity vs angle, one line
@@ -16,8 +16,12 @@ Columns:
   steady_reached, steady_time_s, kink_detected, kink_step, kink_time_s,
   h95_m     height below which 95 % of the disc centres lie, last frame (m above y = 0),
   h50_m     median centre height, last frame,
-  max_energy_residual   max over energy samples of |E(t) - E(0)| / (dissipated + kinetic +
-            elastic), E = total; the simulator's own accuracy meter.
+  max_energy_residual   max over the energy samples of |E(t) - E(0)| / E_play(t): E = total
+            energy, E(0) its first sample, relative to the energy in play at the same sample,
+            E_play = dissipated (normal + tangential) + kinetic (translational + rotational) +
+            elastic; the simulator's own accuracy meter (guards.max_energy_residual).
+            Computed by chute_data.max_energy_residual (scripts/analysis/chute_data.py), the
+            one definition every script uses.
 """
 import argparse
 import csv
@@ -27,7 +31,8 @@ import warnings
 
 import numpy as np
 
-sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+# the shared reader, scripts/analysis/chute_data.py
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "analysis"))
 import chute_data as cd  # noqa: E402
 
 warnings.simplefilter("ignore", RuntimeWarning)
@@ -70,14 +75,7 @@ def row_of(path):
     row["kink_detected"] = bool(rg.get("kink_detected", False))
     row["kink_step"] = int(rg.get("kink_step", -1)) if row["kink_detected"] else -1
     row["kink_time_s"] = float(rg.get("kink_time_s", np.nan)) if row["kink_detected"] else np.nan
-    _, E = r.E("total")
-    if len(E):
-        denom = sum(r.E(k)[1] for k in ("dissipated_normal", "dissipated_tangential",
-                                        "kinetic_translational", "kinetic_rotational", "elastic")
-                    if len(r.E(k)[1]) == len(E))
-        with np.errstate(all="ignore"):
-            res = np.abs(E - E[0]) / np.where(denom > 0, denom, np.nan)
-        row["max_energy_residual"] = float(np.nanmax(res)) if np.isfinite(res).any() else np.nan
+    row["max_energy_residual"] = cd.max_energy_residual(r)
     return row
 
 
@@ -119,7 +117,7 @@ def plot(rows, path):
 
 
 def main(argv):
-    ap = argparse.ArgumentParser(description="Summarize chute-sim HDF5 outputs")
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("files", nargs="+")
     ap.add_argument("-o", "--out", required=True, help="output directory")
     a = ap.parse_args(argv[1:])
@@ -133,7 +131,7 @@ def main(argv):
     import h5py
     with h5py.File(os.path.join(a.out, "summary.h5"), "w") as f:
         g = f.create_group("summary")
-        g.attrs["description"] = "one row per chute-sim output; see scripts/summarize.py"
+        g.attrs["description"] = "one row per chute-sim output; see scripts/tools/summarize.py"
         for c in COLS:
             vals = [r[c] for r in rows]
             if c in ("file", "bed", "integrator", "status"):

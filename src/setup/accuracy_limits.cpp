@@ -9,7 +9,7 @@ namespace chute {
 namespace {
 
 // Largest stable dt on the paper's smooth-bed scene (400 discs, R = 10 m, paper constants;
-// stability.csv of scripts/work-precision.sh, 2026-12-13). For the explicit methods the limit is
+// stability.csv of scripts/experiments/work-precision.sh, 2026-12-13). For the explicit methods the limit is
 // set by the damping, so it is kept as gamma_N dt; for the split method by the Hertz spring, so it
 // is kept as dt over the Hertz time of the first impact (0.2334 s on that scene).
 struct StabilityLimit {

@@ -1,7 +1,7 @@
 #pragma once
 // What docs/accuracy.md measured, in the form `chute-sim check` needs to warn before a run:
 // the largest stable dt of each integrator and the restitution error it makes per collision
-// resolution. The numbers come from scripts/work-precision.sh (out/work-precision/stability.csv
+// resolution. The numbers come from scripts/experiments/work-precision.sh (out/work-precision/stability.csv
 // and results.csv); rerun it and update accuracy_limits.cpp when the methods change.
 
 #include <string>

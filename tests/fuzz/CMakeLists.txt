@@ -1,7 +1,7 @@
 # libFuzzer harness for the scene loader; not part of the default build. Configure with clang:
 #   cmake -S . -B build-fuzz -DCHUTE_FUZZ=ON -DCMAKE_C_COMPILER=clang -DCMAKE_CXX_COMPILER=clang++
 #   cmake --build build-fuzz --target scene_loader_fuzz
-# or simply run scripts/fuzz.sh [SECONDS]. Needs Debian's clang and libclang-rt-14-dev.
+# or simply run scripts/tools/fuzz.sh [SECONDS]. Needs Debian's clang and libclang-rt-14-dev.
 if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
   message(FATAL_ERROR "CHUTE_FUZZ needs clang (libFuzzer): -DCMAKE_CXX_COMPILER=clang++")
 endif()

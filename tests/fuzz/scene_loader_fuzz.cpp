@@ -1,5 +1,5 @@
 // libFuzzer target for the scene loader (src/scene/scene_loader.cpp, the only user of yaml-cpp).
-// Run it with scripts/fuzz.sh. Every input is handed to load_scene_text as YAML text: a clean
+// Run it with scripts/tools/fuzz.sh. Every input is handed to load_scene_text as YAML text: a clean
 // rejection is a chute::SceneError (or chute::IoError); anything else is a finding: another
 // exception escaping (abort below), a crash, a sanitizer report (ASan/UBSan), a timeout or a
 // memory blow-up. Only the loader runs: derive_quantities would build beds and be slow.

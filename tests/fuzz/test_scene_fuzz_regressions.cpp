@@ -1,4 +1,4 @@
-// Inputs found by fuzzing the scene loader (fuzz/scene_loader_fuzz.cpp, scripts/fuzz.sh) and
+// Inputs found by fuzzing the scene loader (fuzz/scene_loader_fuzz.cpp, scripts/tools/fuzz.sh) and
 // hand-made nasty inputs: each must end in a clean SceneError (or load), never in a crash, a
 // hang, a runaway allocation or another exception. Every input is first loaded in a forked
 // child with a time and memory limit, so that a regression fails the test instead of hanging

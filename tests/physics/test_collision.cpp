@@ -72,7 +72,7 @@ TEST_CASE("the collision reference reproduces the closed-form Hertz contact time
 namespace {
 struct ReferenceRow { double speed, gamma, contact_time, restitution; bool clamp; };
 
-// data/collision_reference.csv, made by scripts/make_collision_reference.py (pure Python RK4).
+// data/collision_reference.csv, made by scripts/experiments/make_collision_reference.py (pure Python RK4).
 std::vector<ReferenceRow> reference_table() {
   std::ifstream in(std::string(CHUTE_SOURCE_DIR) + "/data/collision_reference.csv");
   REQUIRE(in);
