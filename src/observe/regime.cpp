@@ -1,5 +1,6 @@
 #include "observe/regime.hpp"
 
+#include <Eigen/Dense>
 #include <cmath>
 #include <limits>
 
@@ -24,34 +25,22 @@ LineFit fit_line(const Moments& m) {
   return {cov / var_x, std::max(0.0, var_y - cov * cov / var_x)};
 }
 
-// Least-squares parabola through (x, y); returns the residual sum of squares.
+// Least-squares parabola through (x, y); returns the residual sum of squares. The normal
+// equations of the three coefficients are solved by Eigen's fully pivoted LU.
 double parabola_sse(const std::vector<double>& x, const std::vector<double>& y) {
-  double s[5] = {0, 0, 0, 0, 0}, r[3] = {0, 0, 0};
+  Eigen::Matrix3d normal = Eigen::Matrix3d::Zero();
+  Eigen::Vector3d moments = Eigen::Vector3d::Zero();
   for (std::size_t k = 0; k < x.size(); ++k) {
-    double p = 1;
-    for (int e = 0; e < 5; ++e) {
-      s[e] += p;
-      if (e < 3) r[e] += p * y[k];
-      p *= x[k];
-    }
+    const Eigen::Vector3d powers(1.0, x[k], x[k] * x[k]);
+    normal += powers * powers.transpose();
+    moments += powers * y[k];
   }
-  double a[3][4] = {{s[0], s[1], s[2], r[0]}, {s[1], s[2], s[3], r[1]}, {s[2], s[3], s[4], r[2]}};
-  for (int col = 0; col < 3; ++col) {  // Gaussian elimination with partial pivoting
-    int pivot = col;
-    for (int row = col + 1; row < 3; ++row)
-      if (std::abs(a[row][col]) > std::abs(a[pivot][col])) pivot = row;
-    for (int k = 0; k < 4; ++k) std::swap(a[col][k], a[pivot][k]);
-    if (a[col][col] == 0) return std::numeric_limits<double>::infinity();
-    for (int row = 0; row < 3; ++row) {
-      if (row == col) continue;
-      const double f = a[row][col] / a[col][col];
-      for (int k = col; k < 4; ++k) a[row][k] -= f * a[col][k];
-    }
-  }
-  const double c0 = a[0][3] / a[0][0], c1 = a[1][3] / a[1][1], c2 = a[2][3] / a[2][2];
+  const Eigen::FullPivLU<Eigen::Matrix3d> lu(normal);
+  if (!lu.isInvertible()) return std::numeric_limits<double>::infinity();
+  const Eigen::Vector3d c = lu.solve(moments);
   double sse = 0;
   for (std::size_t k = 0; k < x.size(); ++k) {
-    const double e = y[k] - (c0 + c1 * x[k] + c2 * x[k] * x[k]);
+    const double e = y[k] - (c[0] + c[1] * x[k] + c[2] * x[k] * x[k]);
     sse += e * e;
   }
   return sse;
