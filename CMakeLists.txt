@@ -23,7 +23,7 @@ set(CHUTE_WARNINGS -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-conv
 set(CHUTE_MATH -fno-math-errno -fno-trapping-math)
 # The pair loop and the per-disc pass are written to vectorise; built for the machine it runs on
 # (AVX2 / AVX-512 where there is one) they do, several discs per instruction. Turn it off for a
-# binary that must run on other x86-64 machines (docs/performance.md has both speeds). Fused
+# binary that must run on other x86-64 machines (docs/reports/performance.md has both speeds). Fused
 # multiply-adds stay off: with them the results would depend on the machine and on which loop
 # the compiler vectorised; without, SIMD and scalar code round alike, so a native build and a
 # generic one give the same bits.

@@ -1,6 +1,6 @@
 #!/usr/bin/python3
 """Where a step's time goes at N = 4000 and at 10^6 discs: the per-disc pass and the pair loop
-that follows each chunk of it, timed apart (docs/performance.md, session 6's notes).
+that follows each chunk of it, timed apart (docs/reports/performance.md).
 
 Builds a copy of the committed source (git archive HEAD) with a timer around the two phases of
 ChuteForces::begin_evaluation's serial loop (rdtsc, added by text substitution; it fails loudly

@@ -1,5 +1,5 @@
 #!/usr/bin/python3
-"""chute-sim vs LAMMPS on the paper's smooth-bed chute (issue 6). Entry point: scripts/experiments/benchmark.sh.
+"""chute-sim vs LAMMPS on the paper's smooth-bed chute. Entry point: scripts/experiments/benchmark.sh.
 
 What it does (every number it prints is measured in this run):
   1. settle: chute-sim runs the paper's scene (configs/paper-smooth-20.yaml: 400 discs, smooth
@@ -724,7 +724,7 @@ def main():
         a.profile_runs = [(4000, "velocity-verlet", DT_VERLET, 1000)]
     else:
         # 5 repetitions: the machine's speed changes by up to 1.4x for seconds to minutes, and with
-        # 3 one slow run could set the median (docs/performance.md)
+        # 3 one slow run could set the median (docs/reports/performance.md)
         a.work, a.reps, a.replicas, a.skin_reps = 3e7, 5, 3, 2
         a.effect_reps = 5
         a.big_steps, a.big_reps = 200, 5  # enough that the first neighbour build is a small part

@@ -1,5 +1,5 @@
 // The machine's single-core streaming rate (a STREAM-style triad, c = a + 2 b over three
-// 128 MiB arrays), the ceiling docs/performance.md compares the 10^6-disc step against.
+// 128 MiB arrays), the ceiling docs/reports/performance.md compares the 10^6-disc step against.
 //   g++ -O3 -march=native bench/triad.cpp -o /tmp/triad && /tmp/triad
 #include <chrono>
 #include <cstdio>

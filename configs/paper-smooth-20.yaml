@@ -1,7 +1,7 @@
 # Poeschel 1993, section 3.2 (figs 3-11): 400 discs on the smooth bed, alpha = 20 degrees.
 # The paper's constants (gamma_N = 1000/s, gamma_S = 300/s, k_N = 100 N/m^1.5, mu = 0.5, M = 1 kg,
 # L = 50 R, R_S = 0.66 R, M_eff = M/2 for all contacts, attractive damping kept) and its
-# integrator. Two choices differ from the paper's text, both measured (docs/physics.md):
+# integrator. Two choices differ from the paper's text, both measured (docs/model.md):
 #   - dt = 5e-5 s: the paper's dt = 1e-3 s makes Gear blow the packing up within seconds
 #     (gamma_N dt = 1); reproduce it literally with --set integration.dt=0.001.
 #   - R = 10 m: the paper does not give R.

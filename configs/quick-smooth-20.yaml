@@ -7,7 +7,7 @@ bed:
   type: smooth
 particles:
   count: 100
-  radius: 10.0          # m; why 10 m: docs/physics.md, "Choice of R"
+  radius: 10.0          # m; why 10 m: docs/model.md, "Choice of R"
 effects:                        # the terms of the model this scene uses (off unless named)
   normal_damping: true
   clamp_normal_force: false
@@ -15,7 +15,7 @@ effects:                        # the terms of the model this scene uses (off un
   gravity: true
 integration:
   integrator: gear-3/16
-  dt: 5.0e-5            # s; the paper's 1e-3 s blows Gear up on a packing (docs/physics.md)
+  dt: 5.0e-5            # s; the paper's 1e-3 s blows Gear up on a packing (docs/model.md)
   end_time: 5.0         # s
 output:
   energy_interval: 200        # steps (0.01 s)

@@ -1,6 +1,6 @@
 # Two discs colliding head-on in a free periodic box (no bed, no gravity), started from
 # configs/two-discs.csv. With the paper's gamma_N = 1000/s the pair sticks (restitution 0,
-# docs/physics.md); a weaker damping lets it rebound:
+# docs/model.md); a weaker damping lets it rebound:
 #   chute-sim run configs/two-disc-collision.yaml --set contact.gamma_N=2
 chute:
   angle_deg: 0

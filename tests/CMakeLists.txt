@@ -23,7 +23,7 @@ catch_discover_tests(chute_tests WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR} T
 
 # The work-precision pipeline end to end on a tiny grid (a smoke test: it checks that every
 # output is produced and that the split method is stable at the paper's dt; no timing is
-# asserted). The full grid is scripts/experiments/work-precision.sh (docs/accuracy.md).
+# asserted). The full grid is scripts/experiments/work-precision.sh (docs/reports/accuracy.md).
 add_test(NAME work_precision_quick
          COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/scripts/analysis/work_precision.py --quick --jobs 1 --fresh
                  --binary $<TARGET_FILE:chute-sim>

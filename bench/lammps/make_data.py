@@ -19,7 +19,7 @@ Constant mapping (chute-sim F = k_N xi^1.5, no radius dependence):
       mu |F_n,total|                                 => x_gamma_t = gamma_S / gamma_N, mu = mu.
   effects.clamp_normal_force: true                   => limit_damping (F_n,total >= 0).
   Not mapped: the slip velocity. LAMMPS uses v_t - (r_i w_i + r_j w_j) x n with the full radii,
-  chute-sim the lever arms r - xi/2 (MODEL.md); torques use r - xi/2 in both.
+  chute-sim the lever arms r - xi/2 (docs/model.md); torques use r - xi/2 in both.
 usage: make_data.py chute.h5 data.lmp pair.in [--frame F] [--kN 100 --gammaN 1000 --gammaS 300 --mu 0.5]
 """
 import argparse

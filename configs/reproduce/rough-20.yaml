@@ -1,7 +1,7 @@
 # Reproduction of Poeschel 1993, section 3.3 (figs 12-16): 400 discs on the rough bed at 20 degrees,
 # with the observables the paper shows. The paper's constants and its dt = 1e-3 s; the integrator
 # is verlet-exact-damping, the one method measured stable at that dt with the literal law
-# (docs/accuracy.md; the paper's Gear blows up at 1e-3 s). scripts/experiments/reproduce-paper.sh runs it
+# (docs/reports/accuracy.md; the paper's Gear blows up at 1e-3 s). scripts/experiments/reproduce-paper.sh runs it
 # over 8 seeds and renders the figures; step counts below are for dt = 1e-3 s.
 # The paper's snapshot (fig. 13) is at 80,000 steps, t = 80 s. The bed is drawn from the seed.
 chute:

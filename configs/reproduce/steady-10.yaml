@@ -1,7 +1,7 @@
 # Reproduction of Poeschel 1993, section 3.4 (fig. 17): the steady state at 10 degrees on the smooth bed (the paper does not say which bed),
 # with the observables the paper shows. The paper's constants and its dt = 1e-3 s; the integrator
 # is verlet-exact-damping, the one method measured stable at that dt with the literal law
-# (docs/accuracy.md; the paper's Gear blows up at 1e-3 s). scripts/experiments/reproduce-paper.sh runs it
+# (docs/reports/accuracy.md; the paper's Gear blows up at 1e-3 s). scripts/experiments/reproduce-paper.sh runs it
 # over 8 seeds and renders the figures; step counts below are for dt = 1e-3 s.
 chute:
   angle_deg: 10

@@ -310,7 +310,7 @@ def unstable(cfg, tmp, integrator, dt, clamp):
 
 
 def bisect_limits(cfg, jobs, tmp, log):
-    brackets = {  # (known stable, known unstable) from docs/physics.md; refined geometrically
+    brackets = {  # (known stable, known unstable) from docs/model.md; refined geometrically
         ("gear-3/16", False): (5e-5, 1e-4), ("gear-3/20", False): (5e-5, 1e-4),
         ("gear-3/16", True): (5e-5, 1e-3),
         ("velocity-verlet", False): (5e-4, 1e-3), ("velocity-verlet", True): (5e-4, 4e-3),

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# chute-sim vs LAMMPS on the paper's smooth-bed chute (issue 6): runs bench/run_bench.py and prints
+# chute-sim vs LAMMPS on the paper's smooth-bed chute: runs bench/run_bench.py and prints
 # its markdown tables (also written, with a CSV and every log, to --out, default /tmp/chute-bench).
 #   scripts/experiments/benchmark.sh            # full benchmark, about 6 minutes on 2 quiet cores
 #   scripts/experiments/benchmark.sh --quick    # small workloads, one repetition, under a minute

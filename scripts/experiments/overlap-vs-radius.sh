@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The numbers behind the default R (docs/physics.md, "Choice of R"): the paper's smooth-bed
+# The numbers behind the default R (docs/model.md, "Choice of R"): the paper's smooth-bed
 # scene for 12 s (landing and the start of the flow) at R = 1, 5, 10, 20 m, two runs at a time.
 # usage: scripts/experiments/overlap-vs-radius.sh [OUTDIR]     (about a minute on 2 cores)
 #   Environment: CHUTE_BIN, the chute-sim binary (default build/chute-sim; a relative path is

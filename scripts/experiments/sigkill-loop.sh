@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Kills a running chute-sim with SIGKILL at seeded random moments (0.2-2 s) and counts the files
-# h5py cannot read afterwards (docs/robustness.md). usage: scripts/experiments/sigkill-loop.sh [KILLS] [FLUSH]
+# h5py cannot read afterwards (docs/reports/robustness.md). usage: scripts/experiments/sigkill-loop.sh [KILLS] [FLUSH]
 # A file counts as readable when the shared reader (scripts/analysis/chute_data.py) opens it and
 # its trajectory (at least one frame, all finite) and total energy can be read.
 # Environment: CHUTE_BIN, the chute-sim binary (default build/chute-sim; a relative path is

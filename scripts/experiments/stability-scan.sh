@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The numbers behind docs/physics.md, "Time step and stability": the paper's smooth-bed scene
+# The numbers behind docs/model.md, "Time step and stability": the paper's smooth-bed scene
 # (400 discs, paper constants, R = 10 m) for 10 s of landing and flow, per integrator, dt and
 # normal-force clamp, two runs at a time. A run that trips a guard stops with exit code 3
 # (its file says which guard). About 6 minutes on 2 cores.

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# What accuracy costs in time (docs/accuracy.md): runs the work-precision grid and writes
+# What accuracy costs in time (docs/reports/accuracy.md): runs the work-precision grid and writes
 # out/work-precision/{report.md,results.csv,results.h5,stability.csv,*.png}.
 # usage: scripts/experiments/work-precision.sh [--quick] [--out DIR] [--jobs N] [--fresh]
 #   full grid: about 2.5 minutes on 2 cores (2.3 min measured); --quick: the same pipeline in under a minute.

@@ -31,7 +31,7 @@ inline double hertz_elastic_energy(double k_N, double overlap) {
   return 0.4 * k_N * overlap * overlap * std::sqrt(overlap);
 }
 
-// Eq. 4 with MODEL.md's reading: only the normal component of the relative velocity damps,
+// Eq. 4 with docs/model.md's reading: only the normal component of the relative velocity damps,
 // xi_dot = -(v_i - v_j).n is the overlap's growth rate. Positive = repulsive.
 [[gnu::always_inline]] inline double damped_hertz_normal_force(double k_N, double gamma_N, double m_eff, double overlap,
                                         double overlap_rate) {

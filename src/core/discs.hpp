@@ -55,8 +55,7 @@ struct SharedByAll {
 // group i / kLanes, and a group holds each of its arrays' kLanes values side by side, so that a
 // pass over the discs streams one array for all of them instead of one per array (13 for
 // Gear). The pass goes group by group and hands prepare a DiscLane, so that the lanes of a
-// group are one vector. Measured (docs/performance.md, session 6): Gear 5 % less time per
-// step at 4000 discs; at 10^6 only together with the pass's prefetching (7 %).
+// group are one vector (docs/reports/performance.md has what it saves).
 inline constexpr std::size_t kLanes = 8;
 struct DiscLane {
   std::size_t i, group, lane;  // i == group * kLanes + lane

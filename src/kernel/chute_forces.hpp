@@ -107,12 +107,12 @@ class ChuteForces {
   // discs that starts every evaluation (gravity, guards, the neighbour list's displacement
   // test), so an integrator's update of the positions costs no pass of its own. The pair loop
   // follows that pass chunk by chunk: a block of pairs is computed as soon as every disc it
-  // reaches has been prepared, while those discs are still in cache (at 10^6 discs, in
-  // alternating runs, it took the Gear step from 55 to 38 ns per disc). The contributions reach
+  // reaches has been prepared, while those discs are still in cache (at 10^6 discs a pair loop
+  // after the whole pass reads every disc from memory a second time). The contributions reach
   // each disc in list order however the chunks fall: bed pairs, near pairs, far pairs, the wall.
   // The bed pairs come first because they need no disc but their own: they are computed right
-  // after their discs' chunk, not in a pass of their own after all discs (at 10^6 discs that
-  // pass read every bed disc's flow partner from memory again: about 8 % of a Verlet step).
+  // after their discs' chunk, not in a pass of their own after all discs (at 10^6 discs such a
+  // pass would read every bed disc's flow partner from memory again).
   // prepare_streams: the integrator's own per-disc arrays that prepare(i) reads and writes at i
   // (Gear's groups), prefetched ahead of the pass with the discs' arrays (begin_evaluation).
   template <class Prepare>
@@ -593,13 +593,12 @@ class ChuteForces {
   }
   // Whether every flow disc has one radius, one mass and one moment of inertia (the paper's
   // scenes): then the pair loop takes them as constants instead of gathering four values per
-  // pair and dividing for eq. 7's M_eff, which took 15-20 % off the time per step (N = 4000 and
-  // 40 000, Verlet and Gear, alternating runs), and the per-disc pass and the integrators'
-  // updates neither read them nor divide by them per disc, which took about 8 % (Verlet) and
-  // 4 % (Gear) off a step at 10^6 discs, where the pass streams the state from memory (3
-  // alternating runs; no change at 4000, in cache). The same arithmetic on the same values: the
-  // same bits as the general loops (tests/physics/test_kernel_oracle.cpp). Materials are fixed during a
-  // run; checked again at every neighbour-list build all the same, which costs one pass.
+  // pair and dividing for eq. 7's M_eff, and the per-disc pass and the integrators' updates
+  // neither read them nor divide by them per disc, which matters most at 10^6 discs, where the
+  // pass streams the state from memory (docs/reports/performance.md, "what each effect costs").
+  // The same arithmetic on the same values: the same bits as the general loops
+  // (tests/physics/test_kernel_oracle.cpp). Materials are fixed during a run; checked again at
+  // every neighbour-list build all the same, which costs one pass.
   void note_materials(const Discs& d) {
     const std::size_t n = d.size();
     bool same = uniform_allowed_ && n > 0;
@@ -635,11 +634,9 @@ class ChuteForces {
   };
   // Discs from which the pass prefetches every array it streams, kAheadDiscs discs ahead of
   // itself (StreamsAhead), where the state (about 360 B per disc for Gear) is far larger than
-  // the caches and the pass is bound by memory. It replaced a burst of prefetches for each next
-  // chunk issued after the pass (which had gained 3 % for Gear over none): with Gear's state
-  // interleaved as well, 7 % (Gear) and 2.5 % (Verlet) less time per step at 10^6 discs
-  // (alternating runs, 5 repetitions, session 6). Prefetching during the pair loop instead
-  // slowed it by as much as it sped the pass up.
+  // the caches and the pass is bound by memory: the hardware prefetcher does not run that far
+  // ahead of a dozen streams at once. Prefetching from the pair loop instead slows the pair loop
+  // by as much as it speeds the pass (docs/reports/performance.md).
   static constexpr std::size_t kPrefetchFrom = 100000;
   // The arrays one pass reads and writes, each with its bytes per disc, for a group's lines
   // kAheadDiscs discs ahead of the pass to be fetched while it works on the group.
@@ -686,8 +683,8 @@ class ChuteForces {
     const double length = setup_.length;
     const double move_limit_sq = 0.25 * list_.skin() * list_.skin();
     // Groups of kLanes discs when prepare's state is interleaved (DiscLane) or the pass
-    // prefetches (a group's lines at a time); else one flat loop, which runs 9 % faster than
-    // groups for Verlet at 4000 discs (in cache; alternating runs, session 6).
+    // prefetches (a group's lines at a time); else one flat loop, which is faster than groups
+    // while the discs fit in cache (Verlet at 4000 discs).
     constexpr bool kLaned = std::is_invocable_v<Prepare&, DiscLane>;
     const bool stream_ahead = n >= kPrefetchFrom && threads_ == 1;
     StreamsAhead ahead;

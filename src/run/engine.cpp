@@ -208,7 +208,7 @@ struct Engine::KernelHolder {
 Engine::Engine(const Scene& s, Chute chute, Discs discs)
     : chute_(std::move(chute)), discs_(std::move(discs)), dt_(s.integration.dt) {
   const double alpha = s.chute.angle_deg * M_PI / 180.0;
-  // Eqs. 1-2 with the flow towards -x (MODEL.md): g = -|g| (sin alpha, cos alpha).
+  // Eqs. 1-2 with the flow towards -x (docs/model.md): g = -|g| (sin alpha, cos alpha).
   const double g = s.effects.gravity ? s.chute.gravity : 0.0;
   gravity_x_ = -g * std::sin(alpha);
   gravity_y_ = -g * std::cos(alpha);

@@ -14,7 +14,7 @@
 
 namespace chute {
 
-// Cumulative energy ledger of MODEL.md: T + T_r + E_el + U + dissipated is conserved by the
+// Cumulative energy ledger of docs/model.md: T + T_r + E_el + U + dissipated is conserved by the
 // exact dynamics, so its drift measures the integration error.
 struct DissipationLedger {
   double normal = 0, tangential = 0;

@@ -97,7 +97,7 @@ std::string describe_trip(const GuardTrip& t, const Scene& s) {
   }
   return "guard '" + std::string(name_of(t.guard)) + "' at step " + std::to_string(t.step) + ": " + buf +
          "; try a smaller integration.dt (gamma_N dt = " + std::to_string(s.contact.gamma_N * s.integration.dt) +
-         "; limits per integrator: docs/accuracy.md), effects.clamp_normal_force: true, or integrator "
+         "; limits per integrator: docs/reports/accuracy.md), effects.clamp_normal_force: true, or integrator "
          "verlet-exact-damping";
 }
 
@@ -140,7 +140,7 @@ RunStatus advance_to_end(Engine& engine, RunWriter& writer, const Scene& s, cons
       const EnergySample e = engine.energy();
       writer.append_energy(e);
       steady_stop = observers.on_energy(e) || steady_stop;
-      // MODEL.md's balance: an unstable step creates energy. Against the energy in play, so a
+      // docs/model.md's balance: an unstable step creates energy. Against the energy in play, so a
       // run without dissipation (an elastic box) is judged by its kinetic energy instead.
       if (std::isnan(loop.initial_total)) loop.initial_total = e.total();
       const double in_play = e.dissipated_normal + e.dissipated_tangential + e.kinetic_translational +

@@ -82,12 +82,12 @@ std::vector<std::string> integration_warnings(const Scene& s, double first_impac
     if (limit.integrator != s.integration.integrator || limit.clamp != s.effects.clamp_normal_force) continue;
     if (limit.gamma_dt > 0 && s.effects.normal_damping && s.contact.gamma_N * dt > limit.gamma_dt)
       out.push_back(format("warning: gamma_N dt = %.3g is beyond the measured stability limit %.3g of this "
-                           "integrator (largest stable dt %.3g s here); see docs/accuracy.md",
+                           "integrator (largest stable dt %.3g s here); see docs/reports/accuracy.md",
                            s.contact.gamma_N * dt, limit.gamma_dt, limit.gamma_dt / s.contact.gamma_N));
     if (limit.dt_over_impact > 0 && first_impact_hertz_time > 0 &&
         dt / first_impact_hertz_time > limit.dt_over_impact)
       out.push_back(format("warning: dt = %.3g s is %.3g of the first impact's Hertz time, beyond the measured "
-                           "stability limit %.3g of this integrator; see docs/accuracy.md",
+                           "stability limit %.3g of this integrator; see docs/reports/accuracy.md",
                            dt, dt / first_impact_hertz_time, limit.dt_over_impact));
   }
   const double error = expected_restitution_error(s.integration.integrator, fast_hertz_time / dt);

@@ -1,5 +1,5 @@
 #pragma once
-// What docs/accuracy.md measured, in the form `chute-sim check` needs to warn before a run:
+// What docs/reports/accuracy.md measured, in the form `chute-sim check` needs to warn before a run:
 // the largest stable dt of each integrator and the restitution error it makes per collision
 // resolution. The numbers come from scripts/experiments/work-precision.sh (out/work-precision/stability.csv
 // and results.csv); rerun it and update accuracy_limits.cpp when the methods change.

@@ -63,7 +63,7 @@ std::string format_derived(const DerivedQuantities& q, const Scene& s, double to
       "first impact speed         %.3g m/s (lowest lattice row onto the bed)\n"
       "Hertz collision time       %.4g s at first impact, %.4g s at 1 m/s, %.4g s at 10 m/s\n"
       "steps per collision        %.0f at 10 m/s (t_c / dt)\n"
-      "restitution error          %.2g%% expected at that resolution (%s; docs/accuracy.md)\n"
+      "restitution error          %.2g%% expected at that resolution (%s; docs/reports/accuracy.md)\n"
       "gamma_N dt                 %.4g\n"
       "damping ratio at rest      %.3g (contacts are %s)\n"
       "simulated time             %.6g s in %ld steps of %g s\n"

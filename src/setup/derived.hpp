@@ -27,11 +27,11 @@ struct DerivedQuantities {
 // Builds the chute and initial discs (cheap) to count them. Throws like make_engine.
 DerivedQuantities derive_quantities(const Scene& scene);
 
-// Elastic collision time of the Hertz law at impact speed v (MODEL.md, Landau-Lifshitz):
+// Elastic collision time of the Hertz law at impact speed v (docs/model.md, Landau-Lifshitz):
 // t_c = 3.218 (M_eff / k_N)^{2/5} v^{-1/5}.
 double hertz_collision_time(double m_eff, double k_N, double speed);
 
-// `tolerance`: the relative restitution error above which `check` warns (docs/accuracy.md).
+// `tolerance`: the relative restitution error above which `check` warns (docs/reports/accuracy.md).
 std::string format_derived(const DerivedQuantities& q, const Scene& scene, double tolerance = 0.01);
 
 }  // namespace chute

@@ -105,7 +105,7 @@ TEST_CASE("the C++ collision reference agrees with the pure-Python table in data
 TEST_CASE("binary collision: contact time and restitution match the reference table", "[collision]") {
   // dt = t_c / 4000. Gear is fifth order between impacts, but the damping force jumps on at
   // first touch, so every method is low order across a collision: the tolerances below hold
-  // for all three at this resolution (measured worst: see docs/physics.md).
+  // for all three at this resolution (measured worst: see docs/model.md).
   for (const ReferenceRow& row : reference_table()) {
     for (IntegratorKind kind : {IntegratorKind::gear_3_16, IntegratorKind::gear_3_20,
                                 IntegratorKind::velocity_verlet, IntegratorKind::verlet_exact_damping}) {
@@ -123,7 +123,7 @@ TEST_CASE("binary collision: contact time and restitution match the reference ta
 
 TEST_CASE("with the paper's damping a colliding pair never separates (restitution 0)", "[collision]") {
   // gamma_N M_eff = 500 kg/s: the overlap relaxes as xi' ~ -(k/(gamma M_eff)) xi^{3/2},
-  // which reaches zero only as t -> infinity, clamped or not (MODEL.md).
+  // which reaches zero only as t -> infinity, clamped or not (docs/model.md).
   for (bool clamp : {false, true}) {
     const auto ref = testing::reference_collision(100.0, 1000.0, 0.5, 1.0, clamp, 20.0, 200000);
     CHECK_FALSE(ref.separated);

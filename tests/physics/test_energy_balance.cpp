@@ -1,4 +1,4 @@
-// MODEL.md's energy bookkeeping on a short chute run: T + T_r + E_el + U + E_dissipated is
+// docs/model.md's energy bookkeeping on a short chute run: T + T_r + E_el + U + E_dissipated is
 // conserved by the exact dynamics, so its drift is the integration error and must shrink with dt.
 
 #include <catch2/catch.hpp>
@@ -55,13 +55,13 @@ TEST_CASE("energy balance closes on a short chute run and converges with dt", "[
   }
   SECTION("Gear: below 0.1% of the dissipated energy at dt = 5e-5 s") {
     // Measured 0.053%. (At dt = 1e-4 s, gamma_N dt = 0.1, this packing already blows up with
-    // Gear: see docs/physics.md.)
+    // Gear: see docs/model.md.)
     const Balance b = run_balance(IntegratorKind::gear_3_16, 5e-5);
     CHECK(b.dissipated > 1e4);
     CHECK(b.worst_residual < 1e-3 * b.dissipated);
   }
   SECTION("verlet-exact-damping at the paper's dt = 1e-3 s (gamma_N dt = 1): stable, balance to 1e-4") {
-    // Explicit methods blow this packing up at gamma_N dt >= 0.1 (docs/physics.md). The split
+    // Explicit methods blow this packing up at gamma_N dt >= 0.1 (docs/model.md). The split
     // method removes exactly the kinetic energy its relaxations take, so the residual meters
     // only the Verlet part (measured 1e-6 here).
     const Balance b = run_balance(IntegratorKind::verlet_exact_damping, 1e-3);

@@ -41,7 +41,7 @@ std::pair<int, std::string> shell_pair(const std::string& command) {
 }  // namespace
 
 TEST_CASE("guards: Gear at the paper's dt trips a guard on the step it goes wrong, not later", "[guards]") {
-  // gamma_N dt = 1 is 17 times Gear's measured limit (docs/accuracy.md): the landing blows up.
+  // gamma_N dt = 1 is 17 times Gear's measured limit (docs/reports/accuracy.md): the landing blows up.
   Engine engine = make_engine(small_chute(IntegratorKind::gear_3_16, 1e-3));
   long before = 0;
   while (!engine.trip().tripped() && engine.step() < 5000) {
@@ -142,7 +142,7 @@ TEST_CASE("determinism: the same scene and seed give byte-identical trajectories
 
 TEST_CASE("guards: the energy-balance guard stops Verlet's gas at the paper's dt", "[guards]") {
   // Verlet at dt = 1e-3 s turns the packing into a gas without any overlap or step-length guard
-  // tripping (docs/physics.md): only the energy balance shows that energy is being created.
+  // tripping (docs/model.md): only the energy balance shows that energy is being created.
   const fs::path dir = fresh_dir("energy");
   const std::string base = std::string(CHUTE_BINARY) + " run " + CHUTE_SOURCE_DIR +
                            "/configs/paper-smooth-20.yaml --set integration.end_time=4 -q --overwrite "

@@ -1,6 +1,6 @@
 // The long hard cases (ctest label `slow`, Catch tag [slow], hidden from a plain run; minutes
 // each). Every case says why it is hard and asserts a physical bound; each prints its measured
-// margins on a "margin:" line (recorded in docs/robustness.md). Run them with
+// margins on a "margin:" line (recorded in docs/reports/robustness.md). Run them with
 //   ctest --test-dir build -L slow --output-on-failure     or     bash scripts/test.sh --slow
 
 #include <catch2/catch.hpp>
@@ -79,7 +79,7 @@ bool all_finite(const std::vector<double>& v) {
 TEST_CASE("slow: the 10 degree steady state over a million steps keeps its energy balance", "[slow][.]") {
   // Why hard: 10^6 steps of a dense, slowly creeping packing accumulate every bias of the
   // integrator and of the dissipation ledger; Gear at 5e-5 s lets the residual grow to 4.6 %
-  // (docs/physics.md). The split method at the paper's own dt must hold it flat.
+  // (docs/model.md). The split method at the paper's own dt must hold it flat.
   const LoadedScene loaded = paper_scene("paper-steady-10.yaml", {"integration.integrator=verlet-exact-damping",
                                                                   "integration.dt=0.001", "integration.steps=1000000"});
   Engine engine = make_engine(loaded.scene);
@@ -97,7 +97,7 @@ TEST_CASE("slow: a dense column of 1000 discs settles on the rough bed - kinetic
   // an asymmetric sweep) shows as kinetic energy that stops decaying or a steady creep. Started
   // hexagonally packed with 1 % gaps, so the column lands gently (a square lattice of 2000 or
   // 3000 discs collapses from its own height and trips the overlap or tunnelling guard: the
-  // physics of dropping a tall column, docs/robustness.md).
+  // physics of dropping a tall column, docs/reports/robustness.md).
   const fs::path dir = fresh_dir("column");
   const fs::path csv = dir / "hex.csv";
   const double R = 10.0, L = 500.0;  // paper-rough-20's chute: L0 = 50 R, fitted to >= 500 m
@@ -268,10 +268,10 @@ TEST_CASE("slow: a dense polydisperse flow with radii up to 3 to 1 stays stable 
 }
 
 TEST_CASE("slow: each integrator just below its stability limit runs the paper scene stably", "[slow][.]") {
-  // Why hard: docs/accuracy.md's limits were bisected on 4 s of landing; a long run must hold
+  // Why hard: docs/reports/accuracy.md's limits were bisected on 4 s of landing; a long run must hold
   // too (no late instability from the flow's collective modes).
   // Gear at 5.5e-5 s (0.92 of the 4 s limit) lets the energy residual reach 1 within 40 s with
-  // no other guard tripping (docs/robustness.md): its long-run limit is lower; 5e-5 s is used.
+  // no other guard tripping (docs/reports/robustness.md): its long-run limit is lower; 5e-5 s is used.
   for (auto [integrator, dt, seconds] : {std::tuple{"gear-3/16", 5.0e-5, 40.0}, std::tuple{"velocity-verlet", 5.0e-4, 150.0},
                                           std::tuple{"verlet-exact-damping", 0.06, 600.0}}) {
     const LoadedScene loaded = paper_scene("paper-smooth-20.yaml",

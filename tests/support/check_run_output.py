@@ -69,7 +69,7 @@ with h5py.File(path, "r") as f:
     for k in ["dissipated_normal", "dissipated_tangential"]:
         expect(np.all(np.diff(series[k]) >= -1e-9), f"{k} non-decreasing")
     expect(np.all(series["kinetic_translational"] >= 0), "T >= 0")
-    # Energy balance from the file alone (MODEL.md): Gear at dt = 5e-5 s closes it to ~0.05% of the
+    # Energy balance from the file alone (docs/model.md): Gear at dt = 5e-5 s closes it to ~0.05% of the
     # dissipated energy (tests/physics/test_energy_balance.cpp); 1% leaves room for other scenes.
     dissipated = series["dissipated_normal"][-1] + series["dissipated_tangential"][-1]
     residual = np.max(np.abs(series["total"] - series["total"][0]))

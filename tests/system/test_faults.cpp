@@ -325,8 +325,7 @@ TEST_CASE("faults: SIGKILL at random moments leaves a readable file with every f
                 dir / "killed.log");
     // The delay counts from the file's creation, not from the launch: on a loaded machine (ctest
     // -j2 beside other tests) a kill 200 ms after the launch may come before the file exists or
-    // holds its first frame, which is not what this test is about (one unexplained failure so
-    // far, in session 4, may have been that).
+    // holds its first frame, which is not what this test is about.
     for (int waited = 0; !fs::exists(out) && waited < 3000; ++waited) std::this_thread::sleep_for(10ms);
     REQUIRE(fs::exists(out));
     std::this_thread::sleep_for(delay);
