@@ -33,6 +33,13 @@ std::string Observers::describe() const {
 
 namespace {
 
+SeriesSpec series(const char* name, Element element, std::vector<std::size_t> row_shape, const char* unit,
+                  const char* description) {
+  SeriesSpec s;
+  s.name = name, s.element = element, s.row_shape = std::move(row_shape), s.unit = unit, s.description = description;
+  return s;
+}
+
 // /observables/profiles: one record per averaging window of `average` frames.
 OutputGroup profile_group(const std::vector<double>& bin_edges, long interval, long average, bool with_clusters) {
   OutputGroup g;
@@ -48,18 +55,20 @@ OutputGroup profile_group(const std::vector<double>& bin_edges, long interval, l
   };
   g.fixed = {{"bin_edges", bin_edges, "m", ""}};
   g.series = {
-      {"step", Element::i64, {}, "", "last sampled step of the window"},
-      {"time", Element::f64, {}, "s", "midpoint of the averaging window"},
-      {"window_start", Element::f64, {}, "s", ""},
-      {"window_end", Element::f64, {}, "s", ""},
-      {"samples", Element::i64, {}, "", "frames averaged in the record"},
-      {"above_top", Element::i64, {}, "", "disc centres above the last bin, summed over the samples"},
+      series("step", Element::i64, {}, "", "last sampled step of the window"),
+      series("time", Element::f64, {}, "s", "midpoint of the averaging window"),
+      series("window_start", Element::f64, {}, "s", ""),
+      series("window_end", Element::f64, {}, "s", ""),
+      series("samples", Element::i64, {}, "", "frames averaged in the record"),
+      series("above_top", Element::i64, {}, "", "disc centres above the last bin, summed over the samples"),
   };
   const std::size_t bins = bin_edges.empty() ? 0 : bin_edges.size() - 1;
   const std::vector<Attribute> empty_bins = {
       {"empty_bins", std::string("NaN where no centre fell in the bin (for centre-based means)")}};
   auto bin_series = [&](const char* name, const char* unit, const char* description) {
-    g.series.push_back({name, Element::f64, {bins}, unit, description, empty_bins});
+    SeriesSpec bin = series(name, Element::f64, {bins}, unit, description);
+    bin.attributes = empty_bins;
+    g.series.push_back(bin);
   };
   bin_series("area_fraction", "1", "fraction of the slab area L w covered by discs (exact disc-slab intersection)");
   bin_series("number_density", "1/m^2", "disc centres per unit area: mean count / (L w)");
@@ -87,21 +96,21 @@ OutputGroup cluster_group(const Scene::Clusters& c, std::size_t discs) {
       {"check_interval_steps", std::int64_t{c.check_interval}},
       {"interval_steps", std::int64_t{c.interval}},
   };
-  SeriesSpec ids{"cluster_id", Element::i32, {discs}, "", "per frame and disc: index of its cluster, -1 for none"};
+  SeriesSpec ids = series("cluster_id", Element::i32, {discs}, "", "per frame and disc: index of its cluster, -1 for none");
   ids.compress = true;
-  SeriesSpec sizes{"sizes", Element::i64, {}, "",
-                   "all frames' cluster sizes, concatenated: frame f holds sizes[sizes_offset[f] : sizes_offset[f] + "
-                   "cluster_count[f]], size of cluster k at index k"};
+  SeriesSpec sizes = series("sizes", Element::i64, {}, "",
+                            "all frames' cluster sizes, concatenated: frame f holds sizes[sizes_offset[f] : "
+                            "sizes_offset[f] + cluster_count[f]], size of cluster k at index k");
   sizes.ragged = true;
   g.series = {
-      {"step", Element::i64, {}, "", ""},
-      {"time", Element::f64, {}, "s", ""},
-      {"cluster_count", Element::i64, {}, "", ""},
-      {"largest", Element::i64, {}, "", "discs in the largest cluster (0: none)"},
-      {"members", Element::i64, {}, "", "discs that belong to a cluster"},
+      series("step", Element::i64, {}, "", ""),
+      series("time", Element::f64, {}, "s", ""),
+      series("cluster_count", Element::i64, {}, "", ""),
+      series("largest", Element::i64, {}, "", "discs in the largest cluster (0: none)"),
+      series("members", Element::i64, {}, "", "discs that belong to a cluster"),
       ids,
       sizes,
-      {"sizes_offset", Element::i64, {}, "", ""},
+      series("sizes_offset", Element::i64, {}, "", ""),
   };
   return g;
 }
