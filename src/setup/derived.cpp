@@ -1,6 +1,8 @@
 #include "setup/derived.hpp"
 
+#include <algorithm>
 #include <cmath>
+#include <string>
 #include <cstdio>
 
 #include "setup/accuracy_limits.hpp"
@@ -22,6 +24,11 @@ DerivedQuantities derive_quantities(const Scene& s) {
   const double g_normal = normal_gravity(s);
   q.flow_discs = static_cast<long>(discs.size());
   q.bed_discs = static_cast<long>(chute.bed.size());
+  if (!discs.radius.empty()) {
+    const auto [r_min, r_max] = std::minmax_element(discs.radius.begin(), discs.radius.end());
+    const auto [m_min, m_max] = std::minmax_element(discs.mass.begin(), discs.mass.end());
+    q.radius_min = *r_min, q.radius_max = *r_max, q.mass_min = *m_min, q.mass_max = *m_max;
+  }
   q.chute_length = chute.length;
   q.column_rows = static_cast<double>(q.flow_discs) * 2.0 * R / chute.length;
   q.weight_overlap_ratio = weight_overlap_ratio(static_cast<double>(q.flow_discs), chute.length, s);
@@ -50,12 +57,24 @@ DerivedQuantities derive_quantities(const Scene& s) {
   return q;
 }
 
+namespace {
+// "10 m" for one value, "4.5 .. 10 m" for a range (a start file of several sizes).
+std::string value_or_range(double lo, double hi, const char* unit) {
+  char buf[96];
+  if (lo == hi)
+    std::snprintf(buf, sizeof buf, "%g %s", lo, unit);
+  else
+    std::snprintf(buf, sizeof buf, "%g .. %g %s", lo, hi, unit);
+  return buf;
+}
+}  // namespace
+
 std::string format_derived(const DerivedQuantities& q, const Scene& s, double tolerance) {
   const double R = s.particles.radius;
   char buf[4096];
   std::snprintf(
       buf, sizeof buf,
-      "flow discs                 %ld (R = %g m, M = %g kg)\n"
+      "flow discs                 %ld (R = %s, M = %s)\n"
       "bed discs                  %ld (%s, R_S = %g m)\n"
       "chute length L             %.6g m = %.4f R (requested %g R)\n"
       "close-packed rows          %.1f\n"
@@ -69,7 +88,8 @@ std::string format_derived(const DerivedQuantities& q, const Scene& s, double to
       "simulated time             %.6g s in %ld steps of %g s\n"
       "memory (estimate)          %.3g MB\n"
       "output size (upper bound)  %.3g MB (%ld trajectory frames, %ld energy samples)\n",
-      q.flow_discs, R, s.particles.mass, q.bed_discs, to_string(s.bed.type).c_str(),
+      q.flow_discs, value_or_range(q.radius_min, q.radius_max, "m").c_str(),
+      value_or_range(q.mass_min, q.mass_max, "kg").c_str(), q.bed_discs, to_string(s.bed.type).c_str(),
       s.bed.radius_ratio * R, q.chute_length, q.chute_length / R, s.chute.length_R, q.column_rows,
       q.weight_overlap_ratio, q.first_impact_speed, q.hertz_time_first_impact, q.hertz_time_1,
       q.hertz_time_10, q.hertz_time_10 / s.integration.dt,

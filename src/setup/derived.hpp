@@ -11,6 +11,7 @@ namespace chute {
 
 struct DerivedQuantities {
   long flow_discs = 0, bed_discs = 0;
+  double radius_min = 0, radius_max = 0, mass_min = 0, mass_max = 0;  // over the flowing discs
   double chute_length = 0;        // fitted L, m
   double column_rows = 0;         // N / (discs per close-packed row)
   double weight_overlap_ratio = 0;// bottom-contact overlap under the flow's weight, / R

@@ -159,6 +159,20 @@ TEST_CASE("cli: check prints the derived quantities: --help works for every subc
   CHECK(unknown.output.find("unknown subcommand 'rnu'") != std::string::npos);
 }
 
+TEST_CASE("cli: check on a start file of several sizes prints their range", "[cli]") {
+  const fs::path dir = fresh_dir("poly");
+  write(dir / "discs.csv", "x,y,vx,vy,omega,radius,mass\n100,50,0,0,0,6,0.5\n130,50,0,0,0,10,1\n");
+  const fs::path scene = write(dir / "poly.yaml",
+                               "chute:\n  angle_deg: 0\n  length_R: 40\nbed:\n  type: none\ninitial:\n  kind: file\n"
+                               "  file: discs.csv\nintegration:\n  dt: 1e-4\n  steps: 10\n");
+  const Result r = shell(kBinary + " check " + scene.string());
+  INFO(r.output);
+  CHECK(r.code == 0);
+  CHECK(r.output.find("flow discs                 2 (R = 6 .. 10 m, M = 0.5 .. 1 kg)") != std::string::npos);
+  const Result uniform = shell(kBinary + " check " + CHUTE_SOURCE_DIR + "/configs/quick-smooth-20.yaml");
+  CHECK(uniform.output.find("(R = 10 m, M = 1 kg)") != std::string::npos);
+}
+
 TEST_CASE("cli: -q prints nothing on success - without it the summary names status and output", "[cli]") {
   const fs::path dir = fresh_dir("quiet");
   const fs::path scene = write(dir / "small.yaml", kSmallScene);
