@@ -104,7 +104,7 @@ def timed_run(chute, settle, work, k, integ, dt, steps, hz):
         open(start + ".length", "w").write(res.stdout.split()[1])
     length_r = float(open(start + ".length").read())
     out = os.path.join(work, "run.h5")
-    cmd = [chute, "run", SCENE, "-q", "--overwrite", "-o", out, "--set", "initial.kind=file",
+    cmd = [chute, "run", SCENE, "--overwrite", "-o", out, "--set", "initial.kind=file",
            "--set", f"initial.file={start}", "--set", f"chute.length_R={length_r!r}",
            "--set", f"integration.integrator={integ}", "--set", f"integration.dt={dt!r}",
            "--set", f"integration.steps={steps}", "--set", "output.energy_interval=0",

@@ -106,7 +106,7 @@ class Bench:
     def chute_cmd(self, n, integrator, dt, steps, out_h5, energy_interval=0, trajectory_interval=0, extra=(),
                   threads=1):
         start, length_r = self.starts[n]
-        cmd = [self.chute, "run", SCENE, "-q", "--overwrite", "-o", out_h5, "--threads", str(threads),
+        cmd = [self.chute, "run", SCENE, "--overwrite", "-o", out_h5, "--threads", str(threads),
                "--set", "initial.kind=file", "--set", f"initial.file={start}",
                "--set", f"chute.length_R={length_r!r}",
                "--set", f"integration.integrator={integrator}", "--set", f"integration.dt={dt!r}",
@@ -343,7 +343,7 @@ class Bench:
                                              sigterm_after=self.a.resume_stop_after)
             row = dict(variant=integ, stopped_rc=rc, rss_stopped=rss_run, rss_resume=None, resume_rc=None)
             if rc == 5:
-                rc2, _, _, rss = run_child([self.chute, "run", "--resume", out_h5, "-q"],
+                rc2, _, _, rss = run_child([self.chute, "run", "--resume", out_h5],
                                                os.path.join(self.out, "runs", f"{tag}-resumed.log"))
                 row.update(resume_rc=rc2, rss_resume=rss)
                 log(f"  N={n} {integ} resume: exit {rc2}, peak RSS {rss / n:.0f} B/disc "

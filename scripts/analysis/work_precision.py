@@ -114,7 +114,7 @@ def measure_collision(tmp, integrator, dt, clamp, speed, gamma, t_ref):
     out = os.path.join(tmp, f"c-{integrator.replace('/', '_')}-{dt}-{clamp}-{speed}.h5")
     end = gap / speed + 1.5 * t_ref
     run([
-        "run", COLLISION, "-q", "--overwrite", "-o", out,
+        "run", COLLISION, "--overwrite", "-o", out,
         "--set", f"initial.file={csv_path}", "--set", f"integration.integrator={integrator}",
         "--set", f"integration.dt={dt}", "--set", f"integration.end_time={end:.9g}",
         "--set", f"contact.gamma_N={gamma}", "--set", f"effects.clamp_normal_force={'true' if clamp else 'false'}",
@@ -166,7 +166,7 @@ def chute_run(cfg, tmp, integrator, dt, seed, clamp=False, end=None, frames=True
     out = os.path.join(tmp, f"chute-{integrator.replace('/', '_')}-{dt}-{seed}-{clamp}.h5")
     energy_every = max(1, int(round(0.01 / dt)))
     frame_every = max(1, int(round(0.1 / dt))) if frames else 0
-    args = ["run", PAPER, "-q", "--overwrite", "-o", out,
+    args = ["run", PAPER, "--overwrite", "-o", out,
             "--set", f"integration.integrator={integrator}", "--set", f"integration.dt={dt}",
             "--set", f"integration.end_time={end}", "--set", f"seed={seed}",
             "--set", f"effects.clamp_normal_force={'true' if clamp else 'false'}",
