@@ -1,4 +1,4 @@
-# A small, fast scene for a first run (a few seconds): 100 discs on the smooth bed at 20 degrees,
+# A small, fast scene for a first run (under a second): 100 discs on the smooth bed at 20 degrees,
 # the paper's contact constants, 5 s of simulated time.  chute-sim run configs/quick-smooth-20.yaml
 chute:
   angle_deg: 20

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # One command from a fresh Debian 12 machine to a first result: installs what is missing,
-# builds, and runs the default scene (100 discs, smooth bed, 20 degrees, 5 s: a few seconds).
+# builds, and runs the default scene (100 discs, smooth bed, 20 degrees, 5 s of simulated time: under a second after the build).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/install-deps.sh

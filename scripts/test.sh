@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # One command from a fresh Debian 12 machine to a tested build: installs what is missing,
-# builds, and runs the test suite with ctest (a few minutes on 2 cores). The long hard cases
+# builds, and runs the test suite with ctest (about a minute on 2 cores after a first build of about
+# 2.5 minutes). The long hard cases
 # (ctest label `slow`, about 2 minutes with -j2) run only with --slow:
 #   bash scripts/test.sh           # everything but the slow label
 #   bash scripts/test.sh --slow    # the slow label only

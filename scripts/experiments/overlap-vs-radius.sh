@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # The numbers behind the default R (docs/model.md, "Choice of R"): the paper's smooth-bed
 # scene for 12 s (landing and the start of the flow) at R = 1, 5, 10, 20 m, two runs at a time.
-# usage: scripts/experiments/overlap-vs-radius.sh [OUTDIR]     (about a minute on 2 cores)
+# usage: scripts/experiments/overlap-vs-radius.sh [OUTDIR]     (about 10 s on 2 cores)
 #   Environment: CHUTE_BIN, the chute-sim binary (default build/chute-sim; a relative path is
 #   from the calling directory). The table is scripts/analysis/overlap_stats.py's.
 set -euo pipefail

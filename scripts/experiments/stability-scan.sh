@@ -2,7 +2,7 @@
 # The numbers behind docs/model.md, "Time step and stability": the paper's smooth-bed scene
 # (400 discs, paper constants, R = 10 m) for 10 s of landing and flow, per integrator, dt and
 # normal-force clamp, two runs at a time. A run that trips a guard stops with exit code 3
-# (its file says which guard). About 6 minutes on 2 cores.
+# (its file says which guard). About 15 s on 2 cores.
 # usage: scripts/experiments/stability-scan.sh [OUTDIR]     (then scripts/tools/run_summary.py on the files)
 #   Environment: CHUTE_BIN, the chute-sim binary (default build/chute-sim; a relative path is
 #   from the calling directory).

@@ -13,7 +13,7 @@
 #     /usr/bin/python3 scripts/tools/summarize.py DIR/runs/*.h5 -o DIR/summary
 #   writes DIR/summary/summary.csv, summary.h5 and velocity_vs_angle.png.
 #   Default DIR = out/sweep-angle (git-ignored). The defaults (5 angles x 2 beds x 2 seeds x 60 s,
-#   20 runs) take a few minutes on 2 free cores. The runs go through scripts/tools/run-one.sh.
+#   20 runs) take about 70 s on 2 free cores. The runs go through scripts/tools/run-one.sh.
 #   Environment: CHUTE_BIN, the chute-sim binary (default build/chute-sim, built by
 #   scripts/build.sh when missing; a relative path is from the calling directory).
 set -euo pipefail

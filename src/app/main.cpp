@@ -123,7 +123,7 @@ int main(int argc, char** argv) {
   CLI::App app{"chute-sim: 2D molecular dynamics of granular flow down an inclined chute "
                "(after T. Poeschel, J. Phys. I France 3, 1993).\n"
                "Exit codes: 0 ok, 1 usage, 2 bad scene, 3 numerical failure, 4 I/O failure, "
-               "5 interrupted."};
+               "5 interrupted, 70 internal error."};
   app.set_version_flag("--version", chute::kProgramVersion);
   app.require_subcommand(1);
 

@@ -45,8 +45,9 @@
 //   scene_yaml           string (scalar) the scene file, verbatim
 //   scene_resolved_yaml  string (scalar) every key after defaults and --set overrides
 //   overrides            string (n)      the --set arguments in order (may have n = 0)
-//   run_status                           attrs status (string: "running" while the run is
-//                                        going, then "completed" | "numerical_failure" |
+//   run_status                           attrs status (string, a name of core/kinds.hpp's
+//                                        RunStatus: "running" while the run is going, then
+//                                        "completed" | "steady_state" | "numerical_failure" |
 //                                        "interrupted" | "io_failure"), last_step (int64),
 //                                        message (string)
 // /last_good                             attrs step (int64; -1 while it is rewritten), time, note:
