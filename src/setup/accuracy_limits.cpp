@@ -9,7 +9,8 @@ namespace chute {
 namespace {
 
 // Largest stable dt on the paper's smooth-bed scene (400 discs, R = 10 m, paper constants;
-// stability.csv of scripts/experiments/work-precision.sh, 2026-12-13). For the explicit methods the limit is
+// stability.csv of scripts/experiments/work-precision.sh: unstable where the energy residual
+// passes the guard's 10 % of the energy in play). For the explicit methods the limit is
 // set by the damping, so it is kept as gamma_N dt; for the split method by the Hertz spring, so it
 // is kept as dt over the Hertz time of the first impact (0.2334 s on that scene).
 struct StabilityLimit {
@@ -23,9 +24,9 @@ constexpr StabilityLimit kLimits[] = {
     {IntegratorKind::gear_3_16, true, 0.0798, 0},
     {IntegratorKind::gear_3_20, false, 0.0595, 0},
     {IntegratorKind::gear_3_20, true, 0.0595, 0},  // not measured clamped: the unclamped value
-    {IntegratorKind::velocity_verlet, false, 0.582, 0},
-    {IntegratorKind::velocity_verlet, true, 0.534, 0},
-    {IntegratorKind::verlet_exact_damping, false, 0, 0.074 / 0.2334},
+    {IntegratorKind::velocity_verlet, false, 0.723, 0},
+    {IntegratorKind::velocity_verlet, true, 0.692, 0},
+    {IntegratorKind::verlet_exact_damping, false, 0, 0.0818 / 0.2334},
     {IntegratorKind::verlet_exact_damping, true, 0, 0.0818 / 0.2334},
 };
 

@@ -103,7 +103,7 @@ TEST_CASE("guards: the CLI stops with exit 3 and writes the last good state and 
 TEST_CASE("guards: on_trip warn records the warning and runs to the end", "[guards]") {
   const fs::path dir = fresh_dir("warn");
   const fs::path out = dir / "warned.h5";
-  // The split method at 8e-3 s is stable (limit 0.074 s); a strict step guard (0.005 R per step,
+  // The split method at 8e-3 s is stable (limit 0.082 s); a strict step guard (0.005 R per step,
   // i.e. 6 m/s) trips when the lattice lands at 12 m/s.
   const auto [code, text] = shell_pair(std::string(CHUTE_BINARY) + " run " + CHUTE_SOURCE_DIR +
                                   "/configs/quick-smooth-20.yaml --set integration.integrator=verlet-exact-damping "
