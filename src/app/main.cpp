@@ -12,6 +12,7 @@
 
 #include "setup/derived.hpp"
 #include "core/kinds.hpp"
+#include "io/run_reader.hpp"
 #include "run/run_driver.hpp"
 #include "core/errors.hpp"
 #include "scene/scene_loader.hpp"
@@ -109,6 +110,25 @@ int run_command(const std::string& scene_path, const std::vector<std::string>& o
   return code;
 }
 
+// `verify`: reads every row of every time series back (each chunk carries a checksum) and the
+// checkpoints, and says what is damaged. Exit 0 when nothing is, 4 otherwise.
+int verify_command(const std::string& path) {
+  const chute::StoredRun run = chute::read_stored_run(path);
+  const chute::FileCheck check = chute::check_every_series(path);
+  std::printf("%s: run status %s at step %ld (%s)\n", path.c_str(), run.status.c_str(), run.last_step,
+              run.message.c_str());
+  if (run.checkpoints.empty()) std::printf("checkpoints: none intact\n");
+  for (const chute::CheckpointRecord& c : run.checkpoints)
+    std::printf("checkpoint: slot %d at step %ld, checksum holds\n", c.slot, c.step);
+  std::printf("time series: %zu datasets, %zu rows read back\n", check.datasets, check.rows);
+  if (check.damaged.empty()) {
+    std::printf("no damage found\n");
+    return chute::kExitOk;
+  }
+  std::printf("damaged: %s\n", chute::describe_damage(check.damaged).c_str());
+  return chute::kExitIoFailure;
+}
+
 int check_command(const std::string& scene_path, const std::vector<std::string>& overrides, double tolerance) {
   const chute::LoadedScene loaded = chute::load_scene_file(scene_path, overrides);
   const chute::DerivedQuantities q = chute::derive_quantities(loaded.scene);
@@ -164,13 +184,18 @@ int main(int argc, char** argv) {
                     "Warn when the expected relative restitution error exceeds this (default 0.01)")
       ->check(CLI::PositiveNumber);
 
+  CLI::App* verify = app.add_subcommand(
+      "verify", "Read a run's file back and report damaged rows (checksums) and intact checkpoints");
+  std::string verify_path;
+  verify->add_option("file", verify_path, "A chute-sim output (HDF5)")->required();
+
   // CLI11 would answer a mistyped subcommand with "A subcommand is required": name it instead.
   if (argc > 1 && argv[1][0] != '-') {
     const std::string word = argv[1];
     bool known = false;
     for (const CLI::App* sub : app.get_subcommands({})) known = known || sub->check_name(word);
     if (!known) {
-      std::fprintf(stderr, "chute-sim: unknown subcommand '%s' (the subcommands are: run, check); see chute-sim --help\n",
+      std::fprintf(stderr, "chute-sim: unknown subcommand '%s' (the subcommands are: run, check, verify); see chute-sim --help\n",
                    word.c_str());
       return chute::kExitUsage;
     }
@@ -195,6 +220,7 @@ int main(int argc, char** argv) {
       }
       return run_command(scene_path, overrides, output, overwrite, quiet, threads, resume);
     }
+    if (verify->parsed()) return verify_command(verify_path);
     if (list_keys) {
       std::fputs(chute::describe_schema().c_str(), stdout);
       return chute::kExitOk;

@@ -57,6 +57,7 @@ inline void add_scalars_and_warnings(Checksum& sum, const CheckpointRecord& r) {
     sum.add(&v, sizeof v);
   }
   for (const std::string& w : r.warnings) sum.add(w);
+  if (!r.scene_resolved_yaml.empty()) sum.add(r.scene_resolved_yaml);
 }
 
 inline std::int64_t checksum_of(const CheckpointRecord& r) {

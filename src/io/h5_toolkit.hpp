@@ -324,6 +324,9 @@ class Series {
       c.check(H5Pset_shuffle(dcpl.get()), "enabling shuffle for " + name);
       c.check(H5Pset_deflate(dcpl.get(), 1), "enabling deflate for " + name);
     }
+    // Every chunk carries a Fletcher32 checksum, which HDF5 checks on every read: a damaged
+    // chunk is an error with its frame, never wrong numbers (chute-sim verify, run --resume).
+    c.check(H5Pset_fletcher32(dcpl.get()), "enabling the Fletcher32 checksum for " + name);
     // Room for a few chunks of this dataset, so a partly filled chunk stays cached between
     // appends instead of being recompressed and rewritten each frame.
     Handle dapl = own_plist(c, H5Pcreate(H5P_DATASET_ACCESS), "creating a dataset access property list");

@@ -55,6 +55,9 @@ std::optional<CheckpointRecord> read_checkpoint_slot(const Ctx& c, hid_t file, i
   const std::vector<std::string> names = read_attr_strings(c, g.get(), "array_names");
   const std::vector<std::string> scalar_names = read_attr_strings(c, g.get(), "scalar_names");
   r.warnings = read_attr_strings(c, g.get(), "warnings");
+  const htri_t has_scene = H5Aexists(g.get(), "scene_resolved_yaml");
+  c.check(has_scene, "checking for attribute scene_resolved_yaml");
+  if (has_scene > 0) r.scene_resolved_yaml = read_attr_string(c, g.get(), "scene_resolved_yaml");
   OpenDataset arrays = open_numeric(c, file, name + "/arrays");
   if (arrays.dims.size() != 2 || arrays.dims[0] != names.size()) bad_shape(c, name + "/arrays", arrays.dims, "(arrays, N)");
   const std::vector<double> scalars = read_vector(c, file, name + "/scalars", scalar_names.size());
@@ -128,6 +131,134 @@ StoredRun read_stored_run(const std::string& path) {
   std::sort(run.checkpoints.begin(), run.checkpoints.end(),
             [](const CheckpointRecord& a, const CheckpointRecord& b) { return a.step > b.step; });
   return run;
+}
+
+namespace {
+
+// The damaged rows among the first `rows` of dataset `name` (all of them when rows is npos),
+// read a chunk's rows at a time.
+DamagedRows damaged_rows_of(const Ctx& c, hid_t file, const std::string& name, std::size_t rows) {
+  DamagedRows out{name, {}};
+  Handle ds = own_dataset(c, H5Dopen2(file, name.c_str(), H5P_DEFAULT), "opening dataset " + name);
+  Handle space = own_space(c, H5Dget_space(ds.get()), "getting the dataspace of " + name);
+  const int rank = H5Sget_simple_extent_ndims(space.get());
+  c.check(rank, "getting the rank of " + name);
+  std::vector<hsize_t> dims(static_cast<std::size_t>(rank)), chunk(static_cast<std::size_t>(rank), 0);
+  if (rank > 0) c.check(H5Sget_simple_extent_dims(space.get(), dims.data(), nullptr), "getting the shape of " + name);
+  const hsize_t extent = rank > 0 ? dims[0] : 0;
+  const hsize_t wanted = rows == static_cast<std::size_t>(-1) ? extent : rows;
+  for (hsize_t k = extent; k < wanted; ++k) out.rows.push_back(k);  // never written
+  Handle dcpl = own_plist(c, H5Dget_create_plist(ds.get()), "getting the creation properties of " + name);
+  if (rank == 0 || H5Pget_layout(dcpl.get()) != H5D_CHUNKED) return out;
+  c.check(H5Pget_chunk(dcpl.get(), rank, chunk.data()), "getting the chunk shape of " + name);
+  hsize_t per_row = 1;
+  for (int d = 1; d < rank; ++d) per_row *= dims[static_cast<std::size_t>(d)];
+  std::vector<double> block;
+  for (hsize_t first = 0; first < std::min(wanted, extent); first += chunk[0]) {
+    const hsize_t count = std::min<hsize_t>(chunk[0], std::min(wanted, extent) - first);
+    bool damaged = false;
+    // Every chunk of the block written? (An unwritten chunk reads as zeros without an error.)
+    std::vector<hsize_t> offset(static_cast<std::size_t>(rank), 0);
+    offset[0] = first;
+    auto check_chunks = [&](auto&& self, int d) -> void {
+      if (damaged) return;
+      if (d == rank) {
+        hsize_t bytes = 0;
+        if (H5Dget_chunk_storage_size(ds.get(), offset.data(), &bytes) < 0 || bytes == 0) damaged = true;
+        return;
+      }
+      for (hsize_t o = 0; o < dims[static_cast<std::size_t>(d)]; o += chunk[static_cast<std::size_t>(d)]) {
+        offset[static_cast<std::size_t>(d)] = o;
+        self(self, d + 1);
+      }
+    };
+    if (per_row > 0) check_chunks(check_chunks, 1);
+    if (!damaged && per_row > 0) {
+      block.resize(count * per_row);
+      std::vector<hsize_t> start(static_cast<std::size_t>(rank), 0), extent_block = dims;
+      start[0] = first, extent_block[0] = count;
+      Handle file_space = own_space(c, H5Dget_space(ds.get()), "getting the dataspace of " + name);
+      const hsize_t values = count * per_row;
+      Handle memory = own_space(c, H5Screate_simple(1, &values, nullptr), "creating a memory dataspace");
+      damaged = H5Sselect_hyperslab(file_space.get(), H5S_SELECT_SET, start.data(), nullptr, extent_block.data(),
+                                    nullptr) < 0 ||
+                H5Dread(ds.get(), H5T_NATIVE_DOUBLE, memory.get(), file_space.get(), H5P_DEFAULT, block.data()) < 0;
+      H5Eclear2(H5E_DEFAULT);
+    }
+    if (damaged)
+      for (hsize_t k = first; k < first + count; ++k) out.rows.push_back(k);
+  }
+  std::sort(out.rows.begin(), out.rows.end());
+  return out;
+}
+
+herr_t collect_chunked(hid_t object, const char* name, const H5O_info_t* info, void* names) {
+  if (info->type != H5O_TYPE_DATASET) return 0;
+  const hid_t ds = H5Dopen2(object, name, H5P_DEFAULT);
+  if (ds < 0) return 0;
+  const hid_t dcpl = H5Dget_create_plist(ds);
+  if (dcpl >= 0 && H5Pget_layout(dcpl) == H5D_CHUNKED)
+    static_cast<std::vector<std::string>*>(names)->push_back(std::string("/") + name);
+  if (dcpl >= 0) H5Pclose(dcpl);
+  H5Dclose(ds);
+  return 0;
+}
+
+}  // namespace
+
+std::vector<DamagedRows> damaged_rows(const std::string& path,
+                                      const std::vector<std::pair<std::string, std::size_t>>& series_rows) {
+  const Ctx c(path);
+  Handle file = open_for_reading(c, path);
+  std::vector<DamagedRows> out;
+  for (const auto& [name, rows] : series_rows) {
+    if (rows == 0) continue;
+    if (!object_exists(c, file.get(), name)) {
+      out.push_back({name, {}});
+      for (std::size_t k = 0; k < rows; ++k) out.back().rows.push_back(k);
+      continue;
+    }
+    DamagedRows d = damaged_rows_of(c, file.get(), name, rows);
+    if (!d.rows.empty()) out.push_back(std::move(d));
+  }
+  return out;
+}
+
+FileCheck check_every_series(const std::string& path) {
+  const Ctx c(path);
+  Handle file = open_for_reading(c, path);
+  std::vector<std::string> names;
+  c.check(H5Ovisit2(file.get(), H5_INDEX_NAME, H5_ITER_NATIVE, collect_chunked, &names, H5O_INFO_BASIC),
+          "listing the datasets");
+  std::sort(names.begin(), names.end());
+  names.erase(std::unique(names.begin(), names.end()), names.end());  // hard links name a dataset twice
+  FileCheck check;
+  for (const std::string& name : names) {
+    DamagedRows d = damaged_rows_of(c, file.get(), name, static_cast<std::size_t>(-1));
+    OpenDataset o = open_numeric(c, file.get(), name);
+    ++check.datasets;
+    check.rows += o.dims.empty() ? 0 : o.dims[0];
+    if (!d.rows.empty()) check.damaged.push_back(std::move(d));
+  }
+  return check;
+}
+
+std::string describe_damage(const std::vector<DamagedRows>& damage) {
+  std::string out;
+  for (const DamagedRows& d : damage) {
+    std::string ranges;
+    for (std::size_t k = 0; k < d.rows.size();) {
+      std::size_t last = k;
+      while (last + 1 < d.rows.size() && d.rows[last + 1] == d.rows[last] + 1) ++last;
+      if (!ranges.empty()) ranges += ", ";
+      ranges += std::to_string(d.rows[k]);
+      if (last > k) ranges.append("-").append(std::to_string(d.rows[last]));
+      k = last + 1;
+    }
+    if (!out.empty()) out += "; ";
+    out.append(d.rows.size() == 1 ? "row " : "rows ").append(ranges).append(" of ").append(d.dataset);
+  }
+  return out;
 }
 
 CheckpointRecord read_checkpoint(const std::string& path, const CheckpointRecord& header) {

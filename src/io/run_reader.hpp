@@ -23,6 +23,25 @@ StoredRun read_stored_run(const std::string& path);
 // A checkpoint of read_stored_run's without its arrays, read again with them (checksum checked).
 CheckpointRecord read_checkpoint(const std::string& path, const CheckpointRecord& header);
 
+// Rows of a time series that cannot be read back as written: a chunk that fails its checksum
+// (HDF5's Fletcher32), that cannot be read, or that was never written (a failed flush).
+struct DamagedRows {
+  std::string dataset;
+  std::vector<std::size_t> rows;  // increasing
+};
+// The damaged rows among the first `rows` of each named time series (rows past a series' end
+// count as damaged too).
+std::vector<DamagedRows> damaged_rows(const std::string& path,
+                                      const std::vector<std::pair<std::string, std::size_t>>& series_rows);
+// Every chunked dataset of the file, all its rows.
+struct FileCheck {
+  std::size_t datasets = 0, rows = 0;  // checked
+  std::vector<DamagedRows> damaged;
+};
+FileCheck check_every_series(const std::string& path);
+// "frames 3-4 and 9 of /particles/flow/velocity/value; ..." for a message.
+std::string describe_damage(const std::vector<DamagedRows>& damage);
+
 // A whole numeric dataset of any file, converted to double (tests compare runs bit for bit).
 std::vector<double> read_dataset_doubles(const std::string& path, const std::string& dataset);
 

@@ -1,6 +1,10 @@
 #include "io/run_writer.hpp"
 
 #include <array>
+#include <cerrno>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
 #include <optional>
 #include <stdexcept>
 #include <tuple>
@@ -9,6 +13,7 @@
 
 #include "core/utc_time.hpp"
 #include "io/checkpoint_checksum.hpp"
+#include "io/file_identity.hpp"
 #include "io/h5_toolkit.hpp"
 #include "io/layout.hpp"
 
@@ -44,28 +49,46 @@ class Hdf5RunWriter final : public RunWriter {
       throw std::invalid_argument("StaticData: bed_x, bed_y and bed_radius differ in length");
     }
 
+    // The new file is written under a name of its own beside the output and takes the output's
+    // name only once its header is on disk: an existing file is never truncated, and never
+    // replaced while another process writes it.
+    const std::string staging = staging_path(path, "partial");
     Handle fapl = own_plist(ctx_, H5Pcreate(H5P_FILE_ACCESS), "creating the file access property list");
-    const unsigned flags = overwrite ? H5F_ACC_TRUNC : H5F_ACC_EXCL;
-    file_ = Handle(H5Fcreate(path.c_str(), flags, H5P_DEFAULT, fapl.get()), H5Fclose);
-    if (!file_.valid()) ctx_.fail("cannot create the output file");
+    file_ = Handle(H5Fcreate(staging.c_str(), H5F_ACC_EXCL, H5P_DEFAULT, fapl.get()), H5Fclose);
+    if (!file_.valid()) ctx_.fail("cannot create the output file (as " + staging + " first)");
     try {
       write_header(meta, fixed);
       flush();
+      move_into_place(staging, path, overwrite);
     } catch (...) {
       close_all_noexcept();
       std::error_code ec;
-      std::filesystem::remove(path, ec);  // a half-written file would only mislead
+      std::filesystem::remove(staging, ec);  // a half-written file would only mislead
       throw;
     }
   }
 
   // Reopens an interrupted run's file (RunWriter::reopen).
+  // The run continues in a copy, which replaces the file only once it is truncated to the
+  // checkpoint and flushed: a resume that fails (a disk still full, a lock) leaves the file
+  // exactly as it was.
   Hdf5RunWriter(const std::string& path, std::size_t energy_rows, std::size_t frame_rows, int kept_slot)
       : ctx_(path), next_slot_(kept_slot == 0 ? 1 : 0) {
-    file_ = Handle(H5Fopen(path.c_str(), H5F_ACC_RDWR, H5P_DEFAULT), H5Fclose);
-    if (!file_.valid())
-      ctx_.fail("cannot open it for writing (is another chute-sim still writing it? After a crash "
-                "that left HDF5's status flag set, `h5clear -s " + path + "` clears it)");
+    if (locked_by_another_writer(path))
+      ctx_.fail("another process is writing it (it holds the file's lock); not resumed");
+    const std::string staging = staging_path(path, "resume");
+    std::error_code ec;
+    if (!std::filesystem::copy_file(path, staging, std::filesystem::copy_options::overwrite_existing, ec)) {
+      std::filesystem::remove(staging, ec);
+      ctx_.fail("cannot copy it to " + staging + " to resume it safely (" + ec.message() +
+                "; a resume needs room for one more copy of the file)");
+    }
+    file_ = Handle(H5Fopen(staging.c_str(), H5F_ACC_RDWR, H5P_DEFAULT), H5Fclose);
+    if (!file_.valid()) {
+      std::filesystem::remove(staging, ec);
+      ctx_.fail("cannot open it for writing (after a crash that left HDF5's status flag set, `h5clear -s " + path +
+                "` clears it)");
+    }
     try {
       const hid_t f = file_.get();
       const std::string flow = "/particles/flow/";
@@ -90,8 +113,10 @@ class Hdf5RunWriter final : public RunWriter {
       run_status_ = own_group(ctx_, H5Gopen2(f, "/parameters/run_status", H5P_DEFAULT), "opening /parameters/run_status");
       attr_string(ctx_, run_status_.get(), "status", std::string(name_of(RunStatus::running)));
       flush();
+      move_into_place(staging, path, true);
     } catch (...) {
       close_all_noexcept();
+      std::filesystem::remove(staging, ec);
       throw;
     }
   }
@@ -293,11 +318,22 @@ class Hdf5RunWriter final : public RunWriter {
     attr_int64(c, slot.get(), "step", -1);  // invalid until the checksum below matches again
     overwrite_rows(slot.get(), "arrays", r.arrays, n);
     overwrite_doubles(slot.get(), "scalars", scalars);
+    // The scene is the run's, the same at every checkpoint: written once per slot (a rewritten
+    // variable-length string would take new file space at every flush).
+    if (!r.scene_resolved_yaml.empty()) {
+      const htri_t has_scene = H5Aexists(slot.get(), "scene_resolved_yaml");
+      c.check(has_scene, "checking for attribute scene_resolved_yaml of " + slot_name);
+      if (has_scene == 0) attr_string(c, slot.get(), "scene_resolved_yaml", r.scene_resolved_yaml);
+    }
     if (r.warnings != written_warnings_[next_slot_]) {  // rarely changes: no heap churn per flush
       replace_attr_strings(c, slot.get(), "warnings", r.warnings);
       written_warnings_[next_slot_] = r.warnings;
     }
     attr_int64(c, slot.get(), "checksum", checksum_of(r));
+    // Everything up to this checkpoint reaches the disk before the slot says which step it
+    // holds: a flush that fails (a full disk) leaves the slot invalid, never a slot that
+    // counts rows the disk does not have.
+    flush();
     attr_int64(c, slot.get(), "step", r.step);
     next_slot_ = 1 - next_slot_;
     flush();
@@ -306,6 +342,7 @@ class Hdf5RunWriter final : public RunWriter {
   void flush() override {
     require_open("flush");
     ctx_.check(H5Fflush(file_.get(), H5F_SCOPE_GLOBAL), "flushing");
+    check_still_in_place();
   }
 
   void close() override {
@@ -313,6 +350,7 @@ class Hdf5RunWriter final : public RunWriter {
     bool ok = close_objects();
     ok = (file_.reset() >= 0) && ok;
     if (!ok) ctx_.fail("closing the file failed");
+    check_still_in_place();
   }
 
  private:
@@ -340,6 +378,44 @@ class Hdf5RunWriter final : public RunWriter {
     for (Handle& h : last_good_.arrays) done(h.reset());
     done(last_good_.group.reset());
     return ok;
+  }
+
+  // A name beside `path` for the file while it is not yet the output: hidden, and this
+  // process's own.
+  static std::string staging_path(const std::string& path, const char* why) {
+    const std::filesystem::path p(path);
+    return (p.parent_path() / ("." + p.filename().string() + "." + why + "-" + std::to_string(::getpid()))).string();
+  }
+
+  // Gives the file at `staging` the output's name. Without `overwrite` an existing output stays
+  // (link fails on it); with it, one that another process is writing stays too.
+  void move_into_place(const std::string& staging, const std::string& path, bool overwrite) {
+    std::error_code ec;
+    if (overwrite) {
+      if (std::filesystem::exists(path, ec) && !std::filesystem::is_regular_file(path, ec))
+        throw IoError("output " + path + " exists and is not a regular file; not replaced");
+      if (locked_by_another_writer(path))
+        throw IoError("output file " + path + " is being written by another process (it holds the file's lock); "
+                      "not replaced");
+      if (::rename(staging.c_str(), path.c_str()) != 0)
+        throw IoError("cannot move " + staging + " to " + path + ": " + std::strerror(errno));
+    } else {
+      if (::link(staging.c_str(), path.c_str()) != 0) {
+        if (errno == EEXIST) throw IoError("output file " + path + " exists; pass --overwrite to replace it");
+        throw IoError("cannot create " + path + ": " + std::strerror(errno));
+      }
+      ::unlink(staging.c_str());
+    }
+    identity_ = identity_of(path);
+  }
+
+  // The run's file must still be the one at its path: a folder removed or a file replaced
+  // during the run would otherwise end in a run that reports success with no file.
+  void check_still_in_place() const {
+    if (!identity_.exists) return;  // not in place yet
+    if (!(identity_of(ctx_.path()) == identity_))
+      throw IoError("HDF5 file '" + ctx_.path() + "': the output file was removed or replaced while the run wrote it "
+                    "(its folder deleted?); what this run wrote since is lost");
   }
 
   void close_all_noexcept() noexcept {
@@ -620,6 +696,7 @@ class Hdf5RunWriter final : public RunWriter {
   }
 
   Ctx ctx_;
+  FileIdentity identity_;  // of the output once it has its name
   int next_slot_ = 0;
   struct LastGood {
     Handle group;
@@ -655,6 +732,9 @@ std::unique_ptr<RunWriter> RunWriter::create(const std::string& path, bool overw
   if (!overwrite && std::filesystem::exists(path, ec)) {
     throw IoError("output file " + path + " exists; pass --overwrite to replace it");
   }
+  if (overwrite && locked_by_another_writer(path))
+    throw IoError("output file " + path + " is being written by another process (it holds the file's lock); "
+                  "not replaced");
   return std::make_unique<Hdf5RunWriter>(path, overwrite, meta, fixed);
 }
 

@@ -71,6 +71,9 @@ struct CheckpointRecord {
   std::vector<NamedArray> arrays;
   std::vector<std::pair<std::string, double>> scalars;
   std::vector<std::string> warnings;
+  // The resolved scene the state belongs to: a resume refuses a file whose stored scene was
+  // changed since (empty in files written before it was kept).
+  std::string scene_resolved_yaml;
   int slot = -1;  // which of the file's two slots it was read from
 };
 

@@ -40,6 +40,7 @@ CheckpointRecord checkpoint_of(const Engine& engine, const LoopState& loop) {
                {"energy_limit", loop.energy_limit},
                {"initial_total", loop.initial_total}};
   r.warnings = loop.warnings;
+  r.scene_resolved_yaml = loop.scene_resolved_yaml;
   return r;
 }
 
@@ -80,6 +81,7 @@ std::pair<EngineState, LoopState> states_of(CheckpointRecord&& r, Discs&& materi
   loop.energy_limit = scalar("energy_limit");
   loop.initial_total = scalar("initial_total");
   loop.warnings = r.warnings;
+  loop.scene_resolved_yaml = r.scene_resolved_yaml;
   for (const auto* v : {&e.discs.x, &e.discs.y, &e.discs.vx, &e.discs.vy, &e.discs.omega, &e.discs.fx, &e.discs.fy,
                         &e.discs.torque})
     if (v->size() != n) throw missing("arrays of " + std::to_string(n) + " discs");

@@ -22,6 +22,7 @@ struct LoopState {
   double energy_limit = INFINITY;  // guards.max_energy_residual, infinite once warned about
   double initial_total = NAN;      // E(0) of the energy balance, from the first energy sample
   std::vector<std::string> warnings;
+  std::string scene_resolved_yaml;  // the scene the run's state belongs to, kept with each checkpoint
   std::chrono::steady_clock::time_point timer_start{};  // when the stepping began (after step 0's output)
 };
 

@@ -9,6 +9,7 @@
 #include "core/steps.hpp"
 #include "core/utc_time.hpp"
 #include "io/run_reader.hpp"
+#include "io/layout.hpp"
 #include "io/run_writer.hpp"
 #include "observe/observers.hpp"
 #include "run/checkpoint.hpp"
@@ -239,6 +240,20 @@ RunSummary finish_run(Engine& engine, RunWriter& writer, const Scene& s, const R
   return summary;
 }
 
+// The run's own time series with the rows a checkpoint needs of each.
+std::vector<std::pair<std::string, std::size_t>> series_up_to(long energy_rows, long frame_rows) {
+  std::vector<std::pair<std::string, std::size_t>> series;
+  const auto frames = static_cast<std::size_t>(frame_rows), samples = static_cast<std::size_t>(energy_rows);
+  for (const char* name : {"position/step", "position/time", "position/value", "image/value", "velocity/value",
+                           "angular_velocity/value"})
+    series.emplace_back(std::string("/particles/flow/") + name, frames);
+  series.emplace_back(layout::kEnergyStepPath, samples);
+  series.emplace_back("/observables/energy/kinetic_translational/time", samples);
+  for (const layout::EnergySpec& e : layout::kEnergies)
+    series.emplace_back(std::string("/observables/energy/") + e.name + "/value", samples);
+  return series;
+}
+
 // Rows of a series sampled every `interval` steps from step 0 that a checkpoint at `step`
 // needs, or -1 when the file does not hold them all (a kill between the rows and the flush).
 long rows_needed(const std::vector<long>& steps, long interval, long step) {
@@ -247,6 +262,38 @@ long rows_needed(const std::vector<long>& steps, long interval, long step) {
   if (static_cast<long>(steps.size()) < rows || steps[static_cast<std::size_t>(rows - 1)] != (rows - 1) * interval)
     return -1;
   return rows;
+}
+
+}  // namespace
+
+namespace {
+
+// The keys whose lines differ between two resolved scenes, "section.key: old -> new" (the
+// resolved YAML has one key per line, in a fixed order, under its section).
+std::string scene_differences(const std::string& was, const std::string& now) {
+  auto lines = [](const std::string& text) {
+    std::vector<std::string> out;
+    std::size_t from = 0;
+    while (from <= text.size()) {
+      const std::size_t to = std::min(text.find('\n', from), text.size());
+      out.push_back(text.substr(from, to - from));
+      from = to + 1;
+    }
+    return out;
+  };
+  const std::vector<std::string> a = lines(was), b = lines(now);
+  std::string section, out;
+  for (std::size_t k = 0; k < std::max(a.size(), b.size()); ++k) {
+    const std::string& x = k < a.size() ? a[k] : std::string();
+    const std::string& y = k < b.size() ? b[k] : std::string();
+    if (!x.empty() && x[0] != ' ') section = x.substr(0, x.find(':'));
+    if (x == y) continue;
+    auto trimmed = [](const std::string& line) { return line.substr(std::min(line.find_first_not_of(' '), line.size())); };
+    if (!out.empty()) out += "; ";
+    out += (x.empty() || x[0] != ' ' ? "" : section + ".") + trimmed(x) + " -> " + trimmed(y);
+    if (out.size() > 400) return out + "; ...";
+  }
+  return out.empty() ? "they differ" : out;
 }
 
 }  // namespace
@@ -260,6 +307,7 @@ RunSummary run_scene(const LoadedScene& loaded, const RunOptions& options) {
   meta.threads = engine.threads();
   auto writer = RunWriter::create(options.output_path, options.overwrite, meta, static_data(engine, loaded.scene));
   LoopState loop = fresh_loop_state(engine, loaded.scene);
+  loop.scene_resolved_yaml = loaded.resolved_yaml;
   RunSummary summary = finish_run(engine, *writer, loaded.scene, options, loop, observers, true, "");
   summary.output_path = options.output_path;
   return summary;
@@ -276,6 +324,14 @@ RunSummary resume_run(const std::string& path, const RunOptions& options) {
   const std::string no_checkpoint = path + ": no complete checkpoint to resume from (the run stopped before its "
                                            "first flush, or the file predates checkpoints); run the scene again";
   if (stored.checkpoints.empty()) throw UsageError(no_checkpoint);
+  // The scene a checkpoint's state belongs to must be the one the file now stores: an edit of
+  // the stored scene would resume with other physics than the state was made with.
+  for (const CheckpointRecord& c : stored.checkpoints)
+    if (!c.scene_resolved_yaml.empty() && c.scene_resolved_yaml != stored.scene_yaml_resolved)
+      throw IoError(path + ": /parameters/scene_resolved_yaml differs from the scene the checkpoint at step " +
+                    std::to_string(c.step) + " was written with (" +
+                    scene_differences(c.scene_resolved_yaml, stored.scene_yaml_resolved) +
+                    "); a resume would mix physics, so it is refused: run the scene again");
   const LoadedScene loaded = load_scene_text(stored.scene_yaml_resolved, path + ": /parameters/scene_resolved_yaml");
   const Scene& s = loaded.scene;
   Observers observers(s, 1.0, 0);
@@ -290,16 +346,26 @@ RunSummary resume_run(const std::string& path, const RunOptions& options) {
       chute.bed.radius != stored.bed_radius)
     throw IoError(path + ": the bed rebuilt from the stored scene differs from the file's (written by another "
                          "version of chute-sim?); the run cannot continue bit for bit");
+  // The newest checkpoint whose rows the file holds, each read back: a chunk that fails its
+  // checksum or never reached the disk (a flush that failed) rules out every checkpoint that
+  // needs it, so a resume never builds on rows that are not there.
   CheckpointRecord* from = nullptr;
   long energy_rows = 0, frame_rows = 0;
+  std::string damage;
   for (CheckpointRecord& c : stored.checkpoints) {
     energy_rows = rows_needed(stored.energy_steps, s.output.energy_interval, c.step);
     frame_rows = rows_needed(stored.frame_steps, s.output.trajectory_interval, c.step);
-    if (energy_rows >= 0 && frame_rows >= 0 && c.step <= s.integration.steps) {
+    if (energy_rows < 0 || frame_rows < 0 || c.step > s.integration.steps) continue;
+    const std::vector<DamagedRows> damaged = damaged_rows(path, series_up_to(energy_rows, frame_rows));
+    if (damaged.empty()) {
       from = &c;
       break;
     }
+    damage = describe_damage(damaged);
   }
+  if (from == nullptr && !damage.empty())
+    throw IoError(path + ": damaged before every checkpoint (" + damage +
+                  "); `chute-sim verify " + path + "` lists every damaged row; run the scene again");
   if (from == nullptr) throw UsageError(no_checkpoint);
   Discs material;
   material.radius = std::move(stored.flow_radius), material.mass = std::move(stored.flow_mass);
