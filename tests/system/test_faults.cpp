@@ -376,3 +376,158 @@ TEST_CASE("faults: an output directory that cannot be written exits 4 naming the
   }
   ::chmod((dir / "read-only").c_str(), 0700);
 }
+
+namespace {
+
+// The paper's smooth-bed scene, short, with frames every 1000 steps and a checkpoint every 4000
+// (about 3 MB of output): the scene the fault reports were made with.
+std::string paper_scene_args(double end_time) {
+  return std::string(CHUTE_SOURCE_DIR) + "/configs/paper-smooth-20.yaml --set integration.end_time=" +
+         std::to_string(end_time) + " --set output.trajectory_interval=1000 --set output.flush_interval=4000";
+}
+
+// Byte-for-byte equality of two files.
+bool same_bytes(const fs::path& a, const fs::path& b) { return slurp(a) == slurp(b); }
+
+// Flips 4 bytes in the middle of the stored chunk of `dataset` that holds frame `frame`.
+Result damage_chunk(const fs::path& file, const std::string& dataset, int frame) {
+  return shell(std::string(CHUTE_PYTHON) + " -c \"import h5py\nwith h5py.File('" + file.string() +
+               "', 'r') as f:\n    d = f['" + dataset + "']\n    c = d.id.get_chunk_info_by_coord((" +
+               std::to_string(frame) + ",) + (0,) * (d.ndim - 1))\nwith open('" + file.string() +
+               "', 'r+b') as g:\n    g.seek(c.byte_offset + c.size // 2)\n    b = g.read(4)\n    g.seek(c.byte_offset + "
+               "c.size // 2)\n    g.write(bytes(x ^ 0xFF for x in b))\n\"");
+}
+
+// A run of the quick scene stopped by SIGTERM after its first checkpoints (exit 5).
+fs::path interrupted_run(const fs::path& dir, const std::string& name) {
+  const fs::path out = dir / (name + ".h5");
+  Child child({"run", kQuickScene, "--set", "integration.end_time=1000", "--set", "output.trajectory_interval=100",
+               "--set", "output.flush_interval=1000", "-o", out.string()},
+              dir / (name + ".log"));
+  REQUIRE(wait_for_file(out, 10s));
+  std::this_thread::sleep_for(800ms);
+  child.signal(SIGTERM);
+  const auto status = child.wait_for(10s);
+  REQUIRE(status.has_value());
+  REQUIRE(WEXITSTATUS(*status) == 5);
+  return out;
+}
+
+}  // namespace
+
+TEST_CASE("faults: a second run --overwrite on a run in progress is refused - the first completes intact",
+          "[faults]") {
+  const fs::path dir = fresh_dir("concurrent");
+  const fs::path out = dir / "run.h5";
+  Child first({"run", kQuickScene, "--set", "integration.end_time=150", "-o", out.string()}, dir / "first.log");
+  REQUIRE(wait_for_file(out, 10s));
+  std::this_thread::sleep_for(300ms);
+  const Result second = shell(kBinary + " run " + kQuickScene + " --overwrite -q -o " + quoted(out));
+  INFO(second.output);
+  CHECK(second.code == 4);
+  CHECK(second.output.find("being written by another process") != std::string::npos);
+  const auto status = first.wait_for(120s);
+  INFO(slurp(dir / "first.log"));
+  REQUIRE(status.has_value());
+  CHECK(WEXITSTATUS(*status) == 0);
+  CHECK(shell("h5dump " + quoted(out) + " > /dev/null").code == 0);
+  CHECK(attribute_of(out, "/parameters/run_status/status") == "completed");
+  CHECK(shell(kBinary + " verify " + quoted(out)).code == 0);
+  // No file of the refused run is left beside it.
+  for (const auto& entry : fs::directory_iterator(dir)) CHECK(entry.path().filename().string().rfind(".run.h5", 0) != 0);
+}
+
+TEST_CASE("faults: the output's folder removed during a run ends in exit 4 - never a false success", "[faults]") {
+  const fs::path dir = fresh_dir("removed");
+  fs::create_directories(dir / "gone");
+  const fs::path out = dir / "gone" / "out.h5";
+  Child child({"run", kQuickScene, "--set", "integration.end_time=1000", "--set", "output.flush_interval=1000",
+               "-o", out.string()},
+              dir / "run.log");
+  REQUIRE(wait_for_file(out, 10s));
+  std::this_thread::sleep_for(300ms);
+  fs::remove_all(dir / "gone");
+  const auto status = child.wait_for(30s);
+  const std::string log = slurp(dir / "run.log");
+  INFO(log);
+  REQUIRE(status.has_value());
+  CHECK(WEXITSTATUS(*status) == 4);
+  CHECK(log.find("removed or replaced") != std::string::npos);
+  CHECK(log.find("completed") == std::string::npos);
+}
+
+TEST_CASE("faults: after a full disk a resume gives the uninterrupted run's data - on a disk still full it changes "
+          "nothing",
+          "[faults]") {
+  const fs::path dir = fresh_dir("resume-full");
+  const SmallDisk disk(dir / "disk", 3 * 1024);
+  if (!disk.mounted()) {
+    WARN("cannot mount a small tmpfs here (needs root and CAP_SYS_ADMIN): skipping the full-disk resume");
+    return;
+  }
+  const fs::path full = dir / "disk" / "s.h5";
+  const Result first = shell("timeout -s KILL 120 " + kBinary + " run " + paper_scene_args(25) + " -q -o " + quoted(full));
+  INFO(first.output);
+  REQUIRE(first.code == 4);
+  REQUIRE(attribute_of(full, "/parameters/run_status/status") == "io_failure");
+  // A resume while the disk is still full fails and leaves the file exactly as it was.
+  const fs::path before = dir / "before.h5";
+  fs::copy_file(full, before);
+  const Result still_full = shell("timeout -s KILL 120 " + kBinary + " run -q --resume " + quoted(full));
+  INFO(still_full.output);
+  CHECK(still_full.code == 4);
+  CHECK(same_bytes(full, before));
+  // With room, the resumed run writes what an uninterrupted run writes.
+  const fs::path resumed = dir / "resumed.h5", reference = dir / "reference.h5";
+  fs::copy_file(before, resumed);
+  const Result resume = shell("timeout -s KILL 120 " + kBinary + " run -q --resume " + quoted(resumed));
+  INFO(resume.output);
+  REQUIRE(resume.code == 0);
+  REQUIRE(shell("timeout -s KILL 120 " + kBinary + " run " + paper_scene_args(25) + " -q -o " + quoted(reference)).code ==
+          0);
+  for (const char* group : {"/particles", "/observables/energy"})
+    CHECK(shell("h5diff " + quoted(resumed) + " " + quoted(reference) + " " + group + " " + group).code == 0);
+  CHECK(shell(kBinary + " verify " + quoted(resumed)).code == 0);
+}
+
+TEST_CASE("faults: a resume refuses a stored scene edited after its checkpoints - naming the key", "[faults]") {
+  if (!have_h5py()) {
+    WARN("h5py missing for " CHUTE_PYTHON ": skipping the edited-scene case");
+    return;
+  }
+  const fs::path dir = fresh_dir("edited");
+  const fs::path out = interrupted_run(dir, "edited");
+  const Result edit = shell(std::string(CHUTE_PYTHON) + " -c \"import h5py\nwith h5py.File('" + out.string() +
+                            "', 'r+') as f:\n    t = f['parameters/scene_resolved_yaml'].asstr()[()]\n    assert "
+                            "'gamma_S: 300' in t\n    del f['parameters/scene_resolved_yaml']\n    "
+                            "f['parameters/scene_resolved_yaml'] = t.replace('gamma_S: 300', 'gamma_S: 301')\n\"");
+  INFO(edit.output);
+  REQUIRE(edit.code == 0);
+  const Result r = shell(kBinary + " run -q --resume " + quoted(out));
+  INFO(r.output);
+  CHECK(r.code == 4);
+  CHECK(r.output.find("contact.gamma_S: 300 -> gamma_S: 301") != std::string::npos);
+  CHECK(attribute_of(out, "/parameters/run_status/status") == "interrupted");
+}
+
+TEST_CASE("faults: a damaged trajectory chunk is named by verify - and a resume never builds on it", "[faults]") {
+  if (!have_h5py()) {
+    WARN("h5py missing for " CHUTE_PYTHON ": skipping the damaged-chunk case");
+    return;
+  }
+  const fs::path dir = fresh_dir("damaged");
+  const fs::path out = interrupted_run(dir, "damaged");
+  CHECK(shell(kBinary + " verify " + quoted(out)).code == 0);
+  REQUIRE(damage_chunk(out, "particles/flow/velocity/value", 2).code == 0);
+  const Result verify = shell(kBinary + " verify " + quoted(out));
+  INFO(verify.output);
+  CHECK(verify.code == 4);
+  CHECK(verify.output.find("row 2 of /particles/flow/velocity/value") != std::string::npos);
+  const fs::path before = dir / "before.h5";
+  fs::copy_file(out, before);
+  const Result resume = shell(kBinary + " run -q --resume " + quoted(out));
+  INFO(resume.output);
+  CHECK(resume.code == 4);  // frame 2 comes before every checkpoint
+  CHECK(resume.output.find("row 2 of /particles/flow/velocity/value") != std::string::npos);
+  CHECK(same_bytes(out, before));
+}
