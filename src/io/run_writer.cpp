@@ -1,6 +1,8 @@
 #include "io/run_writer.hpp"
 
 #include <array>
+#include <sys/resource.h>
+
 #include <cerrno>
 #include <cstdio>
 #include <cstring>
@@ -131,6 +133,7 @@ class Hdf5RunWriter final : public RunWriter {
 
   void append_energy(const EnergySample& s) override {
     require_open("append_energy");
+    reserve(kEnergies.size() * sizeof(double) + 16);
     const std::int64_t step = s.step;
     const std::array<double, 7> values = {s.kinetic_translational, s.kinetic_rotational, s.elastic,
                                           s.potential_gravity,     s.dissipated_normal,  s.dissipated_tangential,
@@ -142,6 +145,7 @@ class Hdf5RunWriter final : public RunWriter {
 
   void append_frame(const FrameView& f) override {
     require_open("append_frame");
+    reserve(f.n * (2 * sizeof(double) + 2 * sizeof(std::int32_t) + 3 * sizeof(double)) + 16);
     if (f.n != n_) {
       throw std::invalid_argument("append_frame: frame has " + std::to_string(f.n) + " discs, the file " +
                                   std::to_string(n_));
@@ -180,6 +184,7 @@ class Hdf5RunWriter final : public RunWriter {
 
   void write_last_good(const FrameView& f) override {
     require_open("write_last_good");
+    if (!last_good_.group.valid()) reserve(f.n * 7 * sizeof(double));
     if (f.n != n_)
       throw std::invalid_argument("write_last_good: the state has " + std::to_string(f.n) + " discs, the file " +
                                   std::to_string(n_));
@@ -246,6 +251,9 @@ class Hdf5RunWriter final : public RunWriter {
 
   void append(OutputSink::GroupId id, std::span<const Cell> record) override {
     require_open("append");
+    std::size_t bytes = 0;
+    for (const Cell& cell : record) std::visit([&](auto values) { bytes += values.size_bytes(); }, cell);
+    reserve(bytes);
     if (id >= declared_.size()) throw std::invalid_argument("append: no group was declared with id " + std::to_string(id));
     DeclaredGroup& g = declared_[id];
     if (record.size() != g.series.size())
@@ -285,6 +293,12 @@ class Hdf5RunWriter final : public RunWriter {
 
   void write_checkpoint(const CheckpointRecord& r) override {
     require_open("write_checkpoint");
+    if (!slot_written_[next_slot_]) {  // later checkpoints overwrite the slot in place
+      std::size_t bytes = r.scalars.size() * sizeof(double) + r.scene_resolved_yaml.size();
+      for (const NamedArray& a : r.arrays) bytes += a.size() * sizeof(double);
+      reserve(bytes);
+    }
+    slot_written_[next_slot_] = true;
     const Ctx& c = ctx_;
     const hsize_t rows = r.arrays.size(), n = r.arrays.empty() ? 0 : r.arrays[0].size();
     for (const NamedArray& a : r.arrays)
@@ -378,6 +392,30 @@ class Hdf5RunWriter final : public RunWriter {
     for (Handle& h : last_good_.arrays) done(h.reset());
     done(last_good_.group.reset());
     return ok;
+  }
+
+  // Stops the run, while the file is still whole, before a write of about `bytes` could take
+  // the file past the process's file-size limit (ulimit -f): past it, writes fail part way and
+  // leave a file shorter than its own index says, which no reader opens. The margin leaves
+  // room for the status and the metadata written at close.
+  void reserve(std::size_t bytes) {
+    if (size_limit_ == 0) return;
+    hsize_t size = 0;
+    if (H5Fget_filesize(file_.get(), &size) < 0) {
+      H5Eclear2(H5E_DEFAULT);
+      return;
+    }
+    const std::uint64_t margin = 64 * 1024 + 2 * static_cast<std::uint64_t>(bytes);
+    if (size + bytes + margin > size_limit_)
+      throw IoError("HDF5 file '" + ctx_.path() + "': the next write would take the file past the file-size limit (" +
+                    std::to_string(size_limit_) + " bytes, ulimit -f); stopped with the file whole at " +
+                    std::to_string(size) + " bytes: raise the limit and continue it with run --resume");
+  }
+
+  static std::uint64_t file_size_limit() {
+    struct rlimit limit{};
+    if (::getrlimit(RLIMIT_FSIZE, &limit) != 0 || limit.rlim_cur == RLIM_INFINITY) return 0;
+    return static_cast<std::uint64_t>(limit.rlim_cur);
   }
 
   // A name beside `path` for the file while it is not yet the output: hidden, and this
@@ -697,6 +735,8 @@ class Hdf5RunWriter final : public RunWriter {
 
   Ctx ctx_;
   FileIdentity identity_;  // of the output once it has its name
+  std::uint64_t size_limit_ = file_size_limit();  // bytes; 0: none
+  std::array<bool, 2> slot_written_ = {false, false};  // by this writer: later writes are in place
   int next_slot_ = 0;
   struct LastGood {
     Handle group;

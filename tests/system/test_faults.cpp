@@ -237,23 +237,28 @@ TEST_CASE("faults: a file size limit exits 4 naming the file - no crash and no h
                  " --set output.trajectory_interval=100 --set output.flush_interval=1000 -q -o " + quoted(out) +
                  "\"");
   };
-  SECTION("the limit is reached while the run appends frames") {
+  SECTION("the limit would be reached while the run appends frames: the file stays whole and resumes") {
     const fs::path out = dir / "limited.h5";
     const Result r = limited_run(250, out);
     INFO(r.output);
     REQUIRE(r.signal == 0);
-    REQUIRE(r.code == 4);  // before the fix in hdf5_io.cpp: exit by SIGSEGV in HDF5's atexit clean-up
-    check_io_failure_message(r, out, "File too large");
+    REQUIRE(r.code == 4);
+    check_io_failure_message(r, out, "file-size limit");
     REQUIRE(fs::exists(out));
     CHECK(fs::file_size(out) <= 250 * 1024);
-    // Best effort: HDF5 1.10 writes the superblock with the new end of allocation before the
-    // raw data that no longer fits, and cannot grow the file to it past the limit: the file
-    // then reads as "truncated". Say so instead of failing: the exit code is the contract.
-    shell("h5clear -s " + quoted(out));
-    if (shell("h5dump -H " + quoted(out)).code != 0) {
-      WARN("the size-limited file is not readable by h5dump (HDF5: truncated file); expected with a hard "
-           "RLIMIT_FSIZE, unlike a full disk (see the ENOSPC case)");
-    }
+    REQUIRE(shell("h5dump " + quoted(out) + " > /dev/null").code == 0);  // readable as it is, no h5clear
+    CHECK(attribute_of(out, "/parameters/run_status/status") == "io_failure");
+    CHECK(shell(kBinary + " verify " + quoted(out)).code == 0);
+    // Without the limit, the resumed run writes what an uninterrupted run writes.
+    const Result resume = shell("timeout -s KILL 60 " + kBinary + " run -q --resume " + quoted(out));
+    INFO(resume.output);
+    REQUIRE(resume.code == 0);
+    const fs::path reference = dir / "reference.h5";
+    REQUIRE(shell("timeout -s KILL 60 " + kBinary + " run " + kQuickScene +
+                  " --set output.trajectory_interval=100 --set output.flush_interval=1000 -q -o " + quoted(reference))
+                .code == 0);
+    for (const char* group : {"/particles", "/observables/energy"})
+      CHECK(shell("h5diff " + quoted(out) + " " + quoted(reference) + " " + group + " " + group).code == 0);
   }
   SECTION("the limit is reached while the header is written: no half-written file is left") {
     const fs::path out = dir / "header.h5";
