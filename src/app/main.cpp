@@ -214,6 +214,10 @@ int main(int argc, char** argv) {
         std::fprintf(stderr, "chute-sim run: a scene file is required (or --resume OUT.h5)\n");
         return chute::kExitUsage;
       }
+      if (output_option->count() > 0 && output.empty()) {
+        std::fprintf(stderr, "chute-sim run: -o needs a file name (an empty one was given)\n");
+        return chute::kExitUsage;
+      }
       if (!resume.empty() && !overrides.empty()) {
         std::fprintf(stderr, "chute-sim run: --set cannot change a resumed run (its scene is stored in the file)\n");
         return chute::kExitUsage;
@@ -237,7 +241,7 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "chute-sim: bad scene: %s\n", e.what());
     return chute::kExitBadScene;
   } catch (const chute::NumericalFailure& e) {
-    std::fprintf(stderr, "\nchute-sim: numerical failure at step %ld: %s\n", e.step(), e.what());
+    std::fprintf(stderr, "chute-sim: numerical failure at step %ld: %s\n", e.step(), e.what());
     return chute::kExitNumericalFailure;
   } catch (const chute::IoError& e) {
     std::fprintf(stderr, "chute-sim: I/O failure: %s\n", e.what());

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <filesystem>
 
 #include "core/errors.hpp"
 #include "core/kinds.hpp"
@@ -69,6 +70,23 @@ RunMetadata metadata_of(const LoadedScene& loaded, const Engine& engine) {
   return meta;
 }
 
+// What to change after a guard trips: only the remedies this scene can use (the clamp and
+// the split method act on the damping, which an elastic scene does not have).
+std::string guard_advice(const Scene& s) {
+  std::string advice = "try a smaller integration.dt";
+  if (s.effects.normal_damping) {
+    char rate[64];
+    std::snprintf(rate, sizeof rate, " (gamma_N dt = %.3g", s.contact.gamma_N * s.integration.dt);
+    advice += std::string(rate) + "; limits per integrator: docs/reports/accuracy.md)";
+    if (!s.effects.clamp_normal_force) advice += ", effects.clamp_normal_force: true";
+    if (s.integration.integrator != IntegratorKind::verlet_exact_damping) advice += ", or integrator verlet-exact-damping";
+  } else {
+    advice += " (the contacts are elastic: the step must resolve the Hertz collision time that chute-sim check "
+              "prints)";
+  }
+  return advice;
+}
+
 std::string describe_trip(const GuardTrip& t, const Scene& s) {
   std::string who;
   for (auto p : t.particles) who += (who.empty() ? " disc " : " and disc ") + std::to_string(p);
@@ -96,10 +114,8 @@ std::string describe_trip(const GuardTrip& t, const Scene& s) {
       std::snprintf(buf, sizeof buf, "the state became non-finite (numerical blow-up)");
       break;
   }
-  return "guard '" + std::string(name_of(t.guard)) + "' at step " + std::to_string(t.step) + ": " + buf +
-         "; try a smaller integration.dt (gamma_N dt = " + std::to_string(s.contact.gamma_N * s.integration.dt) +
-         "; limits per integrator: docs/reports/accuracy.md), effects.clamp_normal_force: true, or integrator "
-         "verlet-exact-damping";
+  return "guard '" + std::string(name_of(t.guard)) + "' at step " + std::to_string(t.step) + ": " + buf + "; " +
+         guard_advice(s);
 }
 
 // the file. Returns how the run ended (completed, steady_state or interrupted); throws NumericalFailure after recording a
@@ -298,7 +314,24 @@ std::string scene_differences(const std::string& was, const std::string& now) {
 
 }  // namespace
 
+namespace {
+
+// The output must not be one of the run's own inputs, which --overwrite would destroy.
+void check_output_is_not_an_input(const LoadedScene& loaded, const std::string& output) {
+  auto is = [&](const std::string& input) {
+    std::error_code ec;
+    return !input.empty() && std::filesystem::equivalent(output, input, ec) && !ec;
+  };
+  if (is(loaded.source_path))
+    throw IoError("output file " + output + " is the scene file itself; choose another -o");
+  if (loaded.scene.initial.kind == InitialKind::file && is(loaded.scene.initial.file))
+    throw IoError("output file " + output + " is the scene's initial.file; choose another -o");
+}
+
+}  // namespace
+
 RunSummary run_scene(const LoadedScene& loaded, const RunOptions& options) {
+  check_output_is_not_an_input(loaded, options.output_path);
   Engine engine = make_engine(loaded.scene);  // scene errors surface before the output file exists
   engine.set_threads(options.threads);
   Observers observers(loaded.scene, engine.chute().length, engine.discs().size());

@@ -227,3 +227,35 @@ TEST_CASE("cli: check warns beyond the measured stability limit and above the ac
                            " --set integration.integrator=verlet-exact-damping --set integration.dt=0.1");
   CHECK(far.output.find("beyond the measured stability limit") != std::string::npos);
 }
+
+TEST_CASE("cli: -o empty is a usage error - an output that is one of the run's inputs is refused", "[cli]") {
+  const fs::path dir = fresh_dir("inputs");
+  const fs::path scene = write(dir / "small.yaml", kSmallScene);
+  const std::string text = kSmallScene;
+  const Result empty = shell(kBinary + " run " + scene.string() + " -o ''");
+  CHECK(empty.code == 1);
+  CHECK(empty.output.find("-o needs a file name") != std::string::npos);
+  const Result onto_scene = shell(kBinary + " run " + scene.string() + " --overwrite -q -o " + scene.string());
+  INFO(onto_scene.output);
+  CHECK(onto_scene.code == 4);
+  CHECK(onto_scene.output.find("is the scene file itself") != std::string::npos);
+  std::ifstream in(scene);
+  CHECK(std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>()) == text);
+}
+
+TEST_CASE("cli: a guard's advice names only remedies the scene can use", "[cli]") {
+  const std::string quick = std::string(CHUTE_SOURCE_DIR) + "/configs/quick-smooth-20.yaml";
+  const fs::path dir = fresh_dir("advice");
+  const Result elastic = shell(kBinary + " run " + quick + " --set effects.normal_damping=false --set integration.dt=0.01 -q -o " +
+                               (dir / "e.h5").string());
+  INFO(elastic.output);
+  CHECK(elastic.code == 3);
+  CHECK(elastic.output.find("clamp_normal_force") == std::string::npos);
+  CHECK(elastic.output.find("the contacts are elastic") != std::string::npos);
+  CHECK(elastic.output.rfind("chute-sim: numerical failure", 0) == 0);  // one line, no blank line first
+  const Result damped = shell(kBinary + " run " + quick + " --set integration.dt=0.001 -q -o " + (dir / "d.h5").string());
+  INFO(damped.output);
+  CHECK(damped.code == 3);
+  CHECK(damped.output.find("effects.clamp_normal_force: true") != std::string::npos);
+  CHECK(damped.output.find("gamma_N dt = 1;") != std::string::npos);
+}
