@@ -176,6 +176,12 @@ void check_io_failure_message(const Result& r, const fs::path& out, const std::s
   CHECK(std::count(r.output.begin(), r.output.end(), '\n') == 1);  // one line, nothing else
 }
 
+// The particle and energy datasets of two runs hold the same values (h5diff).
+void check_same_physics(const fs::path& a, const fs::path& b) {
+  for (const char* group : {"/particles", "/observables/energy"})
+    CHECK(shell("h5diff " + quoted(a) + " " + quoted(b) + " " + group + " " + group).code == 0);
+}
+
 // A tmpfs of `kib` KiB at `dir`, unmounted on destruction; mounted() false when not permitted.
 class SmallDisk {
  public:
@@ -257,8 +263,7 @@ TEST_CASE("faults: a file size limit exits 4 naming the file - no crash and no h
     REQUIRE(shell("timeout -s KILL 60 " + kBinary + " run " + kQuickScene +
                   " --set output.trajectory_interval=100 --set output.flush_interval=1000 -q -o " + quoted(reference))
                 .code == 0);
-    for (const char* group : {"/particles", "/observables/energy"})
-      CHECK(shell("h5diff " + quoted(out) + " " + quoted(reference) + " " + group + " " + group).code == 0);
+    check_same_physics(out, reference);
   }
   SECTION("the limit is reached while the header is written: no half-written file is left") {
     const fs::path out = dir / "header.h5";
@@ -490,8 +495,7 @@ TEST_CASE("faults: after a full disk a resume gives the uninterrupted run's data
   REQUIRE(resume.code == 0);
   REQUIRE(shell("timeout -s KILL 120 " + kBinary + " run " + paper_scene_args(25) + " -q -o " + quoted(reference)).code ==
           0);
-  for (const char* group : {"/particles", "/observables/energy"})
-    CHECK(shell("h5diff " + quoted(resumed) + " " + quoted(reference) + " " + group + " " + group).code == 0);
+  check_same_physics(resumed, reference);
   CHECK(shell(kBinary + " verify " + quoted(resumed)).code == 0);
 }
 
