@@ -8,10 +8,13 @@
 //
 // YAML dialect notes (documented in describe_schema() as well):
 //  - numbers must be plain (unquoted) scalars in YAML 1.2 core syntax (.inf/.nan are recognised
-//    and then rejected because every number here must be finite);
+//    and then rejected because every number here must be finite); a nonzero number must be a
+//    normal double (|x| >= 2.2e-308): a subnormal one passes "> 0" but is a zero to arithmetic
+//    (dt^2, 1/dt) and would make a run that silently computes nothing, or infinities;
 //  - integers are plain decimal digits with an optional sign (no 1e3, 0x10, 3.0);
 //  - booleans are exactly `true` or `false` (YAML 1.1 yes/no/on/off are not booleans here);
-//  - a scene file is one YAML document, UTF-8, at most 1 MiB.
+//  - a scene file is one YAML document, UTF-8 without NUL bytes, at most 1 MiB, and a regular
+//    file (a FIFO or a device would block or never end).
 
 #include "scene/scene_loader.hpp"
 
@@ -44,6 +47,7 @@
 
 #include "core/contact_laws.hpp"
 #include "core/errors.hpp"
+#include "core/format.hpp"
 
 namespace chute {
 namespace {
@@ -419,11 +423,11 @@ struct RealRange {
     return (lo_inclusive ? x >= lo : x > lo) && (hi_inclusive ? x <= hi : x < hi);
   }
 };
-constexpr RealRange any_finite() { return {}; }
 constexpr RealRange open_interval(double lo, double hi) { return {lo, hi, false, false}; }
 constexpr RealRange above(double lo) { return {lo, kInfinity, false, false}; }
 constexpr RealRange at_least(double lo) { return {lo, kInfinity, true, false}; }
 constexpr RealRange above_up_to(double lo, double hi) { return {lo, hi, false, true}; }
+constexpr RealRange closed_interval(double lo, double hi) { return {lo, hi, true, true}; }
 
 struct IntRange {
   long lo = std::numeric_limits<long>::min();
@@ -508,6 +512,14 @@ constexpr std::string_view kFirstRowRule =
     "with a lattice start and bed.type not none: first_row_height_R - disturbance_R > 1 + "
     "bed.radius_ratio, i.e. the lowest row starts clear of the bed discs/wall";
 constexpr std::string_view kStepsRule = "give exactly one of integration.steps and integration.end_time";
+// The cell list numbers the chute's columns (about L / 2R) in 32 bits, so L / R stays far below
+// 2^32; 1e9 also keeps R >= 1e-9 L, the smallest disc a start file may hold (setup/initial_state).
+constexpr double kMaxLengthR = 1e9;
+constexpr std::string_view kLengthRule =
+    "the bed this length needs must also fit in the machine's memory (checked before the run starts)";
+// The lattice's heights and the first impact's fall are computed in double precision: 1e6 R
+// keeps a drop, its speed and the Hertz time of that impact far from overflow and round-off.
+constexpr double kMaxFirstRowR = 1e6;
 
 const std::vector<KeyDescriptor>& schema() {
   using S = Scene;
@@ -521,7 +533,8 @@ const std::vector<KeyDescriptor>& schema() {
       {.path = "chute.length_R",
        .default_yaml = "50",
        .unit = "units of R",
-       .real = at_least(4),
+       .real = closed_interval(4, kMaxLengthR),
+       .rule = kLengthRule,
        .access = field<&S::chute, &S::Chute::length_R>()},
       {.path = "chute.gravity",
        .default_yaml = "9.81",
@@ -551,7 +564,8 @@ const std::vector<KeyDescriptor>& schema() {
        .default_yaml = "400",
        .unit = "discs",
        .integer = integers_between(1, 100'000'000),
-       .rule = "with initial.kind file the file's row count is used",
+       .rule = "with initial.kind file the file's row count is used; the run must fit in the machine's memory "
+               "(checked before it starts)",
        .access = field<&S::particles, &S::Particles::count>()},
       {.path = "particles.radius",
        .default_yaml = "10",
@@ -642,7 +656,7 @@ const std::vector<KeyDescriptor>& schema() {
       {.path = "initial.first_row_height_R",
        .default_yaml = "2.5",
        .unit = "units of R",
-       .real = any_finite(),
+       .real = closed_interval(-kMaxFirstRowR, kMaxFirstRowR),
        .rule = kFirstRowRule,
        .access = field<&S::initial, &S::Initial::first_row_height_R>()},
       {.path = "initial.file",
@@ -991,7 +1005,7 @@ std::string valid_names_near(std::string_view unknown) {
 
 // `prefix` names where the key was found ("scene.yaml:3" or "--set chute.x=1").
 SceneError unknown_key_error(const std::string& path, const std::string& prefix, int line) {
-  std::string message = prefix + ": unknown key '" + path + "'";
+  std::string message = prefix + ": unknown key '" + excerpt(path) + "'";
   if (const auto suggestion = nearest_key(path)) {
     message += "; did you mean '" + *suggestion + "'?";
   } else {
@@ -1007,26 +1021,13 @@ int line_of(const YAML::Mark& mark) { return mark.line >= 0 ? mark.line + 1 : 0;
 
 bool is_quoted(const YAML::Node& node) { return node.IsScalar() && node.Tag() == "!"; }
 
-// Control characters as \xNN: a NUL would end the message where main prints it.
-std::string shown(const std::string& text) {
-  std::string out;
-  for (const char c : text) {
-    const auto byte = static_cast<unsigned char>(c);
-    if (byte < 0x20 || byte == 0x7f) out += "\\x" + hex_byte(byte).substr(2);
-    else out += c;
-  }
-  return out;
-}
-
+// The value as messages quote it (core/format.hpp's excerpt: escaped, at most 80 characters).
 std::string written_text(const YAML::Node& node) {
   if (!node.IsDefined() || node.IsNull()) return "(no value)";
-  if (node.IsScalar()) return is_quoted(node) ? "\"" + shown(node.Scalar()) + "\"" : shown(node.Scalar());
+  if (node.IsScalar()) return is_quoted(node) ? "\"" + excerpt(node.Scalar()) + "\"" : excerpt(node.Scalar());
   YAML::Emitter flow;
   flow << YAML::Flow << node;
-  std::string text = flow.c_str();
-  constexpr std::size_t kMaxShown = 60;
-  if (text.size() > kMaxShown) text = text.substr(0, kMaxShown) + "...";
-  return text;
+  return excerpt(flow.c_str());
 }
 
 std::string_view shape_name(const YAML::Node& node) {
@@ -1063,6 +1064,10 @@ Value read_real(const Entry& entry, const KeyDescriptor& key) {
   const auto number = parse_real(plain_scalar(entry, key));
   if (!number) fail_value(entry, key, "not a number");
   if (!std::isfinite(*number)) fail_value(entry, key, "not a finite number");
+  if (*number != 0 && !std::isnormal(*number))
+    fail_value(entry, key,
+               "a subnormal number, too small to compute with (a nonzero number must be at least " +
+                   format_exact(std::numeric_limits<double>::min()) + " in magnitude)");
   if (!key.real.contains(*number)) fail_value(entry, key, "out of range");
   return *number;
 }
@@ -1134,6 +1139,19 @@ void check_size(std::string_view text, const std::string& source) {
   if (text.size() > kMaxSceneBytes) {
     throw SceneError("", 0, source + ": larger than 1 MiB; scene files are at most 1 MiB");
   }
+}
+
+// yaml-cpp ends a comment at a NUL and the stored verbatim scene would be cut there (C strings):
+// a scene is text, and no NUL has a meaning in it.
+void check_no_nul(std::string_view text, const std::string& source) {
+  const auto offset = text.find('\0');
+  if (offset == std::string_view::npos) return;
+  const int line = line_at_offset(text, offset);
+  const auto line_start = text.rfind('\n', offset);
+  const std::size_t column = offset - (line_start == std::string_view::npos ? 0 : line_start + 1) + 1;
+  throw SceneError("", line,
+                   at_line(source, line) + ": a NUL byte (column " + std::to_string(column) +
+                       "); scene files are text and hold no NUL bytes");
 }
 
 void check_utf8(std::string_view text, const std::string& source) {
@@ -1241,7 +1259,7 @@ class DuplicateGuard {
     const auto [it, inserted] = first_line_.emplace(path, line);
     if (!inserted) {
       throw SceneError(path, line,
-                       at_line(source, line) + ": duplicate key '" + path + "' (first given at line " +
+                       at_line(source, line) + ": duplicate key '" + excerpt(path) + "' (first given at line " +
                            std::to_string(it->second) + ")");
     }
   }
@@ -1314,7 +1332,7 @@ void drop_file_partner(const std::string& path, Resolution& resolution) {
 }
 
 void apply_override(const std::string& argument, Resolution& resolution) {
-  const std::string prefix = "--set " + argument;
+  const std::string prefix = "--set " + excerpt(argument);
   if (const auto offset = first_invalid_utf8(argument)) {
     throw SceneError(
         "", 0,
@@ -1328,7 +1346,7 @@ void apply_override(const std::string& argument, Resolution& resolution) {
   if (find_key(path) == nullptr) {
     if (is_section(path)) {
       throw SceneError(path, 0,
-                       prefix + ": '" + path + "' is a section; set one of its keys (" +
+                       prefix + ": '" + excerpt(path) + "' is a section; set one of its keys (" +
                            join(leaves_in_section(path), ", ") + ")");
     }
     throw unknown_key_error(path, prefix, 0);
@@ -1347,7 +1365,7 @@ void apply_override(const std::string& argument, Resolution& resolution) {
                      prefix + ": not a YAML value (a second document); valid: " + valid_text(key_named(path)));
   }
   drop_file_partner(path, resolution);
-  resolution.entries[path] = Entry{path, value, text, Origin::override_arg, 0, "--set"};
+  resolution.entries[path] = Entry{path, value, excerpt(text), Origin::override_arg, 0, "--set"};
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -1394,7 +1412,7 @@ void check_lattice_disturbance(const Resolution& r) {
   const double limit = (initial.spacing_R - 2.0) / 2.0;
   if (initial.disturbance_R < limit) return;
   fail(r.at("initial.disturbance_R"),
-       "too large for spacing_R = " + format_exact(initial.spacing_R) + " (" +
+       "too large for spacing_R = " + format_brief(initial.spacing_R) + " (" +
            r.at("initial.spacing_R").location() +
            "); valid: 0 <= disturbance_R < (spacing_R - 2)/2 = " + format_brief(limit) +
            " (units of R), so that neighbouring lattice discs cannot start overlapping");
@@ -1410,8 +1428,8 @@ void check_lattice_clears_bed(const Resolution& r) {
        "the lowest lattice row can touch the bed: first_row_height_R - disturbance_R = " +
            format_brief(lowest_reach) + " is not > 1 + radius_ratio = " + format_brief(bed_top) +
            "; valid: first_row_height_R > " + format_brief(s.initial.disturbance_R + bed_top) +
-           " (units of R) with disturbance_R = " + format_exact(s.initial.disturbance_R) +
-           " and bed.radius_ratio = " + format_exact(s.bed.radius_ratio) +
+           " (units of R) with disturbance_R = " + format_brief(s.initial.disturbance_R) +
+           " and bed.radius_ratio = " + format_brief(s.bed.radius_ratio) +
            ", so that the lowest row starts clear of the bed discs/wall");
 }
 
@@ -1447,14 +1465,22 @@ void resolve_step_count(const std::string& source, Resolution& r) {
                      source + ": missing required key: " + std::string(kStepsRule) +
                          " (steps: integer >= 0; end_time: s, >= 0)");
   }
-  if (end_time == nullptr) return;
-  const double ratio = *r.end_time / r.scene.integration.dt;
-  if (!(ratio < static_cast<double>(std::numeric_limits<long>::max()))) {
-    fail(*end_time, "end_time / dt = " + format_brief(ratio) +
-                        " steps is more than a run can count; valid: "
-                        "end_time / dt < 9.2e18");
+  if (end_time != nullptr) {
+    const double ratio = *r.end_time / r.scene.integration.dt;
+    if (!(ratio < static_cast<double>(std::numeric_limits<long>::max()))) {
+      fail(*end_time, "end_time / dt = " + format_brief(ratio) +
+                          " steps is more than a run can count; valid: "
+                          "end_time / dt < 9.2e18");
+    }
+    r.scene.integration.steps = static_cast<long>(std::llround(ratio));
   }
-  r.scene.integration.steps = static_cast<long>(std::llround(ratio));
+  // Every output is stamped with step * dt: that time must be a number.
+  const double simulated = static_cast<double>(r.scene.integration.steps) * r.scene.integration.dt;
+  if (!std::isfinite(simulated)) {
+    fail(end_time != nullptr ? *end_time : *steps,
+         "steps * dt = " + format_brief(simulated) + " s is not a finite time (dt = " +
+             format_brief(r.scene.integration.dt) + " s); valid: steps * dt < 1.8e308 s");
+  }
 }
 
 void check_observables(const Resolution& r) {
@@ -1462,7 +1488,7 @@ void check_observables(const Resolution& r) {
   const double bins = s.profiles.height_R / s.profiles.bin_width_R;
   if (bins > 100000)
     fail(r.at("profiles.bin_width_R"), "gives " + format_brief(bins) + " bins for profiles.height_R = " +
-                                            format_exact(s.profiles.height_R) +
+                                            format_brief(s.profiles.height_R) +
                                             "; valid: height_R / bin_width_R <= 100000");
   const long check = s.clusters.check_interval;
   if (s.clusters.interval > 0 && s.clusters.interval % check != 0)
@@ -1560,6 +1586,7 @@ std::string emit_resolved(const Resolution& resolution) {
 LoadedScene load_scene(const std::string& text, const LoadContext& context,
                        const std::vector<std::string>& overrides) {
   check_size(text, context.source);
+  check_no_nul(text, context.source);
   check_utf8(text, context.source);
   const YAML::Node root = parse_document(text, context.source);
 
@@ -1578,11 +1605,26 @@ LoadedScene load_scene(const std::string& text, const LoadContext& context,
   return loaded;
 }
 
-std::string read_scene_bytes(const std::string& path) {
-  std::error_code error;
-  if (std::filesystem::is_directory(path, error)) {
-    throw IoError("cannot read scene file '" + path + "': it is a directory");
+// What a path names when it is not a regular file, for messages.
+std::string_view file_kind(std::filesystem::file_type type) {
+  switch (type) {
+    case std::filesystem::file_type::directory:
+      return "a directory";
+    case std::filesystem::file_type::fifo:
+      return "a FIFO (named pipe)";
+    case std::filesystem::file_type::character:
+      return "a character device";
+    case std::filesystem::file_type::block:
+      return "a block device";
+    case std::filesystem::file_type::socket:
+      return "a socket";
+    default:
+      return "not a regular file";
   }
+}
+
+std::string read_scene_bytes(const std::string& path) {
+  require_regular_file(path, "scene file");
   std::ifstream in(path, std::ios::binary);
   if (!in) throw IoError("cannot open scene file '" + path + "': " + std::strerror(errno));
   std::string bytes(kMaxSceneBytes + 1, '\0');  // one byte more than allowed: enough to tell
@@ -1611,6 +1653,17 @@ std::string presence_text(const KeyDescriptor& key) {
 }
 
 }  // namespace
+
+void require_regular_file(const std::string& path, const std::string& what) {
+  std::error_code error;
+  const auto status = std::filesystem::status(path, error);
+  if (status.type() == std::filesystem::file_type::not_found)
+    throw IoError("cannot open " + what + " '" + path + "': no such file");
+  if (error) throw IoError("cannot read " + what + " '" + path + "': " + error.message());
+  if (status.type() != std::filesystem::file_type::regular)
+    throw IoError("cannot read " + what + " '" + path + "': it is " + std::string(file_kind(status.type())) +
+                  ", not a regular file");
+}
 
 LoadedScene load_scene_file(const std::string& path, const std::vector<std::string>& overrides) {
   const std::string bytes = read_scene_bytes(path);

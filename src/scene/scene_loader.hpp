@@ -16,6 +16,11 @@ LoadedScene load_scene_file(const std::string& path, const std::vector<std::stri
 LoadedScene load_scene_text(const std::string& yaml_text, const std::string& source_name,
                             const std::vector<std::string>& overrides = {});
 
+// Throws IoError unless `path` names a regular file (checked without opening it: opening a FIFO
+// blocks until a writer comes, and a device may never end); `what` names the file in the
+// message ("scene file", "initial.file").
+void require_regular_file(const std::string& path, const std::string& what);
+
 // Every valid key path with its unit and valid range, one per line (for `chute-sim check --keys`).
 std::string describe_schema();
 

@@ -2,11 +2,13 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <string>
 #include <cstdio>
 
 #include "setup/accuracy_limits.hpp"
 #include "setup/bed.hpp"
+#include "setup/budget.hpp"
 #include "setup/initial_state.hpp"
 #include "setup/pile.hpp"
 
@@ -18,20 +20,18 @@ double hertz_collision_time(double m_eff, double k_N, double speed) {
 
 DerivedQuantities derive_quantities(const Scene& s) {
   DerivedQuantities q;
-  const Chute chute = build_chute(s);
-  const Discs discs = initial_discs(s, chute.length);
+  // Counted, not built: a lattice start costs no memory per disc here, whatever its size.
+  const BedSize bed = measure_bed(s);
+  const StartSummary start = start_summary(s, bed.length);
   const double R = s.particles.radius, M = s.particles.mass;
   const double g_normal = normal_gravity(s);
-  q.flow_discs = static_cast<long>(discs.size());
-  q.bed_discs = static_cast<long>(chute.bed.size());
-  if (!discs.radius.empty()) {
-    const auto [r_min, r_max] = std::minmax_element(discs.radius.begin(), discs.radius.end());
-    const auto [m_min, m_max] = std::minmax_element(discs.mass.begin(), discs.mass.end());
-    q.radius_min = *r_min, q.radius_max = *r_max, q.mass_min = *m_min, q.mass_max = *m_max;
-  }
-  q.chute_length = chute.length;
-  q.column_rows = static_cast<double>(q.flow_discs) * 2.0 * R / chute.length;
-  q.weight_overlap_ratio = weight_overlap_ratio(static_cast<double>(q.flow_discs), chute.length, s);
+  q.flow_discs = start.discs;
+  q.bed_discs = bed.discs;
+  q.radius_min = start.radius_min, q.radius_max = start.radius_max;
+  q.mass_min = start.mass_min, q.mass_max = start.mass_max;
+  q.chute_length = bed.length;
+  q.column_rows = static_cast<double>(q.flow_discs) * 2.0 * R / bed.length;
+  q.weight_overlap_ratio = weight_overlap_ratio(static_cast<double>(q.flow_discs), bed.length, s);
   const double drop = std::max(0.0, (s.initial.first_row_height_R - 1.0 - s.bed.radius_ratio) * R);
   q.first_impact_speed = std::sqrt(2.0 * g_normal * drop);
   const double m_eff = M / 2;
@@ -49,11 +49,12 @@ DerivedQuantities derive_quantities(const Scene& s) {
   // State (11 doubles + image), Gear history (13 doubles), cell entry (16 B) per disc.
   const double n = static_cast<double>(q.flow_discs);
   q.memory_bytes = n * (11 * 8 + 4 + 13 * 8 + 16) + static_cast<double>(q.bed_discs) * 40;
-  auto frames = [&](long every) { return every > 0 ? s.integration.steps / every + 1 : 0; };
+  auto frames = [&](long every) {  // steps / every + 1, short of overflow at steps = LONG_MAX, every = 1
+    return every > 0 ? std::min(s.integration.steps / every, std::numeric_limits<long>::max() - 1) + 1 : 0L;
+  };
   q.energy_frames = frames(s.output.energy_interval);
   q.trajectory_frames = frames(s.output.trajectory_interval);
-  q.output_bytes = static_cast<double>(q.trajectory_frames) * (n * (7 * 8 + 2 * 4) + 16) +
-                   static_cast<double>(q.energy_frames) * 7 * 24 + 64 * 1024;
+  q.output_bytes = output_bytes_bound(s, n, static_cast<double>(q.bed_discs));
   return q;
 }
 

@@ -21,11 +21,12 @@ struct DerivedQuantities {
   double resting_damping_ratio = 0;  // gamma_N / (2 omega_0) of a disc resting under its weight
   double simulated_time = 0;
   double memory_bytes = 0;
-  double output_bytes = 0;  // uncompressed upper bound
+  double output_bytes = 0;  // upper bound of the output file (setup/budget.hpp)
   long energy_frames = 0, trajectory_frames = 0;
 };
 
-// Builds the chute and initial discs (cheap) to count them. Throws like make_engine.
+// Counts the bed and a lattice start arithmetically (no memory per disc) and reads a start file;
+// checks them as make_engine does, so it throws what a run would throw before any work.
 DerivedQuantities derive_quantities(const Scene& scene);
 
 // Elastic collision time of the Hertz law at impact speed v (docs/model.md, Landau-Lifshitz):

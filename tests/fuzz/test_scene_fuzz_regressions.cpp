@@ -219,7 +219,10 @@ TEST_CASE("nasty scenes: huge - tiny and oddly written numbers end in a SceneErr
       {"1e309", with("angle_deg: 20", "angle_deg: 1e309"), Outcome::scene_error, "1e309: not a finite number"},
       {"-1e309", with("angle_deg: 20", "angle_deg: -1e309"), Outcome::scene_error, "not a finite number"},
       {"1e-400", with("dt: 0.001", "dt: 1e-400"), Outcome::scene_error, "1e-400: not a finite number"},
-      {"the smallest denormal loads", with("dt: 0.001", "dt: 4.9e-324"), Outcome::loaded, ""},
+      // A subnormal dt passes "> 0" but is a zero to dt^2: the run would compute nothing.
+      {"the smallest denormal", with("dt: 0.001", "dt: 4.9e-324"), Outcome::scene_error,
+       "integration.dt = 4.9e-324: a subnormal number, too small to compute with"},
+      {"the smallest normal dt loads", with("dt: 0.001", "dt: 2.2250738585072014e-308"), Outcome::loaded, ""},
       {"100000 digits", with("angle_deg: 20", "angle_deg: " + repeated("9", 100'000)), Outcome::scene_error,
        "not a finite number"},
       {"100000 fraction digits underflow", with("angle_deg: 20", "angle_deg: 0." + repeated("0", 100'000) + "1"),
@@ -243,10 +246,13 @@ TEST_CASE("nasty scenes: huge - tiny and oddly written numbers end in a SceneErr
 
 TEST_CASE("nasty scenes: NUL bytes - bad UTF-8 and odd line ends", "[fuzz]") {
   check_cases({
-      {"a NUL first", "\0"s + kMinimal, Outcome::scene_error, "the top level must be a mapping"},
-      {"a NUL last", kMinimal + "\0"s, Outcome::scene_error, "malformed YAML"},
+      // Rejected before parsing: yaml-cpp ends a comment at a NUL, and the stored scene would be cut there.
+      {"a NUL first", "\0"s + kMinimal, Outcome::scene_error, "fuzz.yaml:1: a NUL byte (column 1)"},
+      {"a NUL last", kMinimal + "\0"s, Outcome::scene_error, "fuzz.yaml:8: a NUL byte (column 1)"},
       {"a NUL inside a plain number", replaced(kMinimal, "20", "2\0"s + "0"), Outcome::scene_error,
-       "chute.angle_deg = 2\\x00"},
+       "fuzz.yaml:2: a NUL byte (column 15)"},
+      {"a NUL in a comment", kMinimal + "# a comment \0 and more\n"s, Outcome::scene_error,
+       "fuzz.yaml:8: a NUL byte (column 13); scene files are text and hold no NUL bytes"},
       {"only NULs", std::string(4096, '\0'), Outcome::scene_error, ""},
       {"an overlong slash", replaced(kMinimal, "20", "\xc0\xaf"), Outcome::scene_error, "byte 0xc0 is not valid UTF-8"},
       {"a surrogate in a comment", kMinimal + "# \xed\xa0\x80\n", Outcome::scene_error, "fuzz.yaml:8: byte 0xa0"},

@@ -1,0 +1,254 @@
+#include "setup/budget.hpp"
+
+#include <unistd.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+
+#include "core/errors.hpp"
+#include "core/format.hpp"
+#include "setup/bed.hpp"
+
+namespace chute {
+
+double physical_memory_bytes() {
+  const long pages = ::sysconf(_SC_PHYS_PAGES), page = ::sysconf(_SC_PAGE_SIZE);
+  if (pages <= 0 || page <= 0) return INFINITY;  // unknown: no limit rather than a false one
+  return static_cast<double>(pages) * static_cast<double>(page);
+}
+
+namespace {
+
+// ---- memory -------------------------------------------------------------------------------
+
+// Per flowing disc, with room over what was measured: the state (11 doubles and the image
+// counter), the neighbour origins, the cell list's entry and cell, the neighbour pairs and the
+// writer's frame buffers.
+constexpr double kDiscBytes = 256;
+constexpr double kGearBytes = 128;       // Gear's 13 scaled derivatives (104 B)
+constexpr double kFileStartBytes = 64;   // the start table and its checks while it is read
+constexpr double kBedDiscBytes = 128;    // the bed's arrays, the engine's copy, its cell entries
+constexpr double kProcessBytes = 64e6;   // libraries, HDF5's chunk caches, the scene
+constexpr double kClusterPairBytes = 32; // a tracked pair: its list entry, run start and carry
+constexpr double kClusterDiscBytes = 16; // labels and the union-find per disc
+// The writer fills one chunk of 1024 records of each profile bin series at a time
+// (io/h5_toolkit.hpp), and the accumulator keeps about 20 sums per bin.
+constexpr double kProfileBinBytes = 8.0 * (1024 + 20);
+constexpr double kKinkSampleBytes = 128;   // time and energy kept, then the fit's arrays
+constexpr double kSteadySampleBytes = 48;  // a (time, energy) pair in the detector's deque
+
+double energy_samples(const Scene& s) {
+  const long every = s.output.energy_interval;
+  return every > 0 ? std::floor(static_cast<double>(s.integration.steps) / static_cast<double>(every)) + 1 : 0;
+}
+
+long profile_bins(const Scene& s) {
+  return std::max(1L, static_cast<long>(std::ceil(s.profiles.height_R / s.profiles.bin_width_R - 1e-9)));
+}
+
+// Pairs a disc has within the cluster rule's reach lambda R (and the list's 10 % skin): at most
+// the discs whose centres fit, close-packed, in a circle of that radius plus R.
+double cluster_pairs_per_disc(const Scene& s, double flow_discs) {
+  const double reach = 1.1 * s.clusters.lambda + 1;
+  const double neighbours = 0.9069 * reach * reach;  // pi / (2 sqrt 3): the densest packing
+  return 0.5 * std::min(neighbours, std::max(flow_discs - 1, 0.0));
+}
+
+double profile_bytes(const Scene& s) {
+  return s.profiles.interval > 0 ? static_cast<double>(profile_bins(s)) * kProfileBinBytes : 0;
+}
+
+double kink_bytes(const Scene& s) { return s.regime.detect_kink ? energy_samples(s) * kKinkSampleBytes : 0; }
+
+// The steady-state detector keeps the samples of its two windows.
+double steady_bytes(const Scene& s) {
+  if (!(s.regime.steady_tolerance > 0) || s.output.energy_interval <= 0) return 0;
+  const double per_window = s.regime.steady_window / (static_cast<double>(s.output.energy_interval) * s.integration.dt);
+  return std::min(energy_samples(s), 2 * per_window + 2) * kSteadySampleBytes;
+}
+
+// A count as messages print it: every digit while they are few, else four significant ones.
+std::string count_text(double n) {
+  if (n >= 1e12) return brief(n);
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.0f", n);
+  return buf;
+}
+
+std::string physical_text(double budget) {
+  return "this machine has " + brief_bytes(budget) + " of physical memory";
+}
+
+[[noreturn]] void too_large(const std::string& key, const std::string& message) {
+  throw SceneError(key, 0, message);
+}
+
+// Buffers that do not depend on the discs, each against the budget on its own.
+void check_fixed_fits(const Scene& s, double budget) {
+  const double room = budget - kProcessBytes;
+  if (profile_bytes(s) > room) {
+    const double bins_fit = std::floor(std::max(room, 0.0) / kProfileBinBytes);
+    too_large("profiles.bin_width_R",
+              "profiles.bin_width_R = " + brief(s.profiles.bin_width_R) + ": " + std::to_string(profile_bins(s)) +
+                  " bins need " + brief_bytes(profile_bytes(s)) + " (a 1024-record chunk of each bin series); " +
+                  physical_text(budget) + ", enough for at most " + count_text(bins_fit) + " bins");
+  }
+  if (kink_bytes(s) > room) {
+    const double samples_fit = std::floor(std::max(room, 0.0) / kKinkSampleBytes);
+    too_large("output.energy_interval",
+              "output.energy_interval = " + std::to_string(s.output.energy_interval) +
+                  ": regime.detect_kink keeps every energy sample in memory, and " + count_text(energy_samples(s)) +
+                  " samples (integration.steps / energy_interval + 1) need " + brief_bytes(kink_bytes(s)) + "; " +
+                  physical_text(budget) + ", enough for at most " + count_text(samples_fit) +
+                  " samples; valid: energy_interval >= " +
+                  count_text(std::ceil(static_cast<double>(s.integration.steps) / std::max(samples_fit - 1, 1.0))));
+  }
+  if (steady_bytes(s) > room) {
+    too_large("regime.steady_window",
+              "regime.steady_window = " + brief(s.regime.steady_window) +
+                  " s: the steady-state detector keeps two windows of energy samples, " +
+                  brief_bytes(steady_bytes(s)) + "; " + physical_text(budget) +
+                  "; shorten the window or raise output.energy_interval");
+  }
+}
+
+// ---- output -------------------------------------------------------------------------------
+
+// io/layout.hpp: uncompressed series grow by chunks of 1024 records; compressed ones (the
+// trajectories, the cluster labels) hold one frame per chunk, split along the discs at 512 KiB.
+constexpr double kChunkRecords = 1024;
+constexpr double kTargetChunkBytes = 512 * 1024;
+constexpr double kChunkOverhead = 128;    // the chunk's index entry and Fletcher32 checksum
+constexpr double kDeflateGrowth = 1e-3;   // deflate's worst case on data it cannot shrink: 0.03 %
+constexpr double kPaddingShare = 0.01;    // a chunk's zero padding, compressed
+constexpr double kDatasetOverhead = 8192; // object header, attributes, the first index node
+constexpr double kDatasets = 80;          // more than a run with every output on creates
+constexpr double kMaxSceneBytes = 1024 * 1024;     // the verbatim scene (scene_loader: 1 MiB)
+constexpr double kMaxOverrideBytes = 2048 * 1024;  // the --set arguments (Linux's usual ARG_MAX)
+constexpr double kResolvedSceneBytes = 16 * 1024;  // every key and its value, without initial.file
+constexpr double kResolvedCopies = 3;              // /parameters and the two checkpoint slots
+// A checkpoint slot (run/checkpoint.cpp checkpoint_of): 11 arrays per disc and the
+// integrator's own, 13 for Gear with rotation.
+constexpr double kCheckpointArrays = 11;
+constexpr double kGearCheckpointArrays = 13;
+constexpr double kCheckpointSlots = 2;
+constexpr double kLastGoodDoubles = 7;  // position, velocity, image (N, 2), angular_velocity (N)
+constexpr double kStaticFlowDoubles = 3;  // radius, mass, moment of inertia
+constexpr double kStaticBedDoubles = 3;   // position (Nbed, 2), radius
+
+double plain_series(double records, double record_bytes) {
+  if (records <= 0) return 0;
+  const double chunks = std::ceil(records / kChunkRecords);
+  return chunks * (kChunkRecords * record_bytes + kChunkOverhead);
+}
+
+// The last chunk of a frame split along the discs is padded with the fill value (zeros), which
+// deflate shrinks at least a hundredfold (its limit is about 1000:1).
+double compressed_series(double frames, double discs, double disc_bytes) {
+  if (frames <= 0) return 0;
+  discs = std::max(discs, 1.0);
+  const double per_chunk = std::clamp(std::floor(kTargetChunkBytes / disc_bytes), 1.0, discs);
+  const double chunks = std::ceil(discs / per_chunk);
+  const double data = discs * disc_bytes, padding = chunks * per_chunk * disc_bytes - data;
+  return frames * (data * (1 + kDeflateGrowth) + padding * kPaddingShare + chunks * kChunkOverhead);
+}
+
+double frames_every(const Scene& s, long every) {
+  return every > 0 ? std::floor(static_cast<double>(s.integration.steps) / static_cast<double>(every)) + 1 : 0;
+}
+
+double trajectory_bytes(const Scene& s, double n) {
+  const double frames = frames_every(s, s.output.trajectory_interval);
+  return 2 * plain_series(frames, 8) +                                  // step, time
+         compressed_series(frames, n, 16) + compressed_series(frames, n, 8) +  // position, image
+         compressed_series(frames, n, 16) + compressed_series(frames, n, 8);   // velocity, spin
+}
+
+double energy_bytes(const Scene& s) {
+  return 9 * plain_series(frames_every(s, s.output.energy_interval), 8);  // 7 series, step, time
+}
+
+double profile_output_bytes(const Scene& s) {
+  if (s.profiles.interval <= 0) return 0;
+  const double records = std::floor(frames_every(s, s.profiles.interval) / static_cast<double>(s.profiles.average));
+  const double bins = static_cast<double>(profile_bins(s));
+  const double bin_series = s.clusters.interval > 0 ? 7 : 6;
+  return 6 * plain_series(records, 8) + bin_series * plain_series(records, 8 * bins) + 8 * (bins + 1);
+}
+
+double cluster_output_bytes(const Scene& s, double n) {
+  const double frames = frames_every(s, s.clusters.interval);
+  // Clusters hold two discs or more: at most n / 2 sizes per frame.
+  return 6 * plain_series(frames, 8) + compressed_series(frames, n, 4) +
+         plain_series(frames * std::floor(n / 2), 8);
+}
+
+double checkpoint_bytes(const Scene& s, double n) {
+  const bool gear = s.integration.integrator == IntegratorKind::gear_3_16 ||
+                    s.integration.integrator == IntegratorKind::gear_3_20;
+  const double arrays = kCheckpointArrays + (gear ? kGearCheckpointArrays : 0);
+  return kCheckpointSlots * (arrays * n * 8 + 64 * 8);  // and a few dozen scalars
+}
+
+double metadata_bytes(const Scene& s) {
+  const double resolved = kResolvedSceneBytes + static_cast<double>(s.initial.file.size());
+  return kDatasets * kDatasetOverhead + kMaxSceneBytes + kMaxOverrideBytes + kResolvedCopies * resolved;
+}
+
+}  // namespace
+
+MemoryNeed memory_need(const Scene& s, double flow_discs, double bed_discs) {
+  MemoryNeed need;
+  need.flow_discs = flow_discs;
+  need.bed_discs = bed_discs;
+  const bool gear = s.integration.integrator == IntegratorKind::gear_3_16 ||
+                    s.integration.integrator == IntegratorKind::gear_3_20;
+  need.per_flow_disc = kDiscBytes + (gear ? kGearBytes : 0) +
+                       (s.initial.kind == InitialKind::file ? kFileStartBytes : 0) +
+                       (s.clusters.interval > 0
+                            ? kClusterDiscBytes + kClusterPairBytes * cluster_pairs_per_disc(s, flow_discs)
+                            : 0);
+  need.per_bed_disc = kBedDiscBytes;
+  need.fixed = kProcessBytes + profile_bytes(s) + kink_bytes(s) + steady_bytes(s);
+  return need;
+}
+
+void check_bed_fits(const Scene& s, double budget) {
+  check_fixed_fits(s, budget);
+  const double bed = bed_disc_bound(s);
+  const MemoryNeed need = memory_need(s, 0, bed);
+  if (need.total() <= budget) return;
+  const double discs_fit = std::floor(std::max(budget - need.fixed, 0.0) / need.per_bed_disc);
+  const double length_fit = std::max(discs_fit - 2, 0.0) * 2 * s.bed.radius_ratio;
+  too_large("chute.length_R",
+            "chute.length_R = " + brief(s.chute.length_R) + ": the " + to_string(s.bed.type) + " bed needs up to " +
+                count_text(bed) + " discs of R_S = " + brief(s.bed.radius_ratio * s.particles.radius) + " m, " +
+                brief_bytes(need.total()) + " at the run's peak (" + brief(need.per_bed_disc) + " B per bed disc); " +
+                physical_text(budget) + ", enough for at most " + count_text(discs_fit) + " bed discs: chute.length_R <= " +
+                brief(length_fit) + " with this bed.radius_ratio");
+}
+
+void check_discs_fit(const Scene& s, double flow_discs, const std::string& key, const std::string& what,
+                     double budget) {
+  const double bed = bed_disc_bound(s);
+  const MemoryNeed need = memory_need(s, flow_discs, bed);
+  if (need.total() <= budget) return;
+  const double room = std::max(budget - need.fixed - bed * need.per_bed_disc, 0.0);
+  const double discs_fit = std::floor(room / need.per_flow_disc);
+  std::string message = what + ": " + count_text(flow_discs) + " discs need " + brief_bytes(need.total()) +
+                        " at the run's peak (" + brief(need.per_flow_disc) + " B per disc with " +
+                        to_string(s.integration.integrator);
+  if (s.clusters.interval > 0) message += " and cluster tracking";
+  if (bed > 0) message += ", and " + brief(need.per_bed_disc) + " B per bed disc for up to " + count_text(bed) + " bed discs";
+  message += "); " + physical_text(budget) + ", enough for at most " + count_text(discs_fit) + " discs here";
+  too_large(key, message);
+}
+
+double output_bytes_bound(const Scene& s, double n, double bed) {
+  return trajectory_bytes(s, n) + energy_bytes(s) + profile_output_bytes(s) + cluster_output_bytes(s, n) +
+         checkpoint_bytes(s, n) + kLastGoodDoubles * 8 * n + kStaticFlowDoubles * 8 * n + kStaticBedDoubles * 8 * bed +
+         metadata_bytes(s);
+}
+
+}  // namespace chute
