@@ -10,7 +10,9 @@
 #include <unistd.h>
 
 #include <cerrno>
+#include <cstring>
 #include <string>
+#include <vector>
 
 namespace chute {
 
@@ -41,6 +43,39 @@ inline bool locked_by_another_writer(const std::string& path) {
   const bool held = ::flock(fd, LOCK_SH | LOCK_NB) != 0 && errno == EWOULDBLOCK;
   ::close(fd);  // releases the shared lock, if it was taken
   return held;
+}
+
+// Copies the file at `from` to a new file `to` (which must not exist), flushed to the disk.
+// Returns "" on success, else the reason (the partial copy is removed).
+inline std::string copy_whole_file(const std::string& from, const std::string& to) {
+  const int in = ::open(from.c_str(), O_RDONLY | O_CLOEXEC);
+  if (in < 0) return std::strerror(errno);
+  const int out = ::open(to.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0644);
+  if (out < 0) {
+    const std::string why = std::strerror(errno);
+    ::close(in);
+    return why;
+  }
+  std::string why;
+  std::vector<char> buffer(1 << 20);
+  while (why.empty()) {
+    const ssize_t got = ::read(in, buffer.data(), buffer.size());
+    if (got == 0) break;
+    if (got < 0) {
+      if (errno != EINTR) why = std::strerror(errno);
+      continue;
+    }
+    for (ssize_t done = 0; done < got && why.empty();) {
+      const ssize_t put = ::write(out, buffer.data() + done, static_cast<std::size_t>(got - done));
+      if (put < 0 && errno != EINTR) why = std::strerror(errno);
+      if (put > 0) done += put;
+    }
+  }
+  if (why.empty() && ::fsync(out) != 0) why = std::strerror(errno);
+  if (::close(out) != 0 && why.empty()) why = std::strerror(errno);
+  ::close(in);
+  if (!why.empty()) ::unlink(to.c_str());
+  return why;
 }
 
 }  // namespace chute

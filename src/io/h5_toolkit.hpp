@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "core/errors.hpp"
+#include "io/file_identity.hpp"
 #include "io/layout.hpp"
 
 namespace chute::h5 {
@@ -568,6 +569,8 @@ inline Handle open_for_reading(const Ctx& c, const std::string& path) {
     throw IoError("HDF5 file '" + path + "': not an HDF5 file (or unreadable)");
   }
   Handle file(H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), H5Fclose);
+  if (!file.valid() && locked_by_another_writer(path))
+    c.fail("is being written by another process (it holds the file's lock): wait until that run ends or stop it");
   if (!file.valid())
     c.fail("cannot open it for reading (after a crash that left HDF5's status flag set, `h5clear -s " + path +
            "` clears it)");

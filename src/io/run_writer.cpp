@@ -80,11 +80,10 @@ class Hdf5RunWriter final : public RunWriter {
       ctx_.fail("another process is writing it (it holds the file's lock); not resumed");
     const std::string staging = staging_path(path, "resume");
     std::error_code ec;
-    if (!std::filesystem::copy_file(path, staging, std::filesystem::copy_options::overwrite_existing, ec)) {
-      std::filesystem::remove(staging, ec);
-      ctx_.fail("cannot copy it to " + staging + " to resume it safely (" + ec.message() +
+    std::filesystem::remove(staging, ec);  // a copy left by a killed resume of this process id
+    if (const std::string why = copy_whole_file(path, staging); !why.empty())
+      ctx_.fail("cannot copy it to " + staging + " to resume it safely (" + why +
                 "; a resume needs room for one more copy of the file)");
-    }
     file_ = Handle(H5Fopen(staging.c_str(), H5F_ACC_RDWR, H5P_DEFAULT), H5Fclose);
     if (!file_.valid()) {
       std::filesystem::remove(staging, ec);
