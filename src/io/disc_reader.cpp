@@ -1,10 +1,21 @@
 #include "io/disc_reader.hpp"
 
+#include "core/format.hpp"
+#include "core/machine.hpp"
 #include "io/h5_toolkit.hpp"
 
 namespace chute {
 using namespace h5;
 namespace {
+
+// A start file's declared size against the machine, before any per-disc array is allocated: a
+// small compressed file may declare more rows than memory holds.
+void check_rows_fit(const Ctx& c, hsize_t n) {
+  const double need = static_cast<double>(n) * 7 * sizeof(double) * 4;  // the table, the discs and the run after
+  if (need > physical_memory_bytes())
+    c.fail("declares " + std::to_string(n) + " discs, which need about " + brief(need / 1e9) +
+           " GB to start a run from; this machine has " + brief(physical_memory_bytes() / 1e9) + " GB");
+}
 
 DiscTable read_chute_output(const Ctx& c, hid_t file) {
   DiscTable t;
@@ -15,6 +26,7 @@ DiscTable read_chute_output(const Ctx& c, hid_t file) {
     bad_shape(c, pos_name, pos.dims, "(frames >= 1, N, 2)");
   }
   const hsize_t n = pos.dims[1];
+  check_rows_fit(c, n);
   const std::string ns = std::to_string(n);
   read_pair_columns(c, pos, pos_name, pos.dims[0] - 1, t.x, t.y);
 
@@ -54,6 +66,7 @@ DiscTable read_top_level(const Ctx& c, hid_t file) {
   OpenDataset pos = open_numeric(c, file, "/position");
   if (pos.dims.size() != 2 || pos.dims[1] != 2) bad_shape(c, "position", pos.dims, "(N, 2)");
   const hsize_t n = pos.dims[0];
+  check_rows_fit(c, n);
   const std::string ns = std::to_string(n);
   read_pair_columns(c, pos, "position", 0, t.x, t.y);
 

@@ -404,7 +404,14 @@ class Series {
     std::vector<hsize_t> chunk;
     chunk.push_back(kMaxChunkFrames);
     for (hsize_t d : inner) chunk.push_back(std::max<hsize_t>(d, 1));
-    if (!compress) return chunk;  // step/time and energies: 1024 frames of one value each
+    // Uncompressed: 1024 rows (step/time and energies), fewer for wide rows (a profile of many
+    // bins), so that a chunk, which HDF5 holds whole in memory, stays within the target size.
+    if (!compress) {
+      hsize_t record_bytes = elem;
+      for (std::size_t i = 1; i < chunk.size(); ++i) record_bytes *= chunk[i];
+      chunk[0] = std::clamp<hsize_t>(kTargetChunkBytes / record_bytes, 1, kMaxChunkFrames);
+      return chunk;
+    }
     // Compressed chunks hold exactly one frame, so each is written once, whole, and never
     // rewritten. A chunk filled frame by frame would be recompressed into new file space at every
     // flush, and after a SIGKILL the last flushed index could point at space reused since

@@ -12,12 +12,6 @@
 
 namespace chute {
 
-double physical_memory_bytes() {
-  const long pages = ::sysconf(_SC_PHYS_PAGES), page = ::sysconf(_SC_PAGE_SIZE);
-  if (pages <= 0 || page <= 0) return INFINITY;  // unknown: no limit rather than a false one
-  return static_cast<double>(pages) * static_cast<double>(page);
-}
-
 namespace {
 
 // ---- memory -------------------------------------------------------------------------------

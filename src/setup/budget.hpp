@@ -5,12 +5,11 @@
 
 #include <string>
 
+#include "core/machine.hpp"
 #include "core/scene.hpp"
 
 namespace chute {
 
-// sysconf(_SC_PHYS_PAGES) * the page size: the budget a run's peak memory is held against.
-double physical_memory_bytes();
 
 // A run's memory at its peak, as an estimate with room (measured at 10^6 discs: 165 B per disc
 // with velocity Verlet, 268 B with Gear and rotation, 80 B per bed disc). Neighbour pairs are

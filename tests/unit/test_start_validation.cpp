@@ -349,3 +349,27 @@ TEST_CASE("files: a directory - a FIFO or a device is an I/O error (exit 4) - ne
     CHECK_THROWS_AS(initial_discs(s, build_chute(s)), IoError);
   }
 }
+
+TEST_CASE("start file: an HDF5 start declaring more discs than memory holds is refused before it is read", "[start]") {
+  if (!have_h5py()) {
+    WARN("h5py missing: the declared-size case is not checked");
+    return;
+  }
+  const fs::path dir = fresh_dir("declared");
+  const fs::path h5 = dir / "huge.h5";
+  // 10^12 rows declared, none written: a file of a few kilobytes.
+  const auto made = chute::testing::shell(std::string(CHUTE_PYTHON) + " -c \"import h5py\n"
+                                          "with h5py.File('" + h5.string() + "', 'w') as f:\n"
+                                          "  f.create_dataset('position', (10**12, 2), chunks=(1024, 2), compression='gzip')\n"
+                                          "  f.create_dataset('radius', (10**12,), chunks=(1024,), compression='gzip')\n"
+                                          "  f.create_dataset('mass', (10**12,), chunks=(1024,), compression='gzip')\n\"");
+  REQUIRE(made.code == 0);
+  REQUIRE(fs::file_size(h5) < 100000);
+  const fs::path scene = write(dir / "huge.yaml", "chute:\n  angle_deg: 20\n  length_R: 40\nbed:\n  type: none\n"
+                                                  "initial:\n  kind: file\n  file: huge.h5\nintegration:\n"
+                                                  "  dt: 1e-4\n  steps: 20\n");
+  const auto r = chute::testing::shell("timeout -s KILL 60 " + kBinary + " check " + scene.string());
+  INFO(r.output);
+  CHECK(r.code == 4);
+  CHECK_THAT(r.output, Contains("declares 1000000000000 discs"));
+}
