@@ -1,13 +1,22 @@
 #!/usr/bin/env bash
 # Installs, from Debian 12's packages, whatever chute-sim needs and this machine lacks.
 # Nothing is downloaded from anywhere else and nothing is vendored.
+#   bash scripts/install-deps.sh              # what the build, the tests and the tools need
+#   bash scripts/install-deps.sh --paraview   # and ParaView, for its check in the slow label
 set -euo pipefail
 
 packages=(
   build-essential cmake pkg-config
   libeigen3-dev libhdf5-dev hdf5-tools libyaml-cpp-dev libcli11-dev catch2
   python3-h5py python3-matplotlib python3-numpy   # analysis and tests; they serve /usr/bin/python3
+  python3-xdmf python3-ase ffmpeg                 # viewing a run: libxdmf3 and ASE read the exports back in
+                                                  # tests/system/test_export.cpp, ffmpeg encodes scripts/tools/render's movies
 )
+# ParaView (its Xdmf3 reader opens RUN.xdmf; about 440 MB) only on request: the slow label's check
+# of the sidecar (tests/system/test_export.cpp) skips without it.
+if [ "${1:-}" = "--paraview" ]; then
+  packages+=(paraview python3-paraview)
+fi
 missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

@@ -9,6 +9,10 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 label=(-LE slow)
 if [ "${1:-}" = "--slow" ]; then label=(-L slow); fi
-bash scripts/install-deps.sh
+if [ "${1:-}" = "--slow" ]; then
+  bash scripts/install-deps.sh --paraview  # the slow label opens a run's XDMF sidecar with ParaView
+else
+  bash scripts/install-deps.sh
+fi
 bash scripts/build.sh
 ctest --test-dir build --output-on-failure -j "$(nproc)" "${label[@]}"

@@ -12,7 +12,9 @@
 
 #include "setup/derived.hpp"
 #include "core/kinds.hpp"
+#include "io/frame_export.hpp"
 #include "io/run_reader.hpp"
+#include "io/xdmf_writer.hpp"
 #include "run/run_driver.hpp"
 #include "core/errors.hpp"
 #include "scene/scene_loader.hpp"
@@ -129,6 +131,69 @@ int verify_command(const std::string& path) {
   return chute::kExitIoFailure;
 }
 
+// `export`: the run's trajectory for viewers, read one frame at a time. --xdmf writes the XDMF
+// sidecar (ParaView), --format extxyz | lammps-dump a text trajectory (OVITO). A file that is not
+// a chute-sim run is exit 2, an unreadable one exit 4.
+int export_command(const std::string& path, bool xdmf, std::string format, std::string output, bool overwrite,
+                   bool quiet, double height) {
+  if (format == "xdmf") xdmf = true, format.clear();
+  if (xdmf && !format.empty()) {
+    std::fprintf(stderr, "chute-sim export: give --xdmf or --format %s, not both\n", format.c_str());
+    return chute::kExitUsage;
+  }
+  if (!xdmf && format.empty()) {
+    std::fprintf(stderr, "chute-sim export: say what to write: --xdmf (ParaView), --format extxyz or --format "
+                         "lammps-dump (OVITO)\n");
+    return chute::kExitUsage;
+  }
+  const bool show = !quiet && isatty(STDERR_FILENO);
+  bool shown = false;
+  auto progress = [&](std::size_t done, std::size_t total) {
+    if (!show) return;
+    std::fprintf(stderr, "\rexport: frame %zu/%zu", done, total);
+    shown = true;
+  };
+  auto end_line = [&] {
+    if (shown) std::fputc('\n', stderr);
+    shown = false;
+  };
+  try {
+    if (xdmf) {
+      chute::XdmfOptions options;
+      options.xdmf_path = output;
+      options.progress = progress;
+      const chute::XdmfSidecar s = chute::write_xdmf_sidecar(path, options);
+      end_line();
+      if (!quiet)
+        std::printf("wrote %s: %zu frames of %zu flowing and %zu bed discs%s (its data: %s); open it in ParaView\n",
+                    s.paths.xdmf.c_str(), s.frames, s.discs, s.bed_discs, s.clusters ? ", with cluster ids" : "",
+                    s.paths.data.c_str());
+      return chute::kExitOk;
+    }
+    chute::TextExportOptions options;
+    options.format = format == "extxyz" ? chute::TextFormat::extxyz : chute::TextFormat::lammps_dump;
+    options.output = output.empty() ? std::filesystem::path(path).replace_extension(format == "extxyz" ? ".extxyz" : ".lammpstrj").string()
+                                    : output;
+    options.overwrite = overwrite;
+    options.height = height;
+    options.progress = progress;
+    const chute::TextExportSummary s = chute::export_text(path, options);
+    end_line();
+    if (!quiet)
+      std::printf("wrote %s: %zu frames of %zu flowing and %zu bed discs (cell x 0 .. L, y %.6g .. %.6g m); open it in "
+                  "OVITO\n",
+                  s.output.c_str(), s.frames, s.discs, s.bed_discs, s.y_min, s.y_min + s.height);
+    return chute::kExitOk;
+  } catch (const chute::NotARunError& e) {
+    end_line();
+    std::fprintf(stderr, "chute-sim export: %s\n", e.what());
+    return chute::kExitBadScene;
+  } catch (...) {
+    end_line();
+    throw;
+  }
+}
+
 int check_command(const std::string& scene_path, const std::vector<std::string>& overrides, double tolerance) {
   const chute::LoadedScene loaded = chute::load_scene_file(scene_path, overrides);
   const chute::DerivedQuantities q = chute::derive_quantities(loaded.scene);
@@ -189,13 +254,30 @@ int main(int argc, char** argv) {
   std::string verify_path;
   verify->add_option("file", verify_path, "A chute-sim output (HDF5)")->required();
 
+  CLI::App* export_app = app.add_subcommand(
+      "export", "Write a run's trajectory for viewers: the XDMF sidecar (ParaView) or a text trajectory (OVITO)");
+  std::string export_path, export_format, export_output;
+  bool export_xdmf = false, export_overwrite = false, export_quiet = false;
+  double export_height = 0;
+  export_app->add_option("file", export_path, "A chute-sim output (HDF5)")->required();
+  export_app->add_flag("--xdmf", export_xdmf,
+                       "Write the XDMF sidecar (RUN.xdmf and RUN.xdmf.hdf5 beside RUN.h5, or -o X.xdmf)");
+  export_app->add_option("--format", export_format, "extxyz or lammps-dump: every frame as text (-o, default RUN.extxyz or RUN.lammpstrj)")
+      ->check(CLI::IsMember({"xdmf", "extxyz", "lammps-dump"}));
+  export_app->add_option("-o,--output", export_output, "The file to write");
+  export_app->add_flag("--overwrite", export_overwrite, "Replace an existing text output");
+  export_app->add_option("--height", export_height,
+                         "Text formats: the cell's height in m (default: from the lowest bed disc to the highest disc top)")
+      ->check(CLI::PositiveNumber);
+  export_app->add_flag("-q,--quiet", export_quiet, "Print nothing on success");
+
   // CLI11 would answer a mistyped subcommand with "A subcommand is required": name it instead.
   if (argc > 1 && argv[1][0] != '-') {
     const std::string word = argv[1];
     bool known = false;
     for (const CLI::App* sub : app.get_subcommands({})) known = known || sub->check_name(word);
     if (!known) {
-      std::fprintf(stderr, "chute-sim: unknown subcommand '%s' (the subcommands are: run, check, verify); see chute-sim --help\n",
+      std::fprintf(stderr, "chute-sim: unknown subcommand '%s' (the subcommands are: run, check, verify, export); see chute-sim --help\n",
                    word.c_str());
       return chute::kExitUsage;
     }
@@ -225,6 +307,9 @@ int main(int argc, char** argv) {
       return run_command(scene_path, overrides, output, overwrite, quiet, threads, resume);
     }
     if (verify->parsed()) return verify_command(verify_path);
+    if (export_app->parsed())
+      return export_command(export_path, export_xdmf, export_format, export_output, export_overwrite, export_quiet,
+                            export_height);
     if (list_keys) {
       std::fputs(chute::describe_schema().c_str(), stdout);
       return chute::kExitOk;

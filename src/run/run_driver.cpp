@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 
 #include "core/errors.hpp"
@@ -12,6 +13,7 @@
 #include "io/run_reader.hpp"
 #include "io/layout.hpp"
 #include "io/run_writer.hpp"
+#include "io/xdmf_writer.hpp"
 #include "observe/observers.hpp"
 #include "run/checkpoint.hpp"
 #include "scene/scene_loader.hpp"
@@ -330,6 +332,38 @@ void check_output_is_not_an_input(const LoadedScene& loaded, const std::string& 
 
 }  // namespace
 
+namespace {
+
+// The XDMF sidecar beside the closed file (io/xdmf_writer.hpp), for a run that ended, stopped at
+// a signal or at a guard; none for a run without trajectories (an older one of chute-sim's is
+// removed). The HDF5 file is the product: a sidecar that cannot be written is a warning, and the
+// run's exit code stays as it is.
+template <typename Finish>
+RunSummary with_xdmf_sidecar(const std::string& path, const Scene& s, const RunOptions& options, Finish finish) {
+  auto write_sidecar = [&] {
+    try {
+      if (s.output.trajectory_interval > 0) write_xdmf_sidecar(path);
+      else remove_xdmf_sidecar(path);
+    } catch (const std::exception& e) {
+      remove_xdmf_sidecar(path);  // an older one would describe another run
+      const std::string msg = std::string("no XDMF sidecar for ") + path + " (the run's file is complete; `chute-sim export " +
+                              path + " --xdmf` writes it): " + e.what();
+      if (options.warn) options.warn(msg);
+      else std::fprintf(stderr, "chute-sim: warning: %s\n", msg.c_str());
+    }
+  };
+  try {
+    RunSummary summary = finish();
+    write_sidecar();
+    return summary;
+  } catch (const NumericalFailure&) {
+    write_sidecar();
+    throw;
+  }
+}
+
+}  // namespace
+
 RunSummary run_scene(const LoadedScene& loaded, const RunOptions& options) {
   check_output_is_not_an_input(loaded, options.output_path);
   Engine engine = make_engine(loaded.scene);  // scene errors surface before the output file exists
@@ -341,7 +375,9 @@ RunSummary run_scene(const LoadedScene& loaded, const RunOptions& options) {
   auto writer = RunWriter::create(options.output_path, options.overwrite, meta, static_data(engine, loaded.scene));
   LoopState loop = fresh_loop_state(engine, loaded.scene);
   loop.scene_resolved_yaml = loaded.resolved_yaml;
-  RunSummary summary = finish_run(engine, *writer, loaded.scene, options, loop, observers, true, "");
+  RunSummary summary = with_xdmf_sidecar(options.output_path, loaded.scene, options, [&] {
+    return finish_run(engine, *writer, loaded.scene, options, loop, observers, true, "");
+  });
   summary.output_path = options.output_path;
   return summary;
 }
@@ -418,8 +454,10 @@ RunSummary resume_run(const std::string& path, const RunOptions& options) {
   engine.set_threads(options.threads);
   auto writer = RunWriter::reopen(path, static_cast<std::size_t>(energy_rows), static_cast<std::size_t>(frame_rows),
                                   slot);
-  RunSummary summary = finish_run(engine, *writer, s, options, loop, observers, false,
-                                  "; resumed from the checkpoint at step " + std::to_string(from_step));
+  RunSummary summary = with_xdmf_sidecar(path, s, options, [&] {
+    return finish_run(engine, *writer, s, options, loop, observers, false,
+                      "; resumed from the checkpoint at step " + std::to_string(from_step));
+  });
   summary.output_path = path;
   return summary;
 }
