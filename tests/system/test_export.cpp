@@ -20,9 +20,8 @@
 #include <thread>
 #include <vector>
 
+#include "support/child_process.hpp"
 #include "support/shell_support.hpp"
-
-extern char** environ;
 
 namespace fs = std::filesystem;
 using namespace std::chrono_literals;
@@ -31,6 +30,9 @@ namespace {
 
 using Result = chute::testing::ShellResult;
 using chute::testing::shell;
+using chute::testing::Child;
+using chute::testing::quoted;
+using chute::testing::slurp;
 fs::path fresh_dir(const std::string& name) { return chute::testing::fresh_test_dir("export", name); }
 
 const std::string kBinary = CHUTE_BINARY;
@@ -39,19 +41,6 @@ const std::string kSource = CHUTE_SOURCE_DIR;
 const std::string kQuickScene = kSource + "/configs/quick-smooth-20.yaml";  // 100 discs, 19 bed discs, 51 frames
 const std::string kRender = kSource + "/scripts/tools/render";
 const std::string kSupport = kSource + "/tests/support/";
-
-// Single-quoted for the shell (the paths here hold no quote). Built by append: gcc 12 warns
-// (-Wrestrict, a false positive) about "'" + s + "'".
-std::string quoted(const fs::path& p) {
-  std::string q(1, '\'');
-  q.append(p.string()).push_back('\'');
-  return q;
-}
-
-std::string slurp(const fs::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-}
 
 Result python(const std::string& script, const std::string& args) { return shell(kPython + " " + kSupport + script + " " + args); }
 
@@ -62,54 +51,6 @@ Result run_quick(const fs::path& out, const std::string& extra = "") {
 }
 
 bool no_traceback(const Result& r) { return r.output.find("Traceback") == std::string::npos; }
-
-// A chute-sim run started without a shell, so that SIGKILL reaches chute-sim itself (the pattern
-// of tests/system/test_faults.cpp).
-class Child {
- public:
-  Child(const std::vector<std::string>& args, const fs::path& log) {
-    std::vector<char*> argv;
-    argv.push_back(const_cast<char*>(kBinary.c_str()));
-    for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
-    argv.push_back(nullptr);
-    posix_spawn_file_actions_t actions;
-    posix_spawn_file_actions_init(&actions);
-    posix_spawn_file_actions_addopen(&actions, STDOUT_FILENO, log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    posix_spawn_file_actions_adddup2(&actions, STDOUT_FILENO, STDERR_FILENO);
-    const int error = posix_spawn(&pid_, kBinary.c_str(), &actions, nullptr, argv.data(), environ);
-    posix_spawn_file_actions_destroy(&actions);
-    REQUIRE(error == 0);
-  }
-  Child(const Child&) = delete;
-  Child& operator=(const Child&) = delete;
-  ~Child() {
-    if (pid_ > 0) {
-      ::kill(pid_, SIGKILL);
-      ::waitpid(pid_, nullptr, 0);
-    }
-  }
-  void signal(int sig) const { REQUIRE(::kill(pid_, sig) == 0); }
-  std::optional<int> wait_for(std::chrono::milliseconds limit) {
-    const auto deadline = std::chrono::steady_clock::now() + limit;
-    while (true) {
-      int status = 0;
-      if (::waitpid(pid_, &status, WNOHANG) == pid_) {
-        pid_ = -1;
-        return status;
-      }
-      if (std::chrono::steady_clock::now() > deadline) {
-        ::kill(pid_, SIGKILL);
-        ::waitpid(pid_, nullptr, 0);
-        pid_ = -1;
-        return std::nullopt;
-      }
-      std::this_thread::sleep_for(10ms);
-    }
-  }
-
- private:
-  pid_t pid_ = -1;
-};
 
 // The number in "wrote X: N frames" of an export's summary, -1 when there is none.
 long frames_written(const std::string& output) {

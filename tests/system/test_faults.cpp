@@ -25,9 +25,8 @@
 #include <thread>
 #include <vector>
 
+#include "support/child_process.hpp"
 #include "support/shell_support.hpp"
-
-extern char** environ;
 
 namespace fs = std::filesystem;
 using namespace std::chrono_literals;
@@ -36,78 +35,16 @@ namespace {
 
 using Result = chute::testing::ShellResult;
 using chute::testing::shell;
+using chute::testing::Child;
+using chute::testing::quoted;
+using chute::testing::slurp;
 fs::path fresh_dir(const std::string& name) { return chute::testing::fresh_test_dir("faults", name); }
-
-
-// Single-quoted for the shell (the paths here hold no quote).
-std::string quoted(const fs::path& p) {
-  std::string q(1, '\'');
-  q.append(p.string()).push_back('\'');
-  return q;
-}
-
-
-std::string slurp(const fs::path& path) {
-  std::ifstream in(path);
-  return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-}
 
 const std::string kBinary = CHUTE_BINARY;
 const std::string kQuickScene = std::string(CHUTE_SOURCE_DIR) + "/configs/quick-smooth-20.yaml";
 constexpr long kQuickDiscs = 100;  // particles.count in quick-smooth-20.yaml
 constexpr long kQuickEnergyInterval = 200;
 constexpr long kQuickTrajectoryInterval = 2000;
-
-// A chute-sim run started without a shell, so that signals reach chute-sim itself.
-class Child {
- public:
-  Child(const std::vector<std::string>& args, const fs::path& log) {
-    std::vector<char*> argv;
-    argv.push_back(const_cast<char*>(kBinary.c_str()));
-    for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
-    argv.push_back(nullptr);
-    posix_spawn_file_actions_t actions;
-    posix_spawn_file_actions_init(&actions);
-    posix_spawn_file_actions_addopen(&actions, STDOUT_FILENO, log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    posix_spawn_file_actions_adddup2(&actions, STDOUT_FILENO, STDERR_FILENO);
-    const int error = posix_spawn(&pid_, kBinary.c_str(), &actions, nullptr, argv.data(), environ);
-    posix_spawn_file_actions_destroy(&actions);
-    REQUIRE(error == 0);
-  }
-  Child(const Child&) = delete;
-  Child& operator=(const Child&) = delete;
-  ~Child() {
-    if (pid_ > 0) {  // a failed assertion left it running
-      ::kill(pid_, SIGKILL);
-      ::waitpid(pid_, nullptr, 0);
-    }
-  }
-
-  void signal(int sig) const { REQUIRE(::kill(pid_, sig) == 0); }
-
-  // The wait status, or nullopt (after killing it) when it did not end within `limit`.
-  std::optional<int> wait_for(std::chrono::milliseconds limit) {
-    const auto deadline = std::chrono::steady_clock::now() + limit;
-    while (true) {
-      int status = 0;
-      const pid_t got = ::waitpid(pid_, &status, WNOHANG);
-      if (got == pid_) {
-        pid_ = -1;
-        return status;
-      }
-      if (std::chrono::steady_clock::now() > deadline) {
-        ::kill(pid_, SIGKILL);
-        ::waitpid(pid_, nullptr, 0);
-        pid_ = -1;
-        return std::nullopt;
-      }
-      std::this_thread::sleep_for(10ms);
-    }
-  }
-
- private:
-  pid_t pid_ = -1;
-};
 
 bool wait_for_file(const fs::path& path, std::chrono::milliseconds limit) {
   const auto deadline = std::chrono::steady_clock::now() + limit;
