@@ -1,5 +1,5 @@
 // Tests of the HDF5 output writer and read_discs_hdf5. HDF5 itself is not included here (only
-// hdf5_io.cpp may): files are inspected with /usr/bin/h5dump and /usr/bin/python3 + h5py.
+// src/io may): files are inspected with /usr/bin/h5dump and /usr/bin/python3 + h5py.
 
 #include <catch2/catch.hpp>
 
