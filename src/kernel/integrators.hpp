@@ -56,6 +56,12 @@ struct RunWithMaterials {
       return static_cast<Integrator&>(*this).run_with(d, force, dt, length, steps, after_step, mass, inertia);
     });
   }
+
+  // One step: run() for a single step that nothing stops.
+  template <class Force>
+  void step(Discs& d, Force& force, double dt, double length) {
+    run(d, force, dt, length, 1, [] { return false; });
+  }
 };
 
 // Gear predictor-corrector in Nordsieck form (Allen & Tildesley, "Computer Simulation of
@@ -138,11 +144,6 @@ class GearPredictorCorrector : public RunWithMaterials<GearPredictorCorrector<Ro
       for (std::size_t i = 0; i < discs_; ++i) at(static_cast<Field>(f), i) = values[i];
       std::vector<double>().swap(a.values);
     }
-  }
-
-  template <class Force>
-  void step(Discs& d, Force& force, double dt, double length) {
-    this->run(d, force, dt, length, 1, [] { return false; });
   }
 
   // Up to `steps` steps, calling after_step() after each force evaluation (true: stop). A step
@@ -287,11 +288,6 @@ class VelocityVerlet : public RunWithMaterials<VelocityVerlet<Rotation>> {
   template <class Force>
   void start(Discs& d, Force& force, double) {
     force(d);
-  }
-
-  template <class Force>
-  void step(Discs& d, Force& force, double dt, double length) {
-    this->run(d, force, dt, length, 1, [] { return false; });
   }
 
   // Up to `steps` steps, calling after_step() after each force evaluation (true: stop). The
