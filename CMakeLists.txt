@@ -39,7 +39,7 @@ configure_file(src/version.hpp.in ${CMAKE_CURRENT_BINARY_DIR}/generated/version.
 # layer and those before it in this list, which tests/unit/layering.py checks. Each outside
 # library is owned by one folder: yaml-cpp by src/scene, HDF5 by src/io, CLI11 by src/app.
 file(GLOB CHUTE_CORE_SOURCES CONFIGURE_DEPENDS
-  ${PROJECT_SOURCE_DIR}/src/scene/*.cpp ${PROJECT_SOURCE_DIR}/src/io/*.cpp ${PROJECT_SOURCE_DIR}/src/setup/*.cpp
+  ${PROJECT_SOURCE_DIR}/src/core/*.cpp ${PROJECT_SOURCE_DIR}/src/scene/*.cpp ${PROJECT_SOURCE_DIR}/src/io/*.cpp ${PROJECT_SOURCE_DIR}/src/setup/*.cpp
   ${PROJECT_SOURCE_DIR}/src/kernel/*.cpp ${PROJECT_SOURCE_DIR}/src/observe/*.cpp ${PROJECT_SOURCE_DIR}/src/run/*.cpp)
 add_library(chute_core STATIC ${CHUTE_CORE_SOURCES})
 target_include_directories(chute_core PUBLIC src ${CMAKE_CURRENT_BINARY_DIR}/generated)

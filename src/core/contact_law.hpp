@@ -1,20 +1,27 @@
 #pragma once
-// The contact force law of Pöschel (1993), eqs. 3-7, as small value types whose capabilities
-// are known at compile time. A frictionless law has no tangential part at all, so the kernel
-// built from it never reads or writes angular velocities (MercuryDPM's "empty" friction).
+// The contact force laws as small value types whose capabilities are known at compile time:
+// the paper's (Pöschel 1993, eqs. 3-7) and the ones chute-flow studies use since (a linear
+// spring-dashpot, Hertz with a restitution-setting damping, a tangential spring with history,
+// rolling resistance). A frictionless law has no tangential part at all, so the kernel built
+// from it never reads or writes angular velocities (MercuryDPM's "empty" friction); a law
+// without history or rolling resistance compiles neither in.
 // Each part carries everything the kernels ask of it, as a HOOMD-blue evaluator does: the force,
 // the elastic force and its energy (the energy ledger, the split method's conservative pass),
-// and the exact impulse of its dissipative term over a time h (the split method's
-// relaxation, kernel/split_damping.hpp). Signs as in docs/model.md#contact-law-eqs-37; where
-// the paper's text slips, the comment says so. The laws a scene can name are registered in
-// core/contact_laws.hpp.
+// and the exact impulse of its dissipative term over a time h (the split method's relaxation,
+// kernel/split_damping.hpp). Signs as in docs/model.md#contact-law-eqs-37; where the paper's text
+// slips, the comment says so. The laws a scene can name are registered in core/contact_laws.hpp.
+//
+// What is a type and what a number: the law's family (Hertz, linear, Hertz-Tsuji), its
+// tangential part and its rolling part change which terms exist and are types; whether the
+// normal force is clamped at zero and how strongly it is damped (zero: elastic) are run-time
+// members, a select and a multiply per pair (docs/reports/performance.md, "what each effect
+// costs"), which keeps the kernels at 3 normal families x 5 tangential parts x 2 integrators
+// plus the split method's 6.
 
 #include <algorithm>
 #include <cmath>
 #include <string>
 #include <string_view>
-
-#include "core/scene.hpp"
 
 namespace chute {
 
@@ -34,14 +41,111 @@ inline double hertz_elastic_energy(double k_N, double overlap) {
 // Eq. 4 with docs/model.md's reading: only the normal component of the relative velocity damps,
 // xi_dot = -(v_i - v_j).n is the overlap's growth rate. Positive = repulsive.
 [[gnu::always_inline]] inline double damped_hertz_normal_force(double k_N, double gamma_N, double m_eff, double overlap,
-                                        double overlap_rate) {
+                                                               double overlap_rate) {
   return hertz_elastic_force(k_N, overlap) + gamma_N * m_eff * overlap_rate;
 }
+
+// The linear spring-dashpot (Cundall & Strack 1979): F_N = k_N xi + gamma_N M_eff dxi/dt, the
+// damping written as the paper writes its own (a rate times M_eff), so that e and t_c follow in
+// closed form from k_N / M_eff and gamma_N (core/normal_collision.hpp).
+[[gnu::always_inline]] inline double linear_normal_force(double k_N, double gamma_N, double m_eff, double overlap,
+                                                         double overlap_rate) {
+  return k_N * overlap + gamma_N * m_eff * overlap_rate;
+}
+
+// Hertz with Tsuji's damping (Tsuji, Tanaka & Ishida 1992): F_N = k_N xi^{3/2} + alpha
+// sqrt(M_eff k_N) xi^{1/4} dxi/dt. The damping scales with the spring's stiffness k_N
+// xi^{1/2}, so the restitution coefficient depends on alpha alone: neither on the impact speed
+// nor on the pair's masses. alpha is solved from the requested e (core/normal_collision.hpp).
+[[gnu::always_inline]] inline double tsuji_hertz_normal_force(double k_N, double alpha, double m_eff, double overlap,
+                                                              double overlap_rate) {
+  const double root = std::sqrt(overlap);
+  return k_N * overlap * root + alpha * std::sqrt(m_eff * k_N) * std::sqrt(root) * overlap_rate;
+}
+
+// F_N >= 0 when asked: no attraction from the damping while discs separate, as most DEM codes.
+[[gnu::always_inline]] inline double clamped_if(bool clamp, double force) {
+  const double repulsive = force > 0 ? force : 0.0;
+  return clamp ? repulsive : force;
+}
+
+// A damping term -c u on a normal relative velocity u, alone over a time h and solved exactly:
+// u(h) = u0 exp(-c inv_mu h) for a pair of reduced inverse mass inv_mu; the impulse along n that
+// does this. Clamped, the total normal impulse over h stays >= 0: the damping takes back at
+// most the spring's `spring_impulse`.
+inline double exact_damping_impulse(double rate, double u0, double inv_mu, double h, double spring_impulse,
+                                    bool clamp) {
+  const double u1 = u0 * std::exp(-rate * inv_mu * h);
+  const double p = (u1 - u0) / inv_mu;
+  return clamp ? std::max(p, -spring_impulse) : p;
+}
+
+// The paper's normal law (contact.normal_law: hertz): eq. 4, elastic when gamma_N = 0 (scene:
+// effects.normal_damping false), clamped with effects.clamp_normal_force.
+struct HertzNormal {
+  double k_N = 0;
+  double gamma_N = 0;  // 1/s, times M_eff
+  bool clamp = false;
+  static constexpr std::string_view scene_name = "hertz";
+  bool damps() const { return gamma_N != 0; }
+  std::string name() const { return gamma_N == 0 ? "hertz-elastic" : clamp ? "hertz-damped-clamped" : "hertz-damped"; }
+  [[gnu::always_inline]] double elastic_force(double overlap) const { return hertz_elastic_force(k_N, overlap); }
+  double elastic_energy(double overlap) const { return hertz_elastic_energy(k_N, overlap); }
+  [[gnu::always_inline]] double force(double m_eff, double overlap, double overlap_rate) const {
+    return clamped_if(clamp, damped_hertz_normal_force(k_N, gamma_N, m_eff, overlap, overlap_rate));
+  }
+  double damping_impulse(double u0, double m_eff, double inv_mu, double h, double spring_impulse, double) const {
+    return exact_damping_impulse(gamma_N * m_eff, u0, inv_mu, h, spring_impulse, clamp);
+  }
+};
+
+// contact.normal_law: linear.
+struct LinearNormal {
+  double k_N = 0;      // N/m
+  double gamma_N = 0;  // 1/s, times M_eff
+  bool clamp = false;
+  static constexpr std::string_view scene_name = "linear";
+  bool damps() const { return gamma_N != 0; }
+  std::string name() const {
+    return gamma_N == 0 ? "linear-elastic" : clamp ? "linear-damped-clamped" : "linear-damped";
+  }
+  [[gnu::always_inline]] double elastic_force(double overlap) const { return k_N * overlap; }
+  double elastic_energy(double overlap) const { return 0.5 * k_N * overlap * overlap; }
+  [[gnu::always_inline]] double force(double m_eff, double overlap, double overlap_rate) const {
+    return clamped_if(clamp, linear_normal_force(k_N, gamma_N, m_eff, overlap, overlap_rate));
+  }
+  double damping_impulse(double u0, double m_eff, double inv_mu, double h, double spring_impulse, double) const {
+    return exact_damping_impulse(gamma_N * m_eff, u0, inv_mu, h, spring_impulse, clamp);
+  }
+};
+
+// contact.normal_law: hertz_tsuji.
+struct TsujiHertzNormal {
+  double k_N = 0;    // N/m^1.5
+  double alpha = 0;  // dimensionless, from contact.restitution
+  bool clamp = false;
+  static constexpr std::string_view scene_name = "hertz_tsuji";
+  bool damps() const { return alpha != 0; }
+  std::string name() const {
+    return alpha == 0 ? "hertz-elastic" : clamp ? "hertz-tsuji-clamped" : "hertz-tsuji";
+  }
+  [[gnu::always_inline]] double elastic_force(double overlap) const { return hertz_elastic_force(k_N, overlap); }
+  double elastic_energy(double overlap) const { return hertz_elastic_energy(k_N, overlap); }
+  [[gnu::always_inline]] double force(double m_eff, double overlap, double overlap_rate) const {
+    return clamped_if(clamp, tsuji_hertz_normal_force(k_N, alpha, m_eff, overlap, overlap_rate));
+  }
+  // At the overlap the conservative pass left (the split method holds positions during it).
+  double damping_impulse(double u0, double m_eff, double inv_mu, double h, double spring_impulse,
+                         double overlap) const {
+    const double rate = alpha * std::sqrt(m_eff * k_N) * std::sqrt(std::sqrt(overlap));
+    return exact_damping_impulse(rate, u0, inv_mu, h, spring_impulse, clamp);
+  }
+};
 
 // Eq. 5 with the sign made explicit: the force opposes the slip v_t and is capped by Coulomb's
 // mu |F_N| (|F_N| as the paper writes it, so the cap also holds while the damping attracts).
 [[gnu::always_inline]] inline double haff_werner_tangential_force(double gamma_S, double mu, double m_eff, double slip,
-                                           double normal_force) {
+                                                                  double normal_force) {
   const double viscous = gamma_S * m_eff * std::abs(slip);
   const double coulomb = mu * std::abs(normal_force);
   const double magnitude = viscous < coulomb ? viscous : coulomb;
@@ -50,66 +154,32 @@ inline double hertz_elastic_energy(double k_N, double overlap) {
   return std::copysign(magnitude, -slip);
 }
 
-// Normal part without damping: the elastic Hertz spring alone (never attractive).
-struct HertzElasticNormal {
-  double k_N = 0;
-  static constexpr bool damps() { return false; }
-  static constexpr bool clamps() { return false; }
-  static const char* name() { return "hertz-elastic"; }
-  [[gnu::always_inline]] double elastic_force(double overlap) const { return hertz_elastic_force(k_N, overlap); }
-  double elastic_energy(double overlap) const { return hertz_elastic_energy(k_N, overlap); }
-  [[gnu::always_inline]] double force(double, double overlap, double) const { return elastic_force(overlap); }
-  // No dissipative term: nothing to relax.
-  double damping_impulse(double, double, double, double, double) const { return 0; }
+// A tangential spring-dashpot with Coulomb truncation (Cundall & Strack 1979): the spring's
+// stretch s is the slip integrated over the contact's life, s' = s + v_t dt; the force
+// -k_T s' - gamma_T M_eff v_t is truncated at mu |F_N|, and then the spring is set back to the
+// stretch at which spring and dashpot together give exactly that force (LAMMPS's
+// linear_history does the same), so a sliding contact holds mu |F_N| and, when the slip reverses,
+// starts from it. In 2D the tangent plane is a line: the stretch is a signed length along t, so
+// carrying it with the contact as the contact turns is exact.
+struct TangentialSpring {
+  double force;    // along t
+  double stretch;  // after this step
 };
-
-// Normal part: Hertz spring with linear normal damping; Clamp removes the attraction that the
-// damping term produces while discs separate (F_N >= 0), as most DEM codes do.
-template <bool Clamp>
-struct HertzDampedNormal {
-  double k_N = 0;
-  double gamma_N = 0;
-  static constexpr bool damps() { return true; }
-  static constexpr bool clamps() { return Clamp; }
-  static const char* name() { return Clamp ? "hertz-damped-clamped" : "hertz-damped"; }
-
-  [[gnu::always_inline]] double elastic_force(double overlap) const { return hertz_elastic_force(k_N, overlap); }
-  double elastic_energy(double overlap) const { return hertz_elastic_energy(k_N, overlap); }
-  [[gnu::always_inline]] double force(double m_eff, double overlap, double overlap_rate) const {
-    const double f = damped_hertz_normal_force(k_N, gamma_N, m_eff, overlap, overlap_rate);
-    if constexpr (Clamp) return f > 0 ? f : 0.0;
-    return f;
-  }
-
-  // The damping term alone over a time h, solved exactly: the normal relative velocity u of a
-  // pair of reduced inverse mass inv_mu decays as u' = -gamma_N M_eff inv_mu u, so
-  // u(h) = u0 exp(-gamma_N M_eff inv_mu h); returns the impulse along n that does this. Clamped,
-  // the total normal impulse over h stays >= 0: the damping takes back at most the spring's
-  // `spring_impulse`.
-  double damping_impulse(double u0, double m_eff, double inv_mu, double h, double spring_impulse) const {
-    const double u1 = u0 * std::exp(-gamma_N * m_eff * inv_mu * h);
-    double p = (u1 - u0) / inv_mu;
-    if constexpr (Clamp) p = std::max(p, -spring_impulse);
-    return p;
-  }
-};
-
-// The paper's normal law as a scene names it (contact.normal_law: hertz), in its three forms:
-// elastic, damped, damped and clamped (effects.normal_damping, effects.clamp_normal_force).
-struct HertzNormalLaw {
-  static constexpr std::string_view scene_name = "hertz";
-  using Elastic = HertzElasticNormal;
-  template <bool Clamp>
-  using Damped = HertzDampedNormal<Clamp>;
-  static Elastic elastic(const Scene::Contact& c) { return {c.k_N}; }
-  template <bool Clamp>
-  static Damped<Clamp> damped(const Scene::Contact& c) {
-    return {c.k_N, c.gamma_N};
-  }
-};
+[[gnu::always_inline]] inline TangentialSpring cundall_strack_force(double k_T, double gamma_T, double mu, double dt,
+                                                                    double m_eff, double slip, double normal_force,
+                                                                    double stretch) {
+  const double trial_stretch = stretch + slip * dt;
+  const double dashpot = gamma_T * m_eff * slip;
+  const double trial = -k_T * trial_stretch - dashpot;
+  const double cap = mu * std::abs(normal_force);
+  const bool slides = std::abs(trial) > cap;
+  const double force = slides ? std::copysign(cap, trial) : trial;
+  return {force, slides ? -(force + dashpot) / k_T : trial_stretch};
+}
 
 struct NoFriction {
   static constexpr bool has_tangential = false;
+  static constexpr bool has_history = false;
   static constexpr bool active() { return false; }
   static const char* name() { return "frictionless"; }
 };
@@ -118,6 +188,7 @@ struct HaffWernerFriction {
   double gamma_S = 0;
   double mu = 0;
   static constexpr bool has_tangential = true;
+  static constexpr bool has_history = false;
   static constexpr bool active() { return true; }
   static const char* name() { return "haff-werner"; }
   [[gnu::always_inline]] double force(double m_eff, double slip, double normal_force) const {
@@ -134,6 +205,58 @@ struct HaffWernerFriction {
   }
 };
 
+// effects.friction: cundall_strack. dt is the step the stretch advances by per force
+// evaluation (every integrator here evaluates the forces once per step); 0 holds it (the
+// evaluation an integrator's start makes, which is not a step).
+struct CundallStrackFriction {
+  double k_T = 0;      // N/m
+  double gamma_T = 0;  // 1/s, times M_eff
+  double mu = 0;
+  double dt = 0;
+  static constexpr bool has_tangential = true;
+  static constexpr bool has_history = true;
+  static constexpr bool active() { return true; }
+  static const char* name() { return "cundall-strack"; }
+  [[gnu::always_inline]] TangentialSpring force(double m_eff, double slip, double normal_force, double stretch) const {
+    return cundall_strack_force(k_T, gamma_T, mu, dt, m_eff, slip, normal_force, stretch);
+  }
+  double spring_energy(double stretch) const { return 0.5 * k_T * stretch * stretch; }
+};
+
+// Rolling resistance: a torque against the relative rolling rate w_r = w_i - w_j of magnitude
+// mu_R R_eff |F_N| (the constant directional torque, LIGGGHTS's "cdt", MercuryDPM's rolling
+// friction without its spring) plus eta_R |w_r| (viscous), R_eff = r_i r_j / (r_i + r_j). Two
+// discs spinning the same way slide, they do not roll: w_r = 0 and no torque. The torque never
+// reverses w_r within one step: it is capped at I_eff |w_r| / dt (1/I_eff = 1/I_i + 1/I_j), the
+// torque that stops the relative rolling in exactly one step, so that a disc that has stopped
+// rolling stays stopped instead of rocking +- mu_R R_eff |F_N| from step to step. A couple
+// (torque_j = -torque_i): no force, so momentum and angular momentum are untouched.
+[[gnu::always_inline]] inline double rolling_resistance_torque(double mu_R, double eta_R, double inv_dt, double spin,
+                                                               double normal_force, double rolling_radius,
+                                                               double rolling_inertia) {
+  const double resisting = mu_R * rolling_radius * std::abs(normal_force) + eta_R * std::abs(spin);
+  const double stopping = rolling_inertia * std::abs(spin) * inv_dt;
+  const double magnitude = resisting < stopping ? resisting : stopping;
+  return std::copysign(magnitude, -spin);
+}
+
+struct NoRolling {
+  static constexpr bool active = false;
+};
+
+// effects.rolling_resistance: constant_torque (eta_R = 0) or viscous (mu_R = 0).
+struct RollingResistance {
+  double mu_R = 0;    // dimensionless
+  double eta_R = 0;   // N m s
+  double inv_dt = 0;  // 1/dt for the no-reversal cap; 0 holds the torque off (an integrator's start)
+  static constexpr bool active = true;
+  static const char* name() { return "rolling"; }
+  [[gnu::always_inline]] double torque(double spin, double normal_force, double rolling_radius,
+                                       double rolling_inertia) const {
+    return rolling_resistance_torque(mu_R, eta_R, inv_dt, spin, normal_force, rolling_radius, rolling_inertia);
+  }
+};
+
 // Relative state of one contact, i against j (j may be a fixed bed disc or the wall).
 struct ContactKinematics {
   double nx, ny;          // unit normal from j to i
@@ -142,13 +265,20 @@ struct ContactKinematics {
   double omega_i, omega_j;
   double lever_i, lever_j;  // centre-to-contact distances
   double m_eff;
+  double stretch = 0;          // the tangential spring's stretch before this step (laws with history)
+  double rolling_radius = 0;   // R_eff (laws with rolling resistance)
+  double rolling_inertia = 0;  // I_eff (laws with rolling resistance)
 };
 
 struct ContactResponse {
   double fx = 0, fy = 0;           // force on i (j gets the opposite)
   double torque_i = 0, torque_j = 0;
   double power_normal = 0;         // rate of energy loss to normal damping, >= 0 in exact arithmetic
-  double power_tangential = 0;     // rate of energy loss to friction, >= 0
+  // Tangential forces' and rolling torques' work rate on the discs (>= 0). Without history it is
+  // the loss rate; with it, the part the spring stores is taken off where energies are reported
+  // (Engine::energy).
+  double power_tangential = 0;
+  double stretch = 0;              // the tangential spring's stretch after this step (laws with history)
 };
 
 // Lever arms: the contact point is taken at the centre of the overlap lens, r_i - xi/2 from i's
@@ -157,13 +287,21 @@ struct ContactResponse {
 // momentum. With r - xi/2 the two arms add up to the centre distance exactly.
 [[gnu::always_inline]] inline double contact_lever(double radius, double overlap) { return radius - 0.5 * overlap; }
 
-template <class Normal, class Friction>
+template <class Normal, class Friction, class Rolling = NoRolling>
 struct ContactLaw {
   Normal normal;
   Friction friction;
+  Rolling rolling{};
   static constexpr bool uses_rotation = Friction::has_tangential;
+  static constexpr bool has_history = Friction::has_history;
+  static constexpr bool has_rolling = Rolling::active;
+  static_assert(!has_rolling || uses_rotation, "rolling resistance needs rotating discs");
 
-  static std::string name() { return std::string(Normal::name()) + "+" + Friction::name(); }
+  std::string name() const {
+    std::string n = normal.name() + "+" + Friction::name();
+    if constexpr (has_rolling) n += std::string("+") + Rolling::name();
+    return n;
+  }
 
   // Eqs. 3-6. t = (-n_y, n_x); the slip at the contact point is
   //   v_t = (v_i - v_j).t - (l_i w_i + l_j w_j)
@@ -181,13 +319,27 @@ struct ContactLaw {
     if constexpr (Friction::has_tangential) {
       const double tx = -c.ny, ty = c.nx;
       const double slip = c.dvx * tx + c.dvy * ty - (c.lever_i * c.omega_i + c.lever_j * c.omega_j);
-      const double fs = friction.force(c.m_eff, slip, fn);
+      double fs;
+      if constexpr (Friction::has_history) {
+        const TangentialSpring spring = friction.force(c.m_eff, slip, fn, c.stretch);
+        fs = spring.force;
+        out.stretch = spring.stretch;
+      } else {
+        fs = friction.force(c.m_eff, slip, fn);
+      }
       out.fx += fs * tx;
       out.fy += fs * ty;
       // Torque of F_S t applied at -l_i n from i (and -F_S t at +l_j n from j): n x t = +1.
       out.torque_i = -c.lever_i * fs;
       out.torque_j = -c.lever_j * fs;
       out.power_tangential = -fs * slip;
+      if constexpr (has_rolling) {
+        const double spin = c.omega_i - c.omega_j;
+        const double tr = rolling.torque(spin, fn, c.rolling_radius, c.rolling_inertia);
+        out.torque_i += tr;
+        out.torque_j -= tr;
+        out.power_tangential -= tr * spin;
+      }
     }
     return out;
   }

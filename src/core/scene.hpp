@@ -3,6 +3,7 @@
 // Plain data, no yaml-cpp here: scene_loader.cpp is the only place that parses YAML.
 // Units are SI throughout (m, kg, s, rad internally; the angle is stored as given, in degrees).
 
+#include <cmath>
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -14,7 +15,9 @@ enum class BedType { smooth, rough, flat, none };
 // same_as_flow: the paper's eq. 7, M_eff = M_i M /(M_i + M) (bed discs "of the same material").
 // infinite_mass: a fixed body of infinite mass, M_eff = M_i.
 enum class BedEffectiveMass { same_as_flow, infinite_mass };
-enum class FrictionLaw { none, haff_werner };
+enum class FrictionLaw { none, haff_werner, cundall_strack };
+// Rolling resistance (effects.rolling_resistance): a torque against the relative rolling rate.
+enum class RollingLaw { none, constant_torque, viscous };
 enum class IntegratorKind { gear_3_16, gear_3_20, velocity_verlet, verlet_exact_damping };
 enum class InitialKind { lattice, file };
 enum class GuardAction { stop, warn };
@@ -41,10 +44,19 @@ struct Scene {
 
   struct Contact {
     std::string normal_law = "hertz";  // a name registered in core/contact_laws.hpp
-    double k_N = 100.0;      // N / m^1.5
-    double gamma_N = 1000.0; // 1/s
-    double gamma_S = 300.0;  // 1/s
+    double k_N = 100.0;      // N / m^1.5 (Hertz laws) or N/m (linear); resolved from contact_time when given
+    double gamma_N = 1000.0; // 1/s; resolved from restitution when given (hertz, linear)
+    double alpha = 0.0;      // Tsuji's damping strength (hertz_tsuji), resolved from restitution
+    double gamma_S = 300.0;  // 1/s (haff_werner)
     double mu = 0.5;
+    double k_T = 0.0;        // N/m (cundall_strack)
+    double gamma_T = 0.0;    // 1/s (cundall_strack)
+    double mu_R = 0.0;       // rolling resistance coefficient (constant_torque)
+    double eta_R = 0.0;      // N m s (viscous rolling resistance)
+    // The physical form, when the scene gives it instead of k_N and gamma_N (NaN: not given).
+    double restitution = NAN;   // e of a head-on collision of two flow discs
+    double contact_time = NAN;  // s, of that collision
+    double impact_speed = NAN;  // m/s, at which e and t_c hold (Hertz laws)
   } contact;
 
   // Which terms of the model exist (scene key effects.*). The YAML loader's defaults are all
@@ -53,7 +65,8 @@ struct Scene {
   struct Effects {
     bool normal_damping = true;        // the gamma_N M_eff dxi/dt term of eq. 4
     bool clamp_normal_force = false;   // F_N >= 0 (no attraction while separating)
-    FrictionLaw friction = FrictionLaw::haff_werner;  // eq. 5
+    FrictionLaw friction = FrictionLaw::haff_werner;  // eq. 5, or the tangential spring
+    RollingLaw rolling = RollingLaw::none;
     bool rotation = true;              // angular degrees of freedom; exist exactly with friction
     bool gravity = true;               // eqs. 1-2 with |g| = chute.gravity
   } effects;
@@ -130,6 +143,7 @@ struct LoadedScene {
 std::string to_string(BedType);
 std::string to_string(BedEffectiveMass);
 std::string to_string(FrictionLaw);
+std::string to_string(RollingLaw);
 std::string to_string(IntegratorKind);
 std::string to_string(InitialKind);
 std::string to_string(GuardAction);

@@ -68,6 +68,7 @@ class ChuteForces {
   void set_chunking(std::size_t chunk, std::uint32_t max_lag) {
     chunk_ = chunk < 1 ? 1 : chunk;
     list_ = NeighbourList(setup_.cell_size, kSkinFraction * setup_.cell_size, 1.0, max_lag);
+    if constexpr (Law::has_history) near_stretch_.clear(), far_stretch_.clear(), bed_stretch_.clear();
   }
   std::size_t far_pairs() const { return list_.far_pairs().size(); }  // at the last build
 
@@ -85,8 +86,61 @@ class ChuteForces {
   const std::vector<double>& neighbour_origin_x() const { return list_.origin_x(); }
   const std::vector<double>& neighbour_origin_y() const { return list_.origin_y(); }
   void restore_neighbours(const Discs& d, const std::vector<double>& x0, const std::vector<double>& y0) {
+    const ContactHistory kept = kept_history(d.size());
     list_.rebuild_at(d, x0, y0, bed_, setup_.length);
     note_materials(d);
+    carry_history(kept, d.size());
+  }
+
+  // ----- the tangential springs' stretches (laws with history) -----------------------------
+  // One stretch per candidate pair of each list (near, far, bed) and one per disc for the flat
+  // wall, zero for a pair apart: a spring exists only while its contact is closed. A rebuild of
+  // the list carries each stretch to its pair's new place (carry_history), keyed by the pair's
+  // discs, which do not change when a disc crosses the periodic seam.
+  // As (i, partner, stretch) triples of the touching contacts: partner j < n a flow disc,
+  // n + k bed disc k, -1 the wall. For checkpoints (Engine::contact_history).
+  std::vector<double> contact_history(std::size_t n) const {
+    std::vector<double> out;
+    if constexpr (Law::has_history) {
+      const ContactHistory h = kept_history(n);
+      out.reserve(3 * h.entries.size());
+      for (const auto& [key, stretch] : h.entries) {
+        const auto [i, partner] = split_key(key, n);
+        out.insert(out.end(), {static_cast<double>(i), partner, stretch});
+      }
+    }
+    return out;
+  }
+  // Sets the stretches from such triples, on the list as it stands (after restore_neighbours).
+  void set_contact_history(const std::vector<double>& triples, std::size_t n) {
+    if constexpr (Law::has_history) {
+      ContactHistory h;
+      for (std::size_t k = 0; k + 2 < triples.size(); k += 3) {
+        const double partner = triples[k + 1];
+        const std::uint64_t key = partner < 0 ? wall_key(static_cast<std::size_t>(triples[k]), n)
+                                              : pair_key(static_cast<std::size_t>(triples[k]),
+                                                         static_cast<std::size_t>(partner), n);
+        h.entries.push_back({key, triples[k + 2]});
+      }
+      std::sort(h.entries.begin(), h.entries.end());
+      carry_history(h, n);
+    } else {
+      (void)triples, (void)n;
+    }
+  }
+  // The energy the tangential springs hold, sum of k_T s^2 / 2.
+  double spring_energy() const {
+    double sum = 0;
+    if constexpr (Law::has_history)
+      for (const auto* v : {&near_stretch_, &far_stretch_, &bed_stretch_, &wall_stretch_})
+        for (double s : *v) sum += law_.friction.spring_energy(s);
+    return sum;
+  }
+  // Whether force evaluations advance the springs and the rolling cap (false: an integrator's
+  // start, which evaluates the forces at a state without stepping to it).
+  void set_stepping(double dt) {
+    if constexpr (Law::has_history) law_.friction.dt = dt;
+    if constexpr (Law::has_rolling) law_.rolling.inv_dt = dt > 0 ? 1.0 / dt : 0.0;
   }
 
   const Law& law() const { return law_; }
@@ -148,8 +202,15 @@ class ChuteForces {
       far_pairs(d, b);
     }
     add_bed_tally();
+    if constexpr (Law::has_history)
+      if (setup_.flat_wall) {
+        wall_stretch_.resize(d.size(), 0.0);
+        for (std::size_t i = 0; i < d.size(); ++i)
+          if (!(d.radius[i] - d.y[i] > 0)) wall_stretch_[i] = 0;  // opened (or never closed)
+      }
     for_each_wall_contact(d, [&](std::size_t i, std::size_t, const ContactKinematics& c) {
       const ContactResponse r = law_.respond(c);
+      if constexpr (Law::has_history) wall_stretch_[i] = r.stretch;
       d.fx[i] += r.fx;
       d.fy[i] += r.fy;
       if constexpr (Law::uses_rotation) d.torque[i] += r.torque_i;
@@ -177,7 +238,7 @@ class ChuteForces {
     for_each_contact(d, [&](std::size_t, std::size_t, const ContactKinematics& c) {
       sum += law_.normal.elastic_energy(c.overlap);
     });
-    return sum;
+    return sum + spring_energy();
   }
 
   // Visits every touching pair (i flow, j flow or n + bed index, or kWall) with its kinematics.
@@ -217,6 +278,8 @@ class ChuteForces {
       ContactKinematics c{0.0, 1.0, overlap, d.vx[i], d.vy[i],
                           Law::uses_rotation ? d.omega[i] : 0.0, 0.0,
                           contact_lever(d.radius[i], overlap), 0.0, bed_effective_mass(d.mass[i])};
+      if constexpr (Law::has_history) c.stretch = i < wall_stretch_.size() ? wall_stretch_[i] : 0.0;
+      if constexpr (Law::has_rolling) c.rolling_radius = d.radius[i], c.rolling_inertia = d.inertia[i];
       visit(i, kWall, c);
     }
   }
@@ -254,9 +317,14 @@ class ChuteForces {
     const double dist = std::sqrt(dist2);
     const double inv_dist = 1.0 / dist;
     const double overlap = reach - dist;
-    return {dx * inv_dist, dy * inv_dist, overlap, d.vx[i] - vxj, d.vy[i] - vyj,
-            Law::uses_rotation ? d.omega[i] : 0.0, wj,
-            contact_lever(d.radius[i], overlap), contact_lever(rj, overlap), m_eff};
+    ContactKinematics c{dx * inv_dist, dy * inv_dist, overlap, d.vx[i] - vxj, d.vy[i] - vyj,
+                        Law::uses_rotation ? d.omega[i] : 0.0, wj,
+                        contact_lever(d.radius[i], overlap), contact_lever(rj, overlap), m_eff};
+    if constexpr (Law::has_rolling) {
+      c.rolling_radius = d.radius[i] * rj / (d.radius[i] + rj);
+      c.rolling_inertia = Partner::moves ? effective_mass(d.inertia[i], d.inertia[j]) : d.inertia[i];
+    }
+    return c;
   }
 
   // Separation of candidate pair p; true if it touches (coincident centres have no normal and
@@ -316,7 +384,7 @@ class ChuteForces {
   // that goes the same way all run, outside the loop).
   template <class Partner>
   void respond_pairs(const Discs& d, const std::vector<CandidatePair>& pairs, std::size_t first, std::size_t last,
-                     PairBlock& b) const {
+                     PairBlock& b) {
     if (uniform_)
       respond_block<Partner, true>(d, pairs, first, last, b);
     else
@@ -325,8 +393,12 @@ class ChuteForces {
 
   template <class Partner, bool Uniform>
   void respond_block(const Discs& d, const std::vector<CandidatePair>& pairs, std::size_t first, std::size_t last,
-                     PairBlock& b) const {
+                     PairBlock& b) {
     const CandidatePair* __restrict pair = pairs.data() + first;
+    double* __restrict stretch = nullptr;  // the block's springs (laws with history)
+    if constexpr (Law::has_history) stretch = stretches_of(pairs).data() + first;
+    const double* __restrict inertia = d.inertia.data();
+    const double uniform_inertia = uniform_inertia_;
     const double* __restrict xi = d.x.data();
     const double* __restrict yi = d.y.data();
     const double* __restrict ri = d.radius.data();
@@ -380,10 +452,17 @@ class ChuteForces {
       } else {
         m_eff = bed_infinite_mass ? mass_of(i) : effective_mass(mass_of(i), bed_mass);
       }
-      const ContactKinematics c{dx * inv_dist, dy * inv_dist, overlap, vxi[i] - vxj, vyi[i] - vyj,
-                                Law::uses_rotation ? wi[i] : 0.0, wj,
-                                contact_lever(radius_i(i), overlap), contact_lever(radius_j(j), overlap), m_eff};
+      ContactKinematics c{dx * inv_dist, dy * inv_dist, overlap, vxi[i] - vxj, vyi[i] - vyj,
+                          Law::uses_rotation ? wi[i] : 0.0, wj,
+                          contact_lever(radius_i(i), overlap), contact_lever(radius_j(j), overlap), m_eff};
+      if constexpr (Law::has_history) c.stretch = stretch[k];
+      if constexpr (Law::has_rolling) {
+        auto inertia_of = [&](std::size_t q) { return Uniform ? uniform_inertia : inertia[q]; };
+        c.rolling_radius = radius_i(i) * radius_j(j) / (radius_i(i) + radius_j(j));
+        c.rolling_inertia = Partner::moves ? effective_mass(inertia_of(i), inertia_of(j)) : inertia_of(i);
+      }
       const ContactResponse r = law.respond(c);
+      if constexpr (Law::has_history) stretch[k] = touching ? r.stretch : 0.0;  // an open contact has no spring
       out_fx[k] = touching ? r.fx : 0.0;
       out_fy[k] = touching ? r.fy : 0.0;
       out_torque_i[k] = touching ? r.torque_i : 0.0;
@@ -510,6 +589,7 @@ class ChuteForces {
     const std::size_t blocks = (near.size() + PairBlock::kSize - 1) / PairBlock::kSize;
     if (blocks_.size() < std::max<std::size_t>(blocks, 1)) blocks_.resize(std::max<std::size_t>(blocks, 1));
     const std::size_t lag = list_.lag();
+    if constexpr (Law::has_history) stretches_of(near);  // sized before the threads share it
 #pragma omp parallel num_threads(threads_)
     {
 #pragma omp for schedule(static)
@@ -585,11 +665,75 @@ class ChuteForces {
   }
 
   void refresh_list(const Discs& d) {
-    if (list_.update(d, bed_, setup_.length)) note_materials(d);
+    if (list_.moved_too_far(d, setup_.length)) rebuild_list(d);
   }
   void rebuild_list(const Discs& d) {
+    const ContactHistory kept = kept_history(d.size());
     list_.rebuild(d, bed_, setup_.length);
     note_materials(d);
+    carry_history(kept, d.size());
+  }
+
+  // The stretches of the touching contacts, keyed by their discs, sorted by key.
+  struct ContactHistory {
+    std::vector<std::pair<std::uint64_t, double>> entries;
+  };
+  // Keys: (i, partner) with partner j < n a flow disc, n + k bed disc k, and 2^32 - 1 the wall.
+  static constexpr std::uint64_t kWallPartner = 0xffffffffULL;
+  static std::uint64_t pair_key(std::size_t i, std::size_t partner, std::size_t) {
+    return (static_cast<std::uint64_t>(i) << 32) | static_cast<std::uint64_t>(partner);
+  }
+  static std::uint64_t wall_key(std::size_t i, std::size_t) { return (static_cast<std::uint64_t>(i) << 32) | kWallPartner; }
+  static std::pair<std::size_t, double> split_key(std::uint64_t key, std::size_t) {
+    const std::uint64_t partner = key & 0xffffffffULL;
+    return {static_cast<std::size_t>(key >> 32), partner == kWallPartner ? -1.0 : static_cast<double>(partner)};
+  }
+  std::vector<double>& stretches_of(const std::vector<CandidatePair>& pairs) {
+    std::vector<double>& s = &pairs == &list_.pairs() ? near_stretch_
+                             : &pairs == &list_.far_pairs() ? far_stretch_ : bed_stretch_;
+    if (s.size() != pairs.size()) s.assign(pairs.size(), 0.0);  // a list with no springs yet
+    return s;
+  }
+  ContactHistory kept_history(std::size_t n) const {
+    ContactHistory h;
+    if constexpr (Law::has_history) {
+      auto keep = [&](const std::vector<CandidatePair>& pairs, const std::vector<double>& s, std::size_t offset) {
+        if (s.size() != pairs.size()) return;
+        for (std::size_t q = 0; q < pairs.size(); ++q)
+          if (s[q] != 0) h.entries.push_back({pair_key(pairs[q].i, offset + pairs[q].j, n), s[q]});
+      };
+      keep(list_.pairs(), near_stretch_, 0);
+      keep(list_.far_pairs(), far_stretch_, 0);
+      keep(list_.bed_pairs(), bed_stretch_, n);
+      for (std::size_t i = 0; i < wall_stretch_.size(); ++i)
+        if (wall_stretch_[i] != 0) h.entries.push_back({wall_key(i, n), wall_stretch_[i]});
+      std::sort(h.entries.begin(), h.entries.end());
+    } else {
+      (void)n;
+    }
+    return h;
+  }
+  void carry_history(const ContactHistory& h, std::size_t n) {
+    if constexpr (Law::has_history) {
+      auto find = [&](std::uint64_t key) {
+        const auto it = std::lower_bound(h.entries.begin(), h.entries.end(), std::pair<std::uint64_t, double>{key, -INFINITY});
+        return it != h.entries.end() && it->first == key ? it->second : 0.0;
+      };
+      auto carry = [&](const std::vector<CandidatePair>& pairs, std::vector<double>& s, std::size_t offset) {
+        s.assign(pairs.size(), 0.0);
+        if (h.entries.empty()) return;
+        for (std::size_t q = 0; q < pairs.size(); ++q) s[q] = find(pair_key(pairs[q].i, offset + pairs[q].j, n));
+      };
+      carry(list_.pairs(), near_stretch_, 0);
+      carry(list_.far_pairs(), far_stretch_, 0);
+      carry(list_.bed_pairs(), bed_stretch_, n);
+      if (setup_.flat_wall) {
+        wall_stretch_.assign(n, 0.0);
+        for (std::size_t i = 0; i < n && !h.entries.empty(); ++i) wall_stretch_[i] = find(wall_key(i, n));
+      }
+    } else {
+      (void)h, (void)n;
+    }
   }
   // Whether every flow disc has one radius, one mass and one moment of inertia (the paper's
   // scenes): then the pair loop takes them as constants instead of gathering four values per
@@ -807,6 +951,7 @@ class ChuteForces {
   ForceTally tally_;
   std::vector<PairBlock> blocks_;
   BedProgress bed_progress_;
+  std::vector<double> near_stretch_, far_stretch_, bed_stretch_, wall_stretch_;  // laws with history
   bool uniform_allowed_ = true, uniform_ = false;
   double uniform_radius_ = 0, uniform_mass_ = 0, uniform_inertia_ = 0;
   std::size_t chunk_ = 2048;  // one per block in flight (threads: a batch)

@@ -79,7 +79,7 @@ class SplitDampingForces : public ChuteForces<Law> {
     const double spring_impulse = law.normal.elastic_force(c.overlap) * h;
     double p = 0;
     if (law.normal.damps()) {
-      p = law.normal.damping_impulse(u0, c.m_eff, inv_mu, h, spring_impulse);
+      p = law.normal.damping_impulse(u0, c.m_eff, inv_mu, h, spring_impulse, c.overlap);
       apply_impulse(d, i, j, free_j, p * c.nx, p * c.ny, inv_mi, inv_mj);
       losses_.normal -= p * (u0 + (u0 + p * inv_mu)) * 0.5;  // kinetic energy removed, >= 0
     }

@@ -48,7 +48,12 @@ struct EngineState {
   // Positions the neighbour list was built at: rebuilt from them, the list (and so the order
   // in which contact forces are summed) is the one the interrupted run had.
   std::vector<double> neighbour_x0, neighbour_y0;
+  // The tangential springs' stretches (laws with history): (i, partner, stretch) triples, see
+  // ChuteForces::contact_history.
+  std::vector<double> contact_history;
 };
+
+class KernelBase;  // run/kernels.hpp
 
 class Engine {
  public:
@@ -89,8 +94,7 @@ class Engine {
   std::string effect_set() const;   // human-readable list of the terms that exist
 
  private:
-  struct KernelHolder;
-  std::unique_ptr<KernelHolder> kernel_;
+  std::unique_ptr<KernelBase> kernel_;
   Chute chute_;
   Discs discs_;
   DissipationLedger ledger_;

@@ -48,6 +48,7 @@
 #include "core/contact_laws.hpp"
 #include "core/errors.hpp"
 #include "core/format.hpp"
+#include "core/normal_collision.hpp"
 
 namespace chute {
 namespace {
@@ -71,9 +72,15 @@ constexpr std::array<NamedValue<BedEffectiveMass>, 2> kBedEffectiveMassNames{{
     {BedEffectiveMass::same_as_flow, "same_as_flow"},
     {BedEffectiveMass::infinite_mass, "infinite_mass"},
 }};
-constexpr std::array<NamedValue<FrictionLaw>, 2> kFrictionLawNames{{
+constexpr std::array<NamedValue<FrictionLaw>, 3> kFrictionLawNames{{
     {FrictionLaw::none, "none"},
     {FrictionLaw::haff_werner, "haff_werner"},
+    {FrictionLaw::cundall_strack, "cundall_strack"},
+}};
+constexpr std::array<NamedValue<RollingLaw>, 3> kRollingLawNames{{
+    {RollingLaw::none, "none"},
+    {RollingLaw::constant_torque, "constant_torque"},
+    {RollingLaw::viscous, "viscous"},
 }};
 constexpr std::array<NamedValue<IntegratorKind>, 4> kIntegratorNames{{
     {IntegratorKind::gear_3_16, "gear-3/16"},
@@ -96,6 +103,7 @@ constexpr std::span<const NamedValue<BedEffectiveMass>> names_of(BedEffectiveMas
   return kBedEffectiveMassNames;
 }
 constexpr std::span<const NamedValue<FrictionLaw>> names_of(FrictionLaw) { return kFrictionLawNames; }
+constexpr std::span<const NamedValue<RollingLaw>> names_of(RollingLaw) { return kRollingLawNames; }
 constexpr std::span<const NamedValue<IntegratorKind>> names_of(IntegratorKind) { return kIntegratorNames; }
 constexpr std::span<const NamedValue<InitialKind>> names_of(InitialKind) { return kInitialKindNames; }
 constexpr std::span<const NamedValue<GuardAction>> names_of(GuardAction) { return kGuardActionNames; }
@@ -128,6 +136,7 @@ std::vector<std::string_view> choice_names() {
 std::string to_string(BedType value) { return name_of(value); }
 std::string to_string(BedEffectiveMass value) { return name_of(value); }
 std::string to_string(FrictionLaw value) { return name_of(value); }
+std::string to_string(RollingLaw value) { return name_of(value); }
 std::string to_string(GuardAction value) { return name_of(value); }
 std::string to_string(IntegratorKind value) { return name_of(value); }
 std::string to_string(InitialKind value) { return name_of(value); }
@@ -497,6 +506,30 @@ constexpr Accessor initial_file_access() {
           }};
 }
 
+// A key written to the resolved YAML only while `written(scene)` holds: keys of a law the scene
+// does not use, and constants the scene gave in their physical form instead, stay out (so that
+// the resolved scene loads again as it was, and scenes that never name them read as before).
+template <auto Written, auto... Members>
+constexpr Accessor field_if() {
+  return {SceneField<Members...>::apply, [](const Scene& scene) -> std::optional<Value> {
+            if (!Written(scene)) return std::nullopt;
+            return SceneField<Members...>::read(scene);
+          }};
+}
+bool given(double v) { return !std::isnan(v); }
+bool stiffness_written(const Scene& s) { return !given(s.contact.contact_time); }
+bool gamma_N_written(const Scene& s) {
+  return !given(s.contact.restitution) && s.contact.normal_law != TsujiHertzNormal::scene_name;
+}
+bool restitution_written(const Scene& s) { return given(s.contact.restitution); }
+bool contact_time_written(const Scene& s) { return given(s.contact.contact_time); }
+bool impact_speed_written(const Scene& s) { return given(s.contact.impact_speed); }
+bool viscous_friction_written(const Scene& s) { return s.effects.friction != FrictionLaw::cundall_strack; }
+bool spring_written(const Scene& s) { return s.effects.friction == FrictionLaw::cundall_strack; }
+bool rolling_written(const Scene& s) { return s.effects.rolling != RollingLaw::none; }
+bool mu_R_written(const Scene& s) { return s.effects.rolling == RollingLaw::constant_torque; }
+bool eta_R_written(const Scene& s) { return s.effects.rolling == RollingLaw::viscous; }
+
 // integration.end_time has no Scene field: it becomes integration.steps.
 constexpr Accessor end_time_access() {
   return {[](Resolution& r, const Value& value) { r.end_time = std::get<double>(value); },
@@ -511,6 +544,8 @@ constexpr std::string_view kDisturbanceRule =
 constexpr std::string_view kFirstRowRule =
     "with a lattice start and bed.type not none: first_row_height_R - disturbance_R > 1 + "
     "bed.radius_ratio, i.e. the lowest row starts clear of the bed discs/wall";
+constexpr std::string_view kStiffnessRule =
+    "default 100 for hertz; required by linear and hertz_tsuji unless contact.contact_time is given instead";
 constexpr std::string_view kStepsRule = "give exactly one of integration.steps and integration.end_time";
 // The cell list numbers the chute's columns (about L / 2R) in 32 bits, so L / R stays far below
 // 2^32; 1e9 also keeps R >= 1e-9 L, the smallest disc a start file may hold (setup/initial_state).
@@ -587,27 +622,74 @@ const std::vector<KeyDescriptor>& schema() {
        .kind = ValueKind::choice,
        .default_yaml = "hertz",
        .choices = {RegisteredNormalLaws::names.begin(), RegisteredNormalLaws::names.end()},
-       .rule = "hertz: eq. 4, F_N = k_N xi^{3/2} (+ gamma_N M_eff dxi/dt with effects.normal_damping)",
+       .rule = "hertz: eq. 4, F_N = k_N xi^{3/2} + gamma_N M_eff dxi/dt; linear: F_N = k_N xi + gamma_N M_eff "
+               "dxi/dt; hertz_tsuji: F_N = k_N xi^{3/2} + alpha sqrt(M_eff k_N) xi^{1/4} dxi/dt, alpha from "
+               "contact.restitution (damping terms with effects.normal_damping)",
        .access = field<&S::contact, &S::Contact::normal_law>()},
       {.path = "contact.k_N",
        .default_yaml = "100",
-       .unit = "N/m^1.5",
+       .unit = "N/m^1.5 (N/m linear)",
        .real = above(0),
-       .access = field<&S::contact, &S::Contact::k_N>()},
+       .rule = kStiffnessRule,
+       .access = field_if<stiffness_written, &S::contact, &S::Contact::k_N>()},
       {.path = "contact.gamma_N",
        .default_yaml = "1000",
        .unit = "1/s",
        .real = at_least(0),
-       .access = field<&S::contact, &S::Contact::gamma_N>()},
+       .rule = "hertz and linear; or give contact.restitution instead",
+       .access = field_if<gamma_N_written, &S::contact, &S::Contact::gamma_N>()},
+      {.path = "contact.restitution",
+       .presence = Presence::conditional,
+       .real = above_up_to(0, 1),
+       .rule = "e of a head-on collision of two flow discs (M_eff = M/2), instead of gamma_N; required by "
+               "hertz_tsuji; needs effects.normal_damping unless 1",
+       .access = field_if<restitution_written, &S::contact, &S::Contact::restitution>()},
+      {.path = "contact.contact_time",
+       .presence = Presence::conditional,
+       .unit = "s",
+       .real = above(0),
+       .rule = "duration of that collision, instead of k_N; needs contact.restitution",
+       .access = field_if<contact_time_written, &S::contact, &S::Contact::contact_time>()},
+      {.path = "contact.impact_speed",
+       .presence = Presence::conditional,
+       .unit = "m/s",
+       .real = above(0),
+       .rule = "the speed at which restitution and contact_time hold; Hertz laws only (the linear law's do "
+               "not depend on it); needed by hertz with restitution, and with contact_time",
+       .access = field_if<impact_speed_written, &S::contact, &S::Contact::impact_speed>()},
       {.path = "contact.gamma_S",
        .default_yaml = "300",
        .unit = "1/s",
        .real = at_least(0),
-       .access = field<&S::contact, &S::Contact::gamma_S>()},
+       .rule = "effects.friction haff_werner",
+       .access = field_if<viscous_friction_written, &S::contact, &S::Contact::gamma_S>()},
       {.path = "contact.mu",
        .default_yaml = "0.5",
        .real = at_least(0),
        .access = field<&S::contact, &S::Contact::mu>()},
+      {.path = "contact.k_T",
+       .presence = Presence::conditional,
+       .unit = "N/m",
+       .real = above(0),
+       .rule = "required by effects.friction cundall_strack: the tangential spring",
+       .access = field_if<spring_written, &S::contact, &S::Contact::k_T>()},
+      {.path = "contact.gamma_T",
+       .presence = Presence::conditional,
+       .unit = "1/s",
+       .real = at_least(0),
+       .rule = "effects.friction cundall_strack: tangential dashpot gamma_T M_eff v_t (default 0)",
+       .access = field_if<spring_written, &S::contact, &S::Contact::gamma_T>()},
+      {.path = "contact.mu_R",
+       .presence = Presence::conditional,
+       .real = at_least(0),
+       .rule = "required by effects.rolling_resistance constant_torque: torque mu_R R_eff |F_N|",
+       .access = field_if<mu_R_written, &S::contact, &S::Contact::mu_R>()},
+      {.path = "contact.eta_R",
+       .presence = Presence::conditional,
+       .unit = "N m s",
+       .real = at_least(0),
+       .rule = "required by effects.rolling_resistance viscous: torque eta_R |w_i - w_j|",
+       .access = field_if<eta_R_written, &S::contact, &S::Contact::eta_R>()},
 
       {.path = "effects.normal_damping",
        .kind = ValueKind::boolean,
@@ -624,8 +706,16 @@ const std::vector<KeyDescriptor>& schema() {
        .kind = ValueKind::choice,
        .default_yaml = "none",
        .choices = choice_names<FrictionLaw>(),
-       .rule = "haff_werner: eq. 5, F_S = -sign(v_t) min(gamma_S M_eff |v_t|, mu |F_N|)",
+       .rule = "haff_werner: eq. 5, F_S = -sign(v_t) min(gamma_S M_eff |v_t|, mu |F_N|); cundall_strack: a "
+               "tangential spring k_T with history (and dashpot gamma_T), truncated at mu |F_N|",
        .access = field<&S::effects, &S::Effects::friction>()},
+      {.path = "effects.rolling_resistance",
+       .kind = ValueKind::choice,
+       .default_yaml = "none",
+       .choices = choice_names<RollingLaw>(),
+       .rule = "constant_torque (contact.mu_R) or viscous (contact.eta_R): a torque against w_i - w_j; needs "
+               "effects.friction",
+       .access = field_if<rolling_written, &S::effects, &S::Effects::rolling>()},
       {.path = "effects.rotation",
        .kind = ValueKind::boolean,
        .presence = Presence::conditional,
@@ -1518,17 +1608,118 @@ void resolve_effects(Resolution& r) {
     fail(*rotation, "needs friction: nothing could spin a disc without a tangential force (effects.friction = none, " +
                         r.at("effects.friction").location() + "); valid: false, or effects.friction: haff_werner");
   } else if (!e.rotation && frictional) {
-    fail(*rotation, "frictional discs must rotate (effects.friction = haff_werner, " +
+    fail(*rotation, "frictional discs must rotate (effects.friction = " + to_string(e.friction) + ", " +
                         r.at("effects.friction").location() + "); valid: true, or leave it out");
   }
   if (e.clamp_normal_force && !e.normal_damping)
     fail(r.at("effects.clamp_normal_force"),
          "has nothing to clamp: without effects.normal_damping the Hertz force is never attractive; valid: false, or "
          "effects.normal_damping: true");
+  // The parameters of a tangential or rolling law the scene does not use are errors, not ignored.
+  const bool spring = e.friction == FrictionLaw::cundall_strack;
+  if (const Entry* k_T = r.find("contact.k_T"); k_T != nullptr && !spring)
+    fail(*k_T, "belongs to the tangential spring; valid: only with effects.friction: cundall_strack (" +
+                   r.at("effects.friction").location() + ")");
+  if (const Entry* gamma_T = r.find("contact.gamma_T"); gamma_T != nullptr && !spring)
+    fail(*gamma_T, "belongs to the tangential spring; valid: only with effects.friction: cundall_strack (" +
+                       r.at("effects.friction").location() + ")");
+  if (spring) {
+    if (r.find("contact.k_T") == nullptr)
+      fail(r.at("effects.friction"), "needs the spring's stiffness; valid: give contact.k_T > 0 (N/m)");
+    if (const Entry& gamma_S = r.at("contact.gamma_S"); gamma_S.origin != Origin::default_value)
+      fail(gamma_S, "belongs to haff_werner friction; with effects.friction: cundall_strack the tangential "
+                    "damping is contact.gamma_T");
+  }
+  const Entry& rolling = r.at("effects.rolling_resistance");
+  if (e.rolling != RollingLaw::none && !frictional)
+    fail(rolling, "needs rotating discs; valid: none, or effects.friction haff_werner or cundall_strack");
+  for (const auto& [key, law] : {std::pair{"contact.mu_R", RollingLaw::constant_torque},
+                                 std::pair{"contact.eta_R", RollingLaw::viscous}}) {
+    const Entry* entry = r.find(key);
+    if (entry != nullptr && e.rolling != law)
+      fail(*entry, "belongs to effects.rolling_resistance: " + to_string(law) + " (" + rolling.location() + ")");
+    if (entry == nullptr && e.rolling == law)
+      fail(rolling, std::string("needs its coefficient; valid: give ") + key +
+                        (law == RollingLaw::viscous ? " >= 0 (N m s)" : " >= 0"));
+  }
+  const Entry& integrator = r.at("integration.integrator");
+  if (r.scene.integration.integrator == IntegratorKind::verlet_exact_damping && (spring || e.rolling != RollingLaw::none))
+    fail(integrator, "relaxes only the paper's viscous friction; with effects.friction cundall_strack or "
+                     "effects.rolling_resistance use velocity-verlet, gear-3/16 or gear-3/20");
+}
+
+// contact.restitution, contact.contact_time and contact.impact_speed: the physical form of the
+// normal law's constants, resolved into k_N and gamma_N (alpha for hertz_tsuji) for a head-on
+// collision of two flow discs, M_eff = M/2 (core/normal_collision.hpp has the scaling).
+void resolve_contact_constants(Resolution& r) {
+  Scene::Contact& c = r.scene.contact;
+  const Scene::Effects& e = r.scene.effects;
+  const NormalFamily family = normal_family_of(r.scene);
+  const Entry& law = r.at("contact.normal_law");
+  const Entry* restitution = r.find("contact.restitution");
+  const Entry* contact_time = r.find("contact.contact_time");
+  const Entry* impact_speed = r.find("contact.impact_speed");
+  const Entry& k_N = r.at("contact.k_N");
+  const Entry& gamma_N = r.at("contact.gamma_N");
+  const bool k_given = k_N.origin != Origin::default_value, gamma_given = gamma_N.origin != Origin::default_value;
+  const bool hertz_like = family != NormalFamily::linear;
+  if (family == NormalFamily::hertz_tsuji && gamma_given)
+    fail(gamma_N, "is not used by hertz_tsuji (" + law.location() +
+                      "): its damping follows from contact.restitution; valid: leave gamma_N out");
+  if (family == NormalFamily::hertz_tsuji && restitution == nullptr)
+    fail(law, "needs the restitution its damping gives; valid: give contact.restitution in (0, 1]");
+  if (contact_time != nullptr && restitution == nullptr)
+    fail(*contact_time, "needs contact.restitution as well (the damping changes the contact time); valid: give "
+                        "both, or k_N and gamma_N");
+  if (contact_time != nullptr && k_given)
+    fail(k_N, "is also given as contact.contact_time (" + contact_time->location() + "); valid: one of them");
+  if (!hertz_like && impact_speed != nullptr)
+    fail(*impact_speed, "has no meaning for the linear law: its restitution and contact time are the same at every "
+                        "speed; valid: leave it out");
+  if (restitution == nullptr) {
+    if (impact_speed != nullptr)
+      fail(*impact_speed, "needs contact.restitution: it says at which speed restitution and contact_time hold");
+    if (!k_given && family == NormalFamily::linear)
+      fail(law, "needs its stiffness; valid: contact.k_N > 0 (N/m), or contact.restitution with "
+                "contact.contact_time");
+    return;
+  }
+  if (gamma_given)
+    fail(gamma_N, "is also given as contact.restitution (" + restitution->location() + "); valid: one of them");
+  if (!e.normal_damping && c.restitution < 1)
+    fail(*restitution, "needs the damping term that dissipates; valid: 1, or effects.normal_damping: true");
+  const bool speed_matters = family == NormalFamily::hertz || (hertz_like && contact_time != nullptr);
+  if (speed_matters && impact_speed == nullptr)
+    fail(*restitution, std::string("of a Hertz contact") +
+                           (family == NormalFamily::hertz ? " damped by gamma_N M_eff dxi/dt depends on the impact "
+                                                            "speed"
+                                                          : ": its contact time depends on the impact speed") +
+                           "; valid: give contact.impact_speed > 0 (m/s) at which it holds");
+  if (!k_given && !contact_time && family != NormalFamily::hertz)
+    fail(law, "needs its stiffness; valid: contact.k_N > 0, or contact.contact_time");
+  const double m_pair = 0.5 * r.scene.particles.mass;
+  const double speed = impact_speed != nullptr ? c.impact_speed : 1.0;
+  double strength;
+  try {
+    strength = damping_for_restitution(family, c.restitution, e.clamp_normal_force);
+  } catch (const std::domain_error&) {
+    fail(*restitution, "is too small for any damping of this law to give; valid: 1e-4 < restitution <= 1");
+  }
+  if (contact_time != nullptr) {
+    const double tau = dimensionless_collision(family, strength, e.clamp_normal_force).contact_time;
+    const double T = c.contact_time / tau;
+    c.k_N = family == NormalFamily::linear ? m_pair / (T * T) : m_pair / (std::pow(T, 2.5) * std::sqrt(speed));
+  }
+  const double T = collision_time_scale(family, c.k_N, m_pair, speed);
+  if (family == NormalFamily::hertz_tsuji)
+    c.alpha = strength;
+  else
+    c.gamma_N = strength / T;
 }
 
 void apply_cross_key_rules(const LoadContext& context, Resolution& resolution) {
   resolve_effects(resolution);
+  resolve_contact_constants(resolution);
   check_observables(resolution);
   check_rough_bed_fit(resolution);
   check_lattice_disturbance(resolution);
@@ -1571,6 +1762,12 @@ std::string emit_resolved(const Resolution& resolution) {
     }
     out << YAML::Key << std::string(leaf_of(key.path)) << YAML::Value;
     emit_value(out, key, *value);
+    if (key.path == "contact.restitution" && value) {
+      const Scene::Contact& c = resolution.scene.contact;
+      const bool tsuji = c.normal_law == TsujiHertzNormal::scene_name;
+      out << YAML::Comment(std::string("resolved: ") + (given(c.contact_time) ? "k_N = " + format_exact(c.k_N) + ", " : "") +
+                           (tsuji ? "alpha = " + format_exact(c.alpha) : "gamma_N = " + format_exact(c.gamma_N)));
+    }
     if (key.path == "integration.steps" && resolution.end_time) {
       out << YAML::Comment("from end_time = " + format_exact(*resolution.end_time) +
                            " s: steps = llround(end_time / dt)");

@@ -3,6 +3,7 @@
 #include <cmath>
 #include <cstdio>
 
+#include "core/contact_laws.hpp"
 #include "core/errors.hpp"
 #include "core/format.hpp"
 
@@ -17,14 +18,14 @@ double weight_overlap_ratio(double discs, double length, const Scene& s) {
   const double R = s.particles.radius;
   const double rows = discs * 2.0 * R / length;
   const double bottom_force = rows * s.particles.mass * normal_gravity(s) / std::sqrt(3.0);
-  return std::pow(bottom_force / s.contact.k_N, 2.0 / 3.0) / R;
+  return elastic_overlap_at(s, bottom_force) / R;
 }
 
 double discs_within_weight_overlap(double limit, double length, const Scene& s) {
   const double g_n = normal_gravity(s);
   if (!(g_n > 0) || s.bed.type == BedType::none) return INFINITY;
   const double R = s.particles.radius;
-  const double bottom_force = s.contact.k_N * std::pow(limit * R, 1.5);
+  const double bottom_force = elastic_force_at(s, limit * R);
   const double rows = bottom_force * std::sqrt(3.0) / (s.particles.mass * g_n);
   return rows * length / (2.0 * R);
 }

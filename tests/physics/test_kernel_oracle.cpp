@@ -15,6 +15,7 @@
 #include "setup/bed.hpp"
 #include "kernel/chute_forces.hpp"
 #include "core/contact_law.hpp"
+#include "core/normal_collision.hpp"
 #include "setup/initial_state.hpp"
 #include "kernel/integrators.hpp"
 #include "kernel/split_damping.hpp"
@@ -24,45 +25,75 @@ using namespace chute;
 
 namespace {
 
-// The general law: every term present, each switched by a run-time flag, rotation always on.
+// The general law: every term present, each switched by a run-time flag, rotation and the
+// tangential springs' history always on.
 struct GeneralNormal {
-  double k_N = 0, gamma_N = 0;
-  bool damping = true, clamp = false;
-  bool damps() const { return damping; }
-  bool clamps() const { return clamp; }
-  static const char* name() { return "general"; }
-  double elastic_force(double overlap) const { return hertz_elastic_force(k_N, overlap); }
-  double elastic_energy(double overlap) const { return hertz_elastic_energy(k_N, overlap); }
+  NormalFamily family = NormalFamily::hertz;
+  double k_N = 0, damping = 0;  // damping: gamma_N, or alpha for hertz_tsuji
+  bool clamp = false;
+  bool damps() const { return damping != 0; }
+  std::string name() const { return "general"; }
+  double elastic_force(double overlap) const {
+    return family == NormalFamily::linear ? k_N * overlap : hertz_elastic_force(k_N, overlap);
+  }
+  double elastic_energy(double overlap) const {
+    return family == NormalFamily::linear ? 0.5 * k_N * overlap * overlap : hertz_elastic_energy(k_N, overlap);
+  }
+  double damping_rate(double m_eff, double overlap) const {  // the coefficient of dxi/dt
+    return family == NormalFamily::hertz_tsuji ? damping * std::sqrt(m_eff * k_N) * std::sqrt(std::sqrt(overlap))
+                                               : damping * m_eff;
+  }
   double force(double m_eff, double overlap, double overlap_rate) const {
-    const double f = damping ? damped_hertz_normal_force(k_N, gamma_N, m_eff, overlap, overlap_rate)
-                             : hertz_elastic_force(k_N, overlap);
+    const double f = family == NormalFamily::hertz_tsuji
+                         ? tsuji_hertz_normal_force(k_N, damping, m_eff, overlap, overlap_rate)
+                         : elastic_force(overlap) + damping * m_eff * overlap_rate;
     return clamp ? (f > 0 ? f : 0.0) : f;
   }
-  double damping_impulse(double u0, double m_eff, double inv_mu, double h, double spring_impulse) const {
-    double p = (u0 * std::exp(-gamma_N * m_eff * inv_mu * h) - u0) / inv_mu;
+  double damping_impulse(double u0, double m_eff, double inv_mu, double h, double spring_impulse, double overlap) const {
+    double p = (u0 * std::exp(-damping_rate(m_eff, overlap) * inv_mu * h) - u0) / inv_mu;
     return clamp ? std::max(p, -spring_impulse) : p;
   }
 };
 
+enum class Tangential { none, haff_werner, cundall_strack };
+
 struct GeneralFriction {
-  double gamma_S = 0, mu = 0;
-  bool on = true;
+  double gamma_S = 0, mu = 0, k_T = 0, gamma_T = 0, dt = 0;
+  Tangential kind = Tangential::haff_werner;
   static constexpr bool has_tangential = true;
-  bool active() const { return on; }
+  static constexpr bool has_history = true;
+  bool active() const { return kind != Tangential::none; }
   static const char* name() { return "general"; }
-  double force(double m_eff, double slip, double normal_force) const {
-    return on ? haff_werner_tangential_force(gamma_S, mu, m_eff, slip, normal_force) : 0.0;
+  TangentialSpring force(double m_eff, double slip, double normal_force, double stretch) const {
+    if (kind == Tangential::cundall_strack)
+      return cundall_strack_force(k_T, gamma_T, mu, dt, m_eff, slip, normal_force, stretch);
+    if (kind == Tangential::haff_werner) return {haff_werner_tangential_force(gamma_S, mu, m_eff, slip, normal_force), 0.0};
+    return {0.0, 0.0};
   }
+  double spring_energy(double stretch) const { return 0.5 * k_T * stretch * stretch; }
   double slip_impulse(double w0, double m_eff, double inv_k, double h, double normal_impulse) const {
     const double q = (w0 * std::exp(-gamma_S * m_eff * inv_k * h) - w0) / inv_k;
     return std::clamp(q, -mu * std::abs(normal_impulse), mu * std::abs(normal_impulse));
   }
 };
 
-using GeneralLaw = ContactLaw<GeneralNormal, GeneralFriction>;
+struct GeneralRolling {
+  double mu_R = 0, eta_R = 0, inv_dt = 0;
+  bool on = false;
+  static constexpr bool active = true;
+  static const char* name() { return "general"; }
+  double torque(double spin, double normal_force, double rolling_radius, double rolling_inertia) const {
+    return on ? rolling_resistance_torque(mu_R, eta_R, inv_dt, spin, normal_force, rolling_radius, rolling_inertia) : 0.0;
+  }
+};
+
+using GeneralLaw = ContactLaw<GeneralNormal, GeneralFriction, GeneralRolling>;
 
 struct Effects {
-  bool damping, clamp, friction;
+  bool damping, clamp;
+  Tangential friction = Tangential::none;
+  bool rolling = false;
+  NormalFamily family = NormalFamily::hertz;
 };
 
 Scene oracle_scene(const Effects& e) {
@@ -72,7 +103,9 @@ Scene oracle_scene(const Effects& e) {
   s.bed.type = BedType::rough;
   s.effects.normal_damping = e.damping;
   s.effects.clamp_normal_force = e.clamp;
-  s.effects.friction = e.friction ? FrictionLaw::haff_werner : FrictionLaw::none;
+  s.effects.friction = e.friction == Tangential::cundall_strack ? FrictionLaw::cundall_strack
+                       : e.friction == Tangential::haff_werner  ? FrictionLaw::haff_werner
+                                                                : FrictionLaw::none;
   s.initial.spacing_R = 1.97;  // overlapping: every neighbour pair in contact from the first step
   s.initial.disturbance_R = 0.02;
   return s;
@@ -130,7 +163,9 @@ Discs run_with(const Law& law, const Scene& s, long steps, bool scrambled, Confi
   if constexpr (!Law::uses_rotation)
     for (double& w : d.omega) w = 0;  // a frictionless kernel has no angular state at all
   const double dt = s.integration.dt;
+  forces.set_stepping(0.0);  // as the engine's kernels start (run/kernel_product.hpp)
   integrator.start(d, forces, dt);
+  forces.set_stepping(dt);
   for (long k = 0; k < steps; ++k) integrator.step(d, forces, dt, chute.length);
   configure(forces);  // called again after the run: it can look at the forces' state
   return d;
@@ -141,15 +176,14 @@ Discs run(const Law& law, const Scene& s, long steps, Args... args) {
   return run_with<Law, Integrator>(law, s, steps, false, [](ForcesFor<Law, Integrator<Law::uses_rotation>>&) {}, args...);
 }
 
-template <class Normal, class Friction, template <bool> class Integrator, class... Args>
-void compare(const Effects& e, Normal normal, Friction friction, double dt, Args... args) {
+template <class Law, template <bool> class Integrator, class... Args>
+void compare(const Effects& e, const Law& law, const GeneralLaw& general, double dt, Args... args) {
   Scene s = oracle_scene(e);
   s.integration.dt = dt;
   const long steps = 400;
-  using Law = ContactLaw<Normal, Friction>;
   bool uniform = false, general_discs = true;
   double overlap = 0;
-  const Discs special = run_with<Law, Integrator>({normal, friction}, s, steps, false, [&](ForcesFor<Law, Integrator<Law::uses_rotation>>& f) {
+  const Discs special = run_with<Law, Integrator>(law, s, steps, false, [&](ForcesFor<Law, Integrator<Law::uses_rotation>>& f) {
     uniform = f.uniform_discs();
     overlap = f.tally().max_overlap_ratio;
   }, args...);
@@ -157,7 +191,7 @@ void compare(const Effects& e, Normal normal, Friction friction, double dt, Args
   // The loops that read every disc's radius, mass and moment of inertia (the pair loop, the
   // per-disc pass, the integrator's update): the same bits as the ones that take them as the
   // constants they are here.
-  const Discs gathered = run_with<Law, Integrator>({normal, friction}, s, steps, false, [&](ForcesFor<Law, Integrator<Law::uses_rotation>>& f) {
+  const Discs gathered = run_with<Law, Integrator>(law, s, steps, false, [&](ForcesFor<Law, Integrator<Law::uses_rotation>>& f) {
     f.set_uniform_kernel(false);
     general_discs = !f.uniform_discs();
   }, args...);
@@ -165,9 +199,8 @@ void compare(const Effects& e, Normal normal, Friction friction, double dt, Args
   CHECK(general_discs);
   for (auto member : {&Discs::x, &Discs::y, &Discs::vx, &Discs::vy, &Discs::omega})
     CHECK(same_bits(special.*member, gathered.*member));
-  GeneralLaw general{{s.contact.k_N, s.contact.gamma_N, e.damping, e.clamp}, {s.contact.gamma_S, s.contact.mu, e.friction}};
   Discs reference = run<GeneralLaw, Integrator>(general, s, steps, args...);
-  if (!e.friction)
+  if (e.friction == Tangential::none)
     for (double& w : reference.omega) w = 0;  // the general kernel kept the (untouched) start spin
   double worst = 0, moved = 0;
   for (std::size_t i = 0; i < special.size(); ++i) {
@@ -177,24 +210,65 @@ void compare(const Effects& e, Normal normal, Friction friction, double dt, Args
     CHECK(special.image[i] == reference.image[i]);
     moved = std::max(moved, std::abs(special.vy[i] - (-2.0)));
   }
-  INFO("damping " << e.damping << " clamp " << e.clamp << " friction " << e.friction << " dt " << dt);
+  INFO(law.name() << " damping " << e.damping << " clamp " << e.clamp << " dt " << dt);
   CHECK(worst <= 1e-9);
   CHECK(moved > 0.1);  // the run did something
 }
 
+// Every law the engine builds (run/kernel_product.hpp) against the general one: each normal
+// family elastic, damped and clamped, with each tangential part, with and without rolling
+// resistance. The split method relaxes only laws without history and rolling.
 template <template <bool> class Integrator, class... Args>
 void compare_all_laws(double dt, Args... args) {
+  constexpr bool kSplit = requires { Integrator<true>::relaxes_contacts; };
   const Scene p;
-  const HertzElasticNormal elastic{p.contact.k_N};
-  const HertzDampedNormal<false> damped{p.contact.k_N, p.contact.gamma_N};
-  const HertzDampedNormal<true> clamped{p.contact.k_N, p.contact.gamma_N};
-  const HaffWernerFriction hw{p.contact.gamma_S, p.contact.mu};
-  compare<HertzElasticNormal, NoFriction, Integrator>({false, false, false}, elastic, NoFriction{}, dt, args...);
-  compare<HertzDampedNormal<false>, NoFriction, Integrator>({true, false, false}, damped, NoFriction{}, dt, args...);
-  compare<HertzDampedNormal<true>, NoFriction, Integrator>({true, true, false}, clamped, NoFriction{}, dt, args...);
-  compare<HertzElasticNormal, HaffWernerFriction, Integrator>({false, false, true}, elastic, hw, dt, args...);
-  compare<HertzDampedNormal<false>, HaffWernerFriction, Integrator>({true, false, true}, damped, hw, dt, args...);
-  compare<HertzDampedNormal<true>, HaffWernerFriction, Integrator>({true, true, true}, clamped, hw, dt, args...);
+  // Stiffnesses that press the overlapping start about as hard as the paper's Hertz constants.
+  struct Family {
+    NormalFamily family;
+    double k_N, damping;
+  };
+  for (const Family& fam : {Family{NormalFamily::hertz, p.contact.k_N, p.contact.gamma_N},
+                            Family{NormalFamily::linear, 50.0, 300.0}, Family{NormalFamily::hertz_tsuji, p.contact.k_N, 0.6}}) {
+    for (const auto& [damping, clamp] : {std::pair{false, false}, std::pair{true, false}, std::pair{true, true}}) {
+      const double strength = damping ? fam.damping : 0.0;
+      const GeneralNormal general_normal{fam.family, fam.k_N, strength, clamp};
+      auto with_normal = [&](auto normal) {
+        using Normal = decltype(normal);
+        const HaffWernerFriction hw{p.contact.gamma_S, p.contact.mu};
+        const CundallStrackFriction cs{40.0, 5.0, p.contact.mu, dt};
+        const RollingResistance rr{0.05, 20.0, 1.0 / dt};
+        const GeneralFriction g_none{p.contact.gamma_S, p.contact.mu, 40.0, 5.0, dt, Tangential::none};
+        GeneralFriction g_hw = g_none, g_cs = g_none;
+        g_hw.kind = Tangential::haff_werner, g_cs.kind = Tangential::cundall_strack;
+        const GeneralRolling off{}, on{0.05, 20.0, 1.0 / dt, true};
+        const Effects e{damping, clamp, Tangential::none, false, fam.family};
+        Effects e_hw = e, e_cs = e;
+        e_hw.friction = Tangential::haff_werner, e_cs.friction = Tangential::cundall_strack;
+        compare<ContactLaw<Normal, NoFriction>, Integrator>(e, {normal, {}}, {general_normal, g_none, off}, dt, args...);
+        compare<ContactLaw<Normal, HaffWernerFriction>, Integrator>(e_hw, {normal, hw}, {general_normal, g_hw, off}, dt,
+                                                                    args...);
+        if constexpr (!kSplit) {
+          compare<ContactLaw<Normal, HaffWernerFriction, RollingResistance>, Integrator>(
+              e_hw, {normal, hw, rr}, {general_normal, g_hw, on}, dt, args...);
+          compare<ContactLaw<Normal, CundallStrackFriction>, Integrator>(e_cs, {normal, cs}, {general_normal, g_cs, off},
+                                                                         dt, args...);
+          compare<ContactLaw<Normal, CundallStrackFriction, RollingResistance>, Integrator>(
+              e_cs, {normal, cs, rr}, {general_normal, g_cs, on}, dt, args...);
+        }
+      };
+      switch (fam.family) {
+        case NormalFamily::hertz:
+          with_normal(HertzNormal{fam.k_N, strength, clamp});
+          break;
+        case NormalFamily::linear:
+          with_normal(LinearNormal{fam.k_N, strength, clamp});
+          break;
+        case NormalFamily::hertz_tsuji:
+          with_normal(TsujiHertzNormal{fam.k_N, strength, clamp});
+          break;
+      }
+    }
+  }
 }
 
 }  // namespace
@@ -221,12 +295,12 @@ namespace {
 // physics to round-off.
 template <template <bool> class Integrator, class... Args>
 void compare_chunkings(double dt, Args... args) {
-  using Law = ContactLaw<HertzDampedNormal<false>, HaffWernerFriction>;
-  Scene s = oracle_scene({true, false, true});
+  using Law = ContactLaw<HertzNormal, HaffWernerFriction>;
+  Scene s = oracle_scene({true, false, Tangential::haff_werner});
   s.particles.count = 400;
   s.chute.length_R = 50;
   s.integration.dt = dt;
-  const Law law{{s.contact.k_N, s.contact.gamma_N}, {s.contact.gamma_S, s.contact.mu}};
+  const Law law{{s.contact.k_N, s.contact.gamma_N, false}, {s.contact.gamma_S, s.contact.mu}};
   const long steps = 3000;  // long enough for the rows to press into each other
   std::size_t far = 0;
   double overlap = 0;
@@ -271,14 +345,14 @@ TEST_CASE("one force evaluation's forces and tallies do not depend on the chunks
   // The start: the lowest row pressed into the bed, every pair moving, so that the bed pairs'
   // blocks are cut at many chunk ends and every lane of their loss rates holds several values.
   // With the rows apart (pitch 2.5 R), the bed pairs alone make the tallies.
-  using Law = ContactLaw<HertzDampedNormal<false>, HaffWernerFriction>;
+  using Law = ContactLaw<HertzNormal, HaffWernerFriction>;
   const double pitch = GENERATE(1.97, 2.5);
-  Scene s = oracle_scene({true, false, true});
+  Scene s = oracle_scene({true, false, Tangential::haff_werner});
   s.particles.count = 400;
   s.chute.length_R = 50;
   s.initial.spacing_R = pitch;
   const Chute chute = build_chute(s);
-  const Law law{{s.contact.k_N, s.contact.gamma_N}, {s.contact.gamma_S, s.contact.mu}};
+  const Law law{{s.contact.k_N, s.contact.gamma_N, false}, {s.contact.gamma_S, s.contact.mu}};
   auto evaluate = [&](std::size_t chunk, int threads) {
     ChuteForces<Law> forces(law, chute.bed, setup_of(s, chute));
     forces.set_chunking(chunk, 40);
@@ -311,7 +385,7 @@ TEST_CASE("the pair loop's chunks and threads change no bit and far pairs no phy
 TEST_CASE("pair-force threads: 1 and 2 threads give byte-identical states and energies", "[threads]") {
   // Discs thrown into each other over the rough bed, so contacts span many cells from the start.
   for (IntegratorKind kind : {IntegratorKind::gear_3_16, IntegratorKind::velocity_verlet}) {
-    Scene s = oracle_scene({true, false, true});
+    Scene s = oracle_scene({true, false, Tangential::haff_werner});
     s.particles.count = 400;
     s.chute.length_R = 50;
     s.integration.integrator = kind;
@@ -365,12 +439,12 @@ Discs squeezed_polydisperse(const Scene& s, double length) {
 }  // namespace
 
 TEST_CASE("a step's tallies equal a brute-force pass over all pairs", "[oracle]") {
-  using Law = ContactLaw<HertzDampedNormal<false>, HaffWernerFriction>;
-  Scene s = oracle_scene({true, false, true});
+  using Law = ContactLaw<HertzNormal, HaffWernerFriction>;
+  Scene s = oracle_scene({true, false, Tangential::haff_werner});
   s.particles.count = 400;
   s.chute.length_R = 50;
   const Chute chute = build_chute(s);
-  const Law law{{s.contact.k_N, s.contact.gamma_N}, {s.contact.gamma_S, s.contact.mu}};
+  const Law law{{s.contact.k_N, s.contact.gamma_N, false}, {s.contact.gamma_S, s.contact.mu}};
   ForceSetup setup = setup_of(s, chute);
   setup.cell_size = 3.0 * s.particles.radius;
   ChuteForces<Law> forces(law, chute.bed, setup);
@@ -417,10 +491,10 @@ TEST_CASE("a step's tallies equal a brute-force pass over all pairs", "[oracle]"
 }
 
 TEST_CASE("the uniform-disc loops run only when every disc has one radius and one mass and one moment of inertia", "[oracle]") {
-  using Law = ContactLaw<HertzDampedNormal<false>, HaffWernerFriction>;
-  const Scene s = oracle_scene({true, false, true});
+  using Law = ContactLaw<HertzNormal, HaffWernerFriction>;
+  const Scene s = oracle_scene({true, false, Tangential::haff_werner});
   const Chute chute = build_chute(s);
-  const Law law{{s.contact.k_N, s.contact.gamma_N}, {s.contact.gamma_S, s.contact.mu}};
+  const Law law{{s.contact.k_N, s.contact.gamma_N, false}, {s.contact.gamma_S, s.contact.mu}};
   auto uniform_after = [&](auto change) {
     ChuteForces<Law> forces(law, chute.bed, setup_of(s, chute));
     Discs d = moving_start(s, chute.length);

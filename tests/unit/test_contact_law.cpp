@@ -11,10 +11,9 @@
 using namespace chute;
 
 namespace {
-using UnclampedFriction = ContactLaw<HertzDampedNormal<false>, HaffWernerFriction>;
-using ClampedFriction = ContactLaw<HertzDampedNormal<true>, HaffWernerFriction>;
-const UnclampedFriction kPaperLaw{{100.0, 1000.0}, {300.0, 0.5}};
-const ClampedFriction kPaperLawClamped{{100.0, 1000.0}, {300.0, 0.5}};
+using PaperLaw = ContactLaw<HertzNormal, HaffWernerFriction>;
+const PaperLaw kPaperLaw{{100.0, 1000.0, false}, {300.0, 0.5}};
+const PaperLaw kPaperLawClamped{{100.0, 1000.0, true}, {300.0, 0.5}};
 
 // i directly above j, overlap 0.1 m, radii 1 m, M_eff = 0.5 kg.
 ContactKinematics vertical_contact(double dvx, double dvy, double wi, double wj) {
@@ -123,7 +122,7 @@ TEST_CASE("pair forces obey Newton's third law and balance the pair's angular mo
   ForceSetup setup;
   setup.length = length;
   setup.cell_size = 20.0;
-  ChuteForces<UnclampedFriction> forces(kPaperLaw, BedDiscs{}, setup);
+  ChuteForces<PaperLaw> forces(kPaperLaw, BedDiscs{}, setup);
   forces(d);
   CHECK(d.fx[0] == Approx(-d.fx[1]).epsilon(1e-14));
   CHECK(d.fy[0] == Approx(-d.fy[1]).epsilon(1e-14));

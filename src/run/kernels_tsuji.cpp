@@ -1,0 +1,6 @@
+// The kernels of the TsujiHertzNormal law (run/kernel_product.hpp); one file per law spreads the build.
+#include "run/kernel_product.hpp"
+
+namespace chute {
+template std::unique_ptr<KernelBase> make_kernel_for<TsujiHertzNormal>(const TsujiHertzNormal&, const Scene&, BedDiscs, const ForceSetup&);
+}  // namespace chute
