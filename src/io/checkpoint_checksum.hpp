@@ -51,6 +51,11 @@ inline void add_array(Checksum& sum, const NamedArray& a) {
   sum.add(a.name);
   add_values(sum, a);
 }
+inline void add_contact_history(Checksum& sum, const CheckpointRecord& r) {
+  if (!r.has_contact_history) return;
+  sum.add(std::string("contact_history"));
+  sum.add(r.contact_history.data(), r.contact_history.size() * sizeof(double));
+}
 inline void add_scalars_and_warnings(Checksum& sum, const CheckpointRecord& r) {
   for (const auto& [name, v] : r.scalars) {
     sum.add(name);
@@ -64,6 +69,7 @@ inline std::int64_t checksum_of(const CheckpointRecord& r) {
   Checksum sum;
   add_step(sum, r.step);
   for (const NamedArray& a : r.arrays) add_array(sum, a);
+  add_contact_history(sum, r);
   add_scalars_and_warnings(sum, r);
   return sum.value();
 }

@@ -79,6 +79,14 @@ std::optional<CheckpointRecord> read_checkpoint_slot(const Ctx& c, hid_t file, i
     add_array(sum, a);
     if (keep_arrays) r.arrays.push_back(std::move(a));
   }
+  if (object_exists(c, file, name + "/contact_history")) {
+    OpenDataset history = open_numeric(c, file, name + "/contact_history");
+    if (history.dims.size() != 2 || history.dims[1] != 3)
+      bad_shape(c, name + "/contact_history", history.dims, "(contacts, 3)");
+    r.has_contact_history = true;
+    r.contact_history = read_all(c, history, name + "/contact_history");
+    add_contact_history(sum, r);
+  }
   add_scalars_and_warnings(sum, r);
   if (read_attr_int64(c, g.get(), "checksum") != sum.value()) return std::nullopt;
   return r;

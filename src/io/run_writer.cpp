@@ -331,6 +331,7 @@ class Hdf5RunWriter final : public RunWriter {
     attr_int64(c, slot.get(), "step", -1);  // invalid until the checksum below matches again
     overwrite_rows(slot.get(), "arrays", r.arrays, n);
     overwrite_doubles(slot.get(), "scalars", scalars);
+    if (r.has_contact_history) write_contact_history(slot.get(), r.contact_history);
     // The scene is the run's, the same at every checkpoint: written once per slot (a rewritten
     // variable-length string would take new file space at every flush).
     if (!r.scene_resolved_yaml.empty()) {
@@ -459,6 +460,34 @@ class Hdf5RunWriter final : public RunWriter {
     close_objects();
     file_.reset();
     H5Eclear2(H5E_DEFAULT);
+  }
+
+  // The springs' (i, partner, stretch) rows: their count changes from checkpoint to checkpoint,
+  // so the dataset is chunked and resized in place (shrinking frees its chunks for reuse).
+  void write_contact_history(hid_t slot, const std::vector<double>& triples) {
+    const Ctx& c = ctx_;
+    const hsize_t rows = triples.size() / 3;
+    const htri_t exists = H5Lexists(slot, "contact_history", H5P_DEFAULT);
+    c.check(exists, "checking for contact_history");
+    Handle ds;
+    if (exists == 0) {
+      const hsize_t dims[2] = {rows, 3}, maxdims[2] = {H5S_UNLIMITED, 3}, chunk[2] = {4096, 3};
+      Handle space = own_space(c, H5Screate_simple(2, dims, maxdims), "creating the dataspace of contact_history");
+      Handle dcpl = own_plist(c, H5Pcreate(H5P_DATASET_CREATE), "creating a dataset property list");
+      c.check(H5Pset_chunk(dcpl.get(), 2, chunk), "setting the chunk shape of contact_history");
+      ds = own_dataset(c, H5Dcreate2(slot, "contact_history", H5T_IEEE_F64LE, space.get(), H5P_DEFAULT, dcpl.get(),
+                                     H5P_DEFAULT),
+                       "creating dataset contact_history");
+      attr_string(c, ds.get(), "columns",
+                  "flow disc i, partner (flow disc j, N + bed disc k, or -1: the flat wall), spring stretch (m)");
+    } else {
+      ds = own_dataset(c, H5Dopen2(slot, "contact_history", H5P_DEFAULT), "opening contact_history");
+      const hsize_t dims[2] = {rows, 3};
+      c.check(H5Dset_extent(ds.get(), dims), "resizing contact_history");
+    }
+    if (rows > 0)
+      c.check(H5Dwrite(ds.get(), H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, triples.data()),
+              "writing contact_history");
   }
 
   // Rewrites the (arrays, n) checkpoint dataset in place, row by row from each array's own

@@ -74,6 +74,10 @@ struct CheckpointRecord {
   // The resolved scene the state belongs to: a resume refuses a file whose stored scene was
   // changed since (empty in files written before it was kept).
   std::string scene_resolved_yaml;
+  // The tangential springs of a law with history, (i, partner, stretch) triples of any count
+  // (run/engine.hpp); a dataset of its own in the slot, absent for laws without history.
+  bool has_contact_history = false;
+  std::vector<double> contact_history;
   int slot = -1;  // which of the file's two slots it was read from
 };
 

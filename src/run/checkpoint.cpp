@@ -21,7 +21,7 @@ NamedArray view_of(const char* name, const std::vector<std::int32_t>& v) {
 }  // namespace
 
 CheckpointRecord checkpoint_of(const Engine& engine, const LoopState& loop) {
-  const EngineState e = engine.state_views();
+  EngineState e = engine.state_views();
   CheckpointRecord r;
   r.step = e.step;
   const Discs& d = engine.discs();
@@ -41,6 +41,8 @@ CheckpointRecord checkpoint_of(const Engine& engine, const LoopState& loop) {
                {"initial_total", loop.initial_total}};
   r.warnings = loop.warnings;
   r.scene_resolved_yaml = loop.scene_resolved_yaml;
+  r.has_contact_history = engine.has_contact_history();
+  r.contact_history = std::move(e.contact_history);
   return r;
 }
 
@@ -71,6 +73,7 @@ std::pair<EngineState, LoopState> states_of(CheckpointRecord&& r, Discs&& materi
   e.discs.vx = take("vx"), e.discs.vy = take("vy"), e.discs.omega = take("omega");
   e.discs.fx = take("fx"), e.discs.fy = take("fy"), e.discs.torque = take("torque");
   e.neighbour_x0 = take("neighbour_x0"), e.neighbour_y0 = take("neighbour_y0");
+  e.contact_history = std::move(r.contact_history);
   for (NamedArray& a : r.arrays)
     if (a.name.rfind("gear_", 0) == 0) e.integrator.push_back(std::move(a));
   e.ledger = {scalar("dissipated_normal"), scalar("dissipated_tangential"), scalar("last_power_normal"),

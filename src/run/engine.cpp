@@ -97,6 +97,8 @@ EngineState Engine::state_views() const {
   return s;  // no discs and no neighbour origin: read them from discs() and neighbour_origin_*()
 }
 
+bool Engine::has_contact_history() const { return kernel_->has_history(); }
+
 const std::vector<double>& Engine::neighbour_origin_x() const {
   return kernel_->neighbour_origin_x();
 }

@@ -73,6 +73,7 @@ class Engine {
   // What a checkpoint needs besides discs() and neighbour_origin_*(): the integrator's arrays
   // as views (valid until the next step), the ledger and the guard limits; no copy of the state.
   EngineState state_views() const;
+  bool has_contact_history() const;  // the law keeps tangential springs (EngineState::contact_history)
   const std::vector<double>& neighbour_origin_x() const;
   const std::vector<double>& neighbour_origin_y() const;
   // Throws std::invalid_argument when the state does not fit this engine's discs or kernel.
