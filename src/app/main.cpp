@@ -10,6 +10,7 @@
 #include <filesystem>
 #include <iostream>
 
+#include "setup/contact_summary.hpp"
 #include "setup/derived.hpp"
 #include "core/kinds.hpp"
 #include "io/frame_export.hpp"
@@ -197,7 +198,7 @@ int export_command(const std::string& path, bool xdmf, std::string format, std::
 int check_command(const std::string& scene_path, const std::vector<std::string>& overrides, double tolerance) {
   const chute::LoadedScene loaded = chute::load_scene_file(scene_path, overrides);
   const chute::DerivedQuantities q = chute::derive_quantities(loaded.scene);
-  std::printf("%s: valid scene\n%s", scene_path.c_str(),
+  std::printf("%s: valid scene\n%s%s", scene_path.c_str(), chute::format_contact_law(loaded.scene).c_str(),
               chute::format_derived(q, loaded.scene, tolerance).c_str());
   return chute::kExitOk;
 }

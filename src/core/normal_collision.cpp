@@ -28,7 +28,7 @@ double scaled_force(NormalFamily family, double c, bool clamp, double x, double 
 
 CollisionOutcome dimensionless_collision(NormalFamily family, double c, bool clamp) {
   // The undamped contact lasts pi (linear) or 3.2187 (Hertz) units; damping lengthens it.
-  const double h = (family == NormalFamily::linear ? M_PI : 3.2187) / 6000.0;
+  const double h = (family == NormalFamily::linear ? M_PI : 3.2187) / 20000.0;
   const double horizon = 60.0;
   auto accel = [&](double x, double v) { return x > 0 ? -scaled_force(family, c, clamp, x, v) : 0.0; };
   double x = 0, v = 1, t = 0;

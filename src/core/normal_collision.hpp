@@ -27,7 +27,7 @@ struct CollisionOutcome {
 };
 
 // The dimensionless collision of a family at damping strength c (see above), clamp: F_N >= 0.
-// Classical RK4 with a step of 1/6000 of the undamped contact time; the end is located on the
+// Classical RK4 with a step of 1/20000 of the undamped contact time; the end is located on the
 // cubic Hermite interpolant of the last step (tests/unit/test_normal_collision.cpp checks the
 // closed forms of the linear law and the convergence in the step). A pair still touching after
 // 60 units of time (20 undamped contact times) never separates: the paper's constants, whose

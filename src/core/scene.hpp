@@ -140,6 +140,9 @@ struct LoadedScene {
   std::vector<std::string> overrides;  // the --set arguments, in order
 };
 
+// Keys a scene may leave out hold NaN (Scene::Contact's physical form).
+inline bool given(double value) { return !std::isnan(value); }
+
 std::string to_string(BedType);
 std::string to_string(BedEffectiveMass);
 std::string to_string(FrictionLaw);

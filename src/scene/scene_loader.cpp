@@ -516,7 +516,6 @@ constexpr Accessor field_if() {
             return SceneField<Members...>::read(scene);
           }};
 }
-bool given(double v) { return !std::isnan(v); }
 bool stiffness_written(const Scene& s) { return !given(s.contact.contact_time); }
 bool gamma_N_written(const Scene& s) {
   return !given(s.contact.restitution) && s.contact.normal_law != TsujiHertzNormal::scene_name;

@@ -1,5 +1,7 @@
 #include "setup/accuracy_limits.hpp"
 
+#include "core/contact_laws.hpp"
+
 #include <cmath>
 #include <cstdio>
 #include <iterator>
@@ -81,7 +83,9 @@ std::vector<std::string> integration_warnings(const Scene& s, double first_impac
   const double dt = s.integration.dt;
   for (const StabilityLimit& limit : kLimits) {
     if (limit.integrator != s.integration.integrator || limit.clamp != s.effects.clamp_normal_force) continue;
-    if (limit.gamma_dt > 0 && s.effects.normal_damping && s.contact.gamma_N * dt > limit.gamma_dt)
+    // Measured for a damping gamma_N M_eff dxi/dt (hertz; the linear law damps alike).
+    const bool rate_damping = normal_family_of(s) != NormalFamily::hertz_tsuji;
+    if (limit.gamma_dt > 0 && s.effects.normal_damping && rate_damping && s.contact.gamma_N * dt > limit.gamma_dt)
       out.push_back(format("warning: gamma_N dt = %.3g is beyond the measured stability limit %.3g of this "
                            "integrator (largest stable dt %.3g s here); see docs/reports/accuracy.md",
                            s.contact.gamma_N * dt, limit.gamma_dt, limit.gamma_dt / s.contact.gamma_N));

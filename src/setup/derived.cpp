@@ -6,6 +6,7 @@
 #include <string>
 #include <cstdio>
 
+#include "core/contact_laws.hpp"
 #include "setup/accuracy_limits.hpp"
 #include "setup/bed.hpp"
 #include "setup/budget.hpp"
@@ -35,16 +36,26 @@ DerivedQuantities derive_quantities(const Scene& s) {
   const double drop = std::max(0.0, (s.initial.first_row_height_R - 1.0 - s.bed.radius_ratio) * R);
   q.first_impact_speed = std::sqrt(2.0 * g_normal * drop);
   const double m_eff = M / 2;
-  q.hertz_time_first_impact =
-      q.first_impact_speed > 0 ? hertz_collision_time(m_eff, s.contact.k_N, q.first_impact_speed) : 0;
-  q.hertz_time_1 = hertz_collision_time(m_eff, s.contact.k_N, 1.0);
-  q.hertz_time_10 = hertz_collision_time(m_eff, s.contact.k_N, 10.0);
-  q.gamma_N_dt = s.contact.gamma_N * s.integration.dt;
-  // Linearised Hertz spring at the resting overlap under one disc's weight.
-  const double rest_overlap = std::pow(M * g_normal / s.contact.k_N, 2.0 / 3.0);
-  const double stiffness = 1.5 * s.contact.k_N * std::sqrt(rest_overlap);
+  const NormalFamily family = normal_family_of(s);
+  // The elastic law's collision time: Hertz's depends on the impact speed, the linear spring's not.
+  auto elastic_time = [&](double speed) {
+    return family == NormalFamily::linear ? M_PI * std::sqrt(m_eff / s.contact.k_N)
+                                          : hertz_collision_time(m_eff, s.contact.k_N, speed);
+  };
+  q.hertz_time_first_impact = q.first_impact_speed > 0 ? elastic_time(q.first_impact_speed) : 0;
+  q.hertz_time_1 = elastic_time(1.0);
+  q.hertz_time_10 = elastic_time(10.0);
+  // The spring linearised at the resting overlap under one disc's weight, and the damping rate
+  // there (Tsuji's grows with the overlap as xi^{1/4}).
+  const double rest_overlap = elastic_overlap_at(s, M * g_normal);
+  const double stiffness =
+      family == NormalFamily::linear ? s.contact.k_N : 1.5 * s.contact.k_N * std::sqrt(rest_overlap);
   const double omega0 = std::sqrt(stiffness / m_eff);
-  q.resting_damping_ratio = omega0 > 0 ? s.contact.gamma_N / (2 * omega0) : 0;
+  const double rate = family == NormalFamily::hertz_tsuji
+                          ? s.contact.alpha * std::sqrt(s.contact.k_N / m_eff) * std::pow(rest_overlap, 0.25)
+                          : s.contact.gamma_N;
+  q.gamma_N_dt = rate * s.integration.dt;
+  q.resting_damping_ratio = omega0 > 0 ? rate / (2 * omega0) : 0;
   q.simulated_time = static_cast<double>(s.integration.steps) * s.integration.dt;
   // State (11 doubles + image), Gear history (13 doubles), cell entry (16 B) per disc.
   const double n = static_cast<double>(q.flow_discs);
@@ -81,10 +92,10 @@ std::string format_derived(const DerivedQuantities& q, const Scene& s, double to
       "close-packed rows          %.1f\n"
       "overlap under own weight   %.3f R at the bottom contact (Hertz, close-packed column)\n"
       "first impact speed         %.3g m/s (lowest lattice row onto the bed)\n"
-      "Hertz collision time       %.4g s at first impact, %.4g s at 1 m/s, %.4g s at 10 m/s\n"
+      "elastic collision time     %.4g s at first impact, %.4g s at 1 m/s, %.4g s at 10 m/s\n"
       "steps per collision        %.0f at 10 m/s (t_c / dt)\n"
       "restitution error          %.2g%% expected at that resolution (%s; docs/reports/accuracy.md)\n"
-      "gamma_N dt                 %.4g\n"
+      "damping rate x dt          %.4g (gamma_N dt; Tsuji: the rate at rest)\n"
       "damping ratio at rest      %.3g (contacts are %s)\n"
       "simulated time             %.6g s in %ld steps of %g s\n"
       "memory (estimate)          %.3g MB\n"

@@ -151,7 +151,7 @@ TEST_CASE("cli: check prints the derived quantities: --help works for every subc
   INFO(r.output);
   CHECK(r.code == 0);
   for (const char* piece : {"flow discs                 400", "bed discs                  38", "chute length L             501.6 m",
-                            "overlap under own weight", "Hertz collision time", "gamma_N dt                 0.05", "memory", "output size"})
+                            "overlap under own weight", "elastic collision time", "damping rate x dt          0.05", "memory", "output size"})
     CHECK(r.output.find(piece) != std::string::npos);
   for (const char* sub : {"", " run", " check"}) CHECK(shell(kBinary + sub + " --help").code == 0);
   const Result unknown = shell(kBinary + " rnu configs/quick-smooth-20.yaml");
