@@ -18,6 +18,29 @@ enum class FrictionLaw { none, haff_werner };
 enum class IntegratorKind { gear_3_16, gear_3_20, velocity_verlet, verlet_exact_damping };
 enum class InitialKind { lattice, file };
 enum class GuardAction { stop, warn };
+// How the flowing discs' radii are drawn (scene key particles.radius). `single`: the plain
+// number R, every disc alike; the others are the distributions of setup/radii.hpp.
+enum class RadiusLaw { single, uniform, normal, lognormal, bidisperse };
+// What a bidisperse large_fraction counts: discs (number) or their area (volume, in 2D).
+enum class FractionBasis { number, volume };
+
+// particles.radius as a distribution; every length in m. The bounds are part of every
+// continuous law (min, max required): R is the smallest radius a disc can have and the lattice
+// pitch must hold the largest, both known before any disc is drawn.
+struct RadiusDistribution {
+  RadiusLaw law = RadiusLaw::single;
+  double min = 0, max = 0;        // uniform, normal, lognormal: every radius in [min, max]
+  double mean = 0, std = 0;       // normal: of the untruncated normal
+  double median = 0, sigma = 0;   // lognormal: exp(mu), and the std of ln r
+  double small = 0, large = 0;    // bidisperse: the two radii, small < large
+  double large_fraction = 0;      // bidisperse: in (0, 1), of `fraction_basis`
+  FractionBasis fraction_basis = FractionBasis::number;
+
+  bool is_single() const { return law == RadiusLaw::single; }
+  // The smallest and largest radius a disc can be drawn with (for `single`, 0: see radius).
+  double smallest() const { return law == RadiusLaw::bidisperse ? small : min; }
+  double largest() const { return law == RadiusLaw::bidisperse ? large : max; }
+};
 
 struct Scene {
   struct Chute {
@@ -34,7 +57,8 @@ struct Scene {
 
   struct Particles {
     long count = 400;             // N (lattice start); with a file start, the file's row count
-    double radius = 10.0;         // R in m
+    double radius = 10.0;         // R in m; with a distribution, its smallest radius (the reference R)
+    RadiusDistribution distribution;  // single: every disc has radius R
     double mass = 1.0;            // M in kg
     double inertia_factor = 0.5;  // I = f M R^2 (disc 1/2, sphere 2/5)
   } particles;
@@ -133,5 +157,7 @@ std::string to_string(FrictionLaw);
 std::string to_string(IntegratorKind);
 std::string to_string(InitialKind);
 std::string to_string(GuardAction);
+std::string to_string(RadiusLaw);
+std::string to_string(FractionBasis);
 
 }  // namespace chute

@@ -48,6 +48,7 @@
 #include "core/contact_laws.hpp"
 #include "core/errors.hpp"
 #include "core/format.hpp"
+#include "core/radius_maths.hpp"
 
 namespace chute {
 namespace {
@@ -89,6 +90,19 @@ constexpr std::array<NamedValue<GuardAction>, 2> kGuardActionNames{{
     {GuardAction::stop, "stop"},
     {GuardAction::warn, "warn"},
 }};
+// `single` is a plain number in a scene, not a distribution name (the first entry is skipped
+// where the names of particles.radius.distribution are listed).
+constexpr std::array<NamedValue<RadiusLaw>, 5> kRadiusLawNames{{
+    {RadiusLaw::single, "single"},
+    {RadiusLaw::uniform, "uniform"},
+    {RadiusLaw::normal, "normal"},
+    {RadiusLaw::lognormal, "lognormal"},
+    {RadiusLaw::bidisperse, "bidisperse"},
+}};
+constexpr std::array<NamedValue<FractionBasis>, 2> kFractionBasisNames{{
+    {FractionBasis::number, "number"},
+    {FractionBasis::volume, "volume"},
+}};
 
 // Overloads on the enum type (the argument only selects the table).
 constexpr std::span<const NamedValue<BedType>> names_of(BedType) { return kBedTypeNames; }
@@ -99,6 +113,8 @@ constexpr std::span<const NamedValue<FrictionLaw>> names_of(FrictionLaw) { retur
 constexpr std::span<const NamedValue<IntegratorKind>> names_of(IntegratorKind) { return kIntegratorNames; }
 constexpr std::span<const NamedValue<InitialKind>> names_of(InitialKind) { return kInitialKindNames; }
 constexpr std::span<const NamedValue<GuardAction>> names_of(GuardAction) { return kGuardActionNames; }
+constexpr std::span<const NamedValue<RadiusLaw>> names_of(RadiusLaw) { return kRadiusLawNames; }
+constexpr std::span<const NamedValue<FractionBasis>> names_of(FractionBasis) { return kFractionBasisNames; }
 
 template <class E>
 std::string name_of(E value) {
@@ -131,6 +147,8 @@ std::string to_string(FrictionLaw value) { return name_of(value); }
 std::string to_string(GuardAction value) { return name_of(value); }
 std::string to_string(IntegratorKind value) { return name_of(value); }
 std::string to_string(InitialKind value) { return name_of(value); }
+std::string to_string(RadiusLaw value) { return name_of(value); }
+std::string to_string(FractionBasis value) { return name_of(value); }
 
 namespace {
 
@@ -408,10 +426,11 @@ struct LoadContext {
 // ---------------------------------------------------------------------------------------------
 // The schema table
 
-enum class ValueKind { real, integer, unsigned64, boolean, choice, text };
+// radius: a positive number, or a distribution mapping (particles.radius).
+enum class ValueKind { real, integer, unsigned64, boolean, choice, text, radius };
 enum class Presence { defaulted, required, conditional };
 
-using Value = std::variant<double, long, std::uint64_t, bool, std::string>;
+using Value = std::variant<double, long, std::uint64_t, bool, std::string, RadiusDistribution>;
 
 struct RealRange {
   double lo = -kInfinity;
@@ -497,6 +516,25 @@ constexpr Accessor initial_file_access() {
           }};
 }
 
+// particles.radius: a number is R itself (every disc alike, the resolved YAML writes the number
+// back); a distribution sets R to its smallest radius and is written back as its mapping.
+constexpr Accessor particles_radius_access() {
+  return {[](Resolution& r, const Value& value) {
+            Scene::Particles& p = r.scene.particles;
+            if (const auto* distribution = std::get_if<RadiusDistribution>(&value)) {
+              p.distribution = *distribution;
+              p.radius = distribution->smallest();
+            } else {
+              p.distribution = RadiusDistribution{};
+              p.radius = std::get<double>(value);
+            }
+          },
+          [](const Scene& scene) -> std::optional<Value> {
+            if (scene.particles.distribution.is_single()) return Value{scene.particles.radius};
+            return Value{scene.particles.distribution};
+          }};
+}
+
 // integration.end_time has no Scene field: it becomes integration.steps.
 constexpr Accessor end_time_access() {
   return {[](Resolution& r, const Value& value) { r.end_time = std::get<double>(value); },
@@ -507,10 +545,15 @@ constexpr std::string_view kRoughBedRule =
     "with bed.type rough: radius_ratio < 0.8, because the periodic fit of the rough bed needs "
     "2*sqrt(R_S(R+R_S)) - R_S > 2 R_S";
 constexpr std::string_view kDisturbanceRule =
-    "disturbance_R < (spacing_R - 2)/2, so that neighbouring lattice discs cannot start overlapping";
+    "disturbance_R < (spacing_R - 2)/2, so that neighbouring lattice discs cannot start overlapping (with a "
+    "particles.radius distribution: (spacing_R - 2 r_max/R)/2)";
 constexpr std::string_view kFirstRowRule =
     "with a lattice start and bed.type not none: first_row_height_R - disturbance_R > 1 + "
-    "bed.radius_ratio, i.e. the lowest row starts clear of the bed discs/wall";
+    "bed.radius_ratio (r_max/R + radius_ratio with a particles.radius distribution), i.e. the lowest row starts "
+    "clear of the bed discs/wall";
+constexpr std::string_view kRadiusRule =
+    "a number: every disc has radius R; a mapping: radii drawn from seed, R = the smallest radius (min, or small), "
+    "a disc's mass M (r/R)^2; lattice start only";
 constexpr std::string_view kStepsRule = "give exactly one of integration.steps and integration.end_time";
 // The cell list numbers the chute's columns (about L / 2R) in 32 bits, so L / R stays far below
 // 2^32; 1e9 also keeps R >= 1e-9 L, the smallest disc a start file may hold (setup/initial_state).
@@ -568,10 +611,12 @@ const std::vector<KeyDescriptor>& schema() {
                "(checked before it starts)",
        .access = field<&S::particles, &S::Particles::count>()},
       {.path = "particles.radius",
+       .kind = ValueKind::radius,
        .default_yaml = "10",
        .unit = "m",
        .real = above(0),
-       .access = field<&S::particles, &S::Particles::radius>()},
+       .rule = kRadiusRule,
+       .access = particles_radius_access()},
       {.path = "particles.mass",
        .default_yaml = "1",
        .unit = "kg",
@@ -646,6 +691,7 @@ const std::vector<KeyDescriptor>& schema() {
        .default_yaml = "2.2",
        .unit = "units of R",
        .real = above(2),
+       .rule = "with a particles.radius distribution: spacing_R > 2 r_max/R, two of its largest discs",
        .access = field<&S::initial, &S::Initial::spacing_R>()},
       {.path = "initial.disturbance_R",
        .default_yaml = "0.05",
@@ -913,6 +959,10 @@ std::string range_text(const KeyDescriptor& key) {
       return "one of " + join(key.choices, ", ");
     case ValueKind::text:
       return "a file path; a relative one is taken from the scene file's directory";
+    case ValueKind::radius:
+      return bound_text(name, key.real) + ", or a mapping {distribution: uniform, min, max} | {distribution: normal, "
+             "mean, std, min, max} | {distribution: lognormal, median, sigma, min, max} | {distribution: bidisperse, "
+             "small, large, large_fraction, fraction_of: number|volume}";
   }
   return {};
 }
@@ -942,6 +992,8 @@ std::string_view kind_name(ValueKind kind) {
       return "choice";
     case ValueKind::text:
       return "string";
+    case ValueKind::radius:
+      return "number|map";
   }
   return {};
 }
@@ -959,6 +1011,8 @@ std::string_view expected_text(ValueKind kind) {
       return "one of the choices";
     case ValueKind::text:
       return "a string";
+    case ValueKind::radius:
+      return "a number or a distribution mapping";
   }
   return {};
 }
@@ -1114,6 +1168,128 @@ Value read_text(const Entry& entry, const KeyDescriptor& key) {
   return text;
 }
 
+// ---------------------------------------------------------------------------------------------
+// particles.radius as a distribution: a mapping of sub-keys, each checked like a key of its own
+// (with its line), the sub-keys of one distribution only.
+
+struct RadiusSubKey {
+  std::string_view name;
+  RealRange range;
+  std::string_view unit;
+  double RadiusDistribution::*field;
+};
+
+constexpr std::array<RadiusSubKey, 9> kRadiusSubKeys{{
+    {"min", above(0), "m", &RadiusDistribution::min},
+    {"max", above(0), "m", &RadiusDistribution::max},
+    {"mean", above(0), "m", &RadiusDistribution::mean},
+    {"std", above(0), "m", &RadiusDistribution::std},
+    {"median", above(0), "m", &RadiusDistribution::median},
+    {"sigma", above(0), "std of ln r", &RadiusDistribution::sigma},
+    {"small", above(0), "m", &RadiusDistribution::small},
+    {"large", above(0), "m", &RadiusDistribution::large},
+    {"large_fraction", open_interval(0, 1), "of fraction_of", &RadiusDistribution::large_fraction},
+}};
+
+// The sub-keys each distribution takes besides `distribution` (all required but fraction_of).
+std::vector<std::string_view> radius_sub_keys(RadiusLaw law) {
+  switch (law) {
+    case RadiusLaw::uniform:
+      return {"min", "max"};
+    case RadiusLaw::normal:
+      return {"mean", "std", "min", "max"};
+    case RadiusLaw::lognormal:
+      return {"median", "sigma", "min", "max"};
+    case RadiusLaw::bidisperse:
+      return {"small", "large", "large_fraction", "fraction_of"};
+    case RadiusLaw::single:
+      break;
+  }
+  return {};
+}
+
+std::vector<std::string_view> radius_law_choices() {
+  std::vector<std::string_view> names = choice_names<RadiusLaw>();
+  names.erase(names.begin());  // `single` is written as a plain number
+  return names;
+}
+
+// The truncation must keep enough of the normal or lognormal for the rejection sampler
+// (setup/radii.cpp) to draw about 1 / kept_fraction times per disc: 1 % bounds that to 100.
+constexpr double kMinKeptFraction = 0.01;
+
+Value read_radius_distribution(const Entry& entry, const KeyDescriptor& key) {
+  const std::string prefix = entry.key + ".";
+  std::map<std::string, Entry, std::less<>> subs;
+  for (const auto& pair : entry.node) {
+    const int line = entry.origin == Origin::file ? line_of(pair.first.Mark()) : entry.line;
+    const std::string where = entry.origin == Origin::file ? at_line(entry.source, line) : "--set " + entry.key;
+    if (!pair.first.IsScalar())
+      throw SceneError(entry.key, line, where + ": a key of " + entry.key + " is " +
+                                            std::string(shape_name(pair.first)) + "; keys must be plain names");
+    const std::string path = prefix + pair.first.Scalar();
+    Entry sub{path, pair.second, written_text(pair.second), entry.origin, line, entry.source};
+    if (const auto it = subs.find(path); it != subs.end())
+      throw SceneError(path, line, where + ": duplicate key '" + excerpt(path) + "' (first given at " +
+                                       it->second.location() + ")");
+    subs.emplace(path, std::move(sub));
+  }
+  const auto sub = [&](std::string_view name) -> const Entry* {
+    const auto it = subs.find(prefix + std::string(name));
+    return it == subs.end() ? nullptr : &it->second;
+  };
+  const KeyDescriptor law_key{.path = "particles.radius.distribution",
+                              .kind = ValueKind::choice,
+                              .choices = radius_law_choices()};
+  const Entry* law_entry = sub("distribution");
+  if (law_entry == nullptr)
+    fail(entry, "a radius distribution names its law: missing key 'distribution'; valid: " + valid_text(key));
+  RadiusDistribution d;
+  d.law = value_named<RadiusLaw>(std::get<std::string>(read_choice(*law_entry, law_key)));
+  const std::vector<std::string_view> names = radius_sub_keys(d.law);
+  const std::string valid_keys = "valid keys of distribution " + to_string(d.law) + ": distribution, " + join(names, ", ");
+  for (const auto& [path, given] : subs) {
+    const auto name = std::string_view(path).substr(prefix.size());
+    if (name == "distribution" || std::find(names.begin(), names.end(), name) != names.end()) continue;
+    const std::string where = given.origin == Origin::file ? at_line(given.source, given.line) : "--set " + entry.key;
+    throw SceneError(path, given.line, where + ": unknown key '" + excerpt(path) + "' for distribution " +
+                                           to_string(d.law) + "; " + valid_keys);
+  }
+  for (const RadiusSubKey& field : kRadiusSubKeys) {
+    if (std::find(names.begin(), names.end(), field.name) == names.end()) continue;
+    const Entry* given = sub(field.name);
+    const std::string path = prefix + std::string(field.name);
+    if (given == nullptr)
+      throw SceneError(path, entry.line, entry.where() + ": missing key '" + path + "', required by distribution " +
+                                             to_string(d.law) + "; " + valid_keys);
+    const KeyDescriptor field_key{.path = given->key, .unit = field.unit, .real = field.range};
+    d.*field.field = std::get<double>(read_real(*given, field_key));
+  }
+  if (d.law == RadiusLaw::bidisperse) {
+    if (const Entry* basis = sub("fraction_of")) {
+      const KeyDescriptor basis_key{.path = basis->key, .kind = ValueKind::choice,
+                                    .choices = choice_names<FractionBasis>(),
+                                    .rule = "what large_fraction counts: discs, or their area (2D volume)"};
+      d.fraction_basis = value_named<FractionBasis>(std::get<std::string>(read_choice(*basis, basis_key)));
+    }
+    if (!(d.large > d.small))
+      fail(*sub("large"), "not larger than small = " + format_exact(d.small) + " (" + sub("small")->location() +
+                              "); valid: large > small (m)");
+    return d;
+  }
+  if (!(d.max > d.min))
+    fail(*sub("max"), "not larger than min = " + format_exact(d.min) + " (" + sub("min")->location() +
+                          "); valid: max > min (m)");
+  if (d.law == RadiusLaw::normal || d.law == RadiusLaw::lognormal) {
+    const double kept = kept_fraction(d);
+    if (!(kept >= kMinKeptFraction))
+      fail(entry, "[min, max] = [" + format_exact(d.min) + ", " + format_exact(d.max) + "] m holds only " +
+                      format_brief(kept) + " of the untruncated " + to_string(d.law) +
+                      " distribution; valid: bounds that hold at least 0.01 of it (the draws are by rejection)");
+  }
+  return d;
+}
+
 Value read_value(const Entry& entry, const KeyDescriptor& key) {
   switch (key.kind) {
     case ValueKind::real:
@@ -1128,6 +1304,9 @@ Value read_value(const Entry& entry, const KeyDescriptor& key) {
       return read_choice(entry, key);
     case ValueKind::text:
       return read_text(entry, key);
+    case ValueKind::radius:
+      if (entry.node.IsMap()) return read_radius_distribution(entry, key);
+      return read_real(entry, key);
   }
   throw std::logic_error("unhandled value kind");
 }
@@ -1407,10 +1586,50 @@ void check_rough_bed_fit(const Resolution& r) {
                                      "); valid: " + std::string(kRoughBedRule));
 }
 
+// Largest over smallest radius: 1 for discs of one size. The lattice rules below hold for the
+// largest disc, in units of R (the smallest).
+double size_ratio(const Scene& s) {
+  const RadiusDistribution& d = s.particles.distribution;
+  return d.is_single() ? 1.0 : d.largest() / d.smallest();
+}
+
+// A distribution is drawn onto the lattice; a start file gives each disc's radius itself.
+// With one, the chute must be long enough for its largest disc (the periodic neighbour search
+// needs L >= 4 r_max, and a disc touches another through one periodic image at most), and the
+// lattice pitch must hold two of them.
+void check_radius_distribution(const Resolution& r) {
+  const Scene& s = r.scene;
+  if (s.particles.distribution.is_single()) return;
+  const Entry& radius = r.at("particles.radius");
+  if (s.initial.kind != InitialKind::lattice)
+    fail(radius, "a radius distribution needs the lattice start (initial.kind = file, " +
+                     r.at("initial.kind").location() +
+                     "); valid: a number, with a start file, whose radius column gives each disc's radius");
+  const double ratio = size_ratio(s);
+  const std::string largest = "particles.radius (" + radius.location() + ") draws radii up to " +
+                              format_brief(s.particles.distribution.largest()) + " m = " + format_brief(ratio) +
+                              " R (R = " + format_brief(s.particles.radius) + " m, its smallest radius)";
+  if (s.chute.length_R < 4.0 * ratio)
+    fail(r.at("chute.length_R"), "too short for the largest disc: " + largest + "; valid: length_R >= 4 * " +
+                                     format_brief(ratio) + " = " + format_brief(4.0 * ratio) +
+                                     " (units of R), since the periodic neighbour search needs L >= 4 r_max");
+  if (!(s.initial.spacing_R > 2.0 * ratio))
+    fail(r.at("initial.spacing_R"), "too small for the largest disc: " + largest + "; valid: spacing_R > 2 * " +
+                                        format_brief(ratio) + " = " + format_brief(2.0 * ratio) +
+                                        " (units of R), so that neighbouring lattice discs cannot start overlapping");
+}
+
 void check_lattice_disturbance(const Resolution& r) {
   const auto& initial = r.scene.initial;
-  const double limit = (initial.spacing_R - 2.0) / 2.0;
+  const double ratio = size_ratio(r.scene);
+  const double limit = (initial.spacing_R - 2.0 * ratio) / 2.0;
   if (initial.disturbance_R < limit) return;
+  if (ratio != 1.0)
+    fail(r.at("initial.disturbance_R"),
+         "too large for spacing_R = " + format_brief(initial.spacing_R) + " (" + r.at("initial.spacing_R").location() +
+             ") and the largest disc of " + format_brief(ratio) + " R (particles.radius); valid: 0 <= disturbance_R < "
+             "(spacing_R - 2 * " + format_brief(ratio) + ")/2 = " + format_brief(limit) +
+             " (units of R), so that neighbouring lattice discs cannot start overlapping");
   fail(r.at("initial.disturbance_R"),
        "too large for spacing_R = " + format_brief(initial.spacing_R) + " (" +
            r.at("initial.spacing_R").location() +
@@ -1422,8 +1641,16 @@ void check_lattice_clears_bed(const Resolution& r) {
   const Scene& s = r.scene;
   if (s.initial.kind != InitialKind::lattice || s.bed.type == BedType::none) return;
   const double lowest_reach = s.initial.first_row_height_R - s.initial.disturbance_R;
-  const double bed_top = 1.0 + s.bed.radius_ratio;
+  const double bed_top = size_ratio(s) + s.bed.radius_ratio;
   if (lowest_reach > bed_top) return;
+  if (!s.particles.distribution.is_single())
+    fail(r.at("initial.first_row_height_R"),
+         "the largest disc of the lowest lattice row can touch the bed: first_row_height_R - disturbance_R = " +
+             format_brief(lowest_reach) + " is not > r_max/R + radius_ratio = " + format_brief(bed_top) +
+             "; valid: first_row_height_R > " + format_brief(s.initial.disturbance_R + bed_top) +
+             " (units of R) with disturbance_R = " + format_brief(s.initial.disturbance_R) + ", r_max = " +
+             format_brief(size_ratio(s)) + " R (particles.radius) and bed.radius_ratio = " +
+             format_brief(s.bed.radius_ratio) + ", so that the lowest row starts clear of the bed discs/wall");
   fail(r.at("initial.first_row_height_R"),
        "the lowest lattice row can touch the bed: first_row_height_R - disturbance_R = " +
            format_brief(lowest_reach) + " is not > 1 + radius_ratio = " + format_brief(bed_top) +
@@ -1531,6 +1758,7 @@ void apply_cross_key_rules(const LoadContext& context, Resolution& resolution) {
   resolve_effects(resolution);
   check_observables(resolution);
   check_rough_bed_fit(resolution);
+  check_radius_distribution(resolution);
   check_lattice_disturbance(resolution);
   check_lattice_clears_bed(resolution);
   resolve_initial_file(context, resolution);
@@ -1539,6 +1767,18 @@ void apply_cross_key_rules(const LoadContext& context, Resolution& resolution) {
 
 // ---------------------------------------------------------------------------------------------
 // resolved_yaml
+
+// A radius distribution as the mapping it was given as (fraction_of always written).
+void emit_radius_distribution(YAML::Emitter& out, const RadiusDistribution& d) {
+  out << YAML::Flow << YAML::BeginMap << YAML::Key << "distribution" << YAML::Value << to_string(d.law);
+  for (const auto name : radius_sub_keys(d.law)) {
+    out << YAML::Key << std::string(name) << YAML::Value;
+    if (name == "fraction_of") out << to_string(d.fraction_basis);
+    for (const RadiusSubKey& field : kRadiusSubKeys)
+      if (field.name == name) out << format_exact(d.*field.field);
+  }
+  out << YAML::EndMap;
+}
 
 void emit_value(YAML::Emitter& out, const KeyDescriptor& key, const Value& value) {
   std::visit(
@@ -1549,6 +1789,8 @@ void emit_value(YAML::Emitter& out, const KeyDescriptor& key, const Value& value
         } else if constexpr (std::is_same_v<T, std::string>) {
           if (key.kind == ValueKind::text) out << YAML::DoubleQuoted;
           out << v;
+        } else if constexpr (std::is_same_v<T, RadiusDistribution>) {
+          emit_radius_distribution(out, v);
         } else {
           out << v;
         }
