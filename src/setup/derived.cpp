@@ -6,6 +6,7 @@
 #include <string>
 #include <cstdio>
 
+#include "core/radius_maths.hpp"
 #include "setup/accuracy_limits.hpp"
 #include "setup/bed.hpp"
 #include "setup/budget.hpp"
@@ -30,7 +31,11 @@ DerivedQuantities derive_quantities(const Scene& s) {
   q.radius_min = start.radius_min, q.radius_max = start.radius_max;
   q.mass_min = start.mass_min, q.mass_max = start.mass_max;
   q.chute_length = bed.length;
-  q.column_rows = static_cast<double>(q.flow_discs) * 2.0 * R / bed.length;
+  // Rows of discs of radius R of the same total area (a disc's area over pi R^2 is its mass
+  // over M): N rows deep for discs of one size.
+  q.column_rows = static_cast<double>(q.flow_discs) * mean_mass_ratio(s) * 2.0 * R / bed.length;
+  q.radii_drawn = start.drawn;
+  q.radius_sample = start.sample;
   q.weight_overlap_ratio = weight_overlap_ratio(static_cast<double>(q.flow_discs), bed.length, s);
   const double drop = std::max(0.0, (s.initial.first_row_height_R - 1.0 - s.bed.radius_ratio) * R);
   q.first_impact_speed = std::sqrt(2.0 * g_normal * drop);
@@ -70,6 +75,64 @@ std::string value_or_range(double lo, double hi, const char* unit) {
 }
 }  // namespace
 
+namespace {
+// The distribution asked for, its reference R, and the sample a run would draw (the lattice's
+// radii, not placed): what the flow discs line's range summarises.
+std::string format_radius_sample(const DerivedQuantities& q, const Scene& s) {
+  const RadiusDistribution& d = s.particles.distribution;
+  const RadiusSample& r = q.radius_sample;
+  char law[256];
+  switch (d.law) {
+    case RadiusLaw::uniform:
+      std::snprintf(law, sizeof law, "uniform in [%g, %g] m", d.min, d.max);
+      break;
+    case RadiusLaw::normal:
+      std::snprintf(law, sizeof law, "normal, mean %g m, std %g m, truncated to [%g, %g] m", d.mean, d.std, d.min,
+                    d.max);
+      break;
+    case RadiusLaw::lognormal:
+      std::snprintf(law, sizeof law, "lognormal, median %g m, sigma %g, truncated to [%g, %g] m", d.median, d.sigma,
+                    d.min, d.max);
+      break;
+    case RadiusLaw::bidisperse:
+      if (d.fraction_basis == FractionBasis::number)
+        std::snprintf(law, sizeof law, "bidisperse %g m and %g m, large_fraction %g by number", d.small, d.large,
+                      d.large_fraction);
+      else
+        std::snprintf(law, sizeof law, "bidisperse %g m and %g m, large_fraction %g by volume (area), %.4g by number",
+                      d.small, d.large, d.large_fraction, large_number_fraction(d));
+      break;
+    case RadiusLaw::single:
+      law[0] = 0;
+      break;
+  }
+  // The lattice's area fraction: the discs' area over the rows they fill, L x rows x pitch.
+  const double pitch = s.initial.spacing_R * s.particles.radius;
+  const double columns = std::floor(q.chute_length / pitch);
+  const double lattice_rows = std::ceil(static_cast<double>(q.flow_discs) / columns);
+  const double packing = r.area / (q.chute_length * lattice_rows * pitch);
+  char buf[1024];
+  std::snprintf(buf, sizeof buf,
+                "radius distribution        %s\n"
+                "reference radius R         %g m (the smallest radius the distribution gives; every _R length and "
+                "M = %g kg refer to it, a disc weighs M (r/R)^2)\n"
+                "drawn radii                min %.6g m, max %.6g m, mean %.6g m, std %.4g m (%ld discs)\n",
+                law, s.particles.radius, s.particles.mass, r.min, r.max, r.mean, r.std, q.flow_discs);
+  std::string out = buf;
+  if (d.law == RadiusLaw::bidisperse) {
+    std::snprintf(buf, sizeof buf, "species                    %ld small (%g m), %ld large (%g m); large by area %.4g\n",
+                  r.small_count, d.small, r.large_count, d.large,
+                  static_cast<double>(r.large_count) * d.large * d.large /
+                      (static_cast<double>(r.large_count) * d.large * d.large +
+                       static_cast<double>(r.small_count) * d.small * d.small));
+    out += buf;
+  }
+  std::snprintf(buf, sizeof buf, "disc area                  %.6g m^2, an area fraction %.3g of the %.0f lattice rows\n",
+                r.area, packing, lattice_rows);
+  return out + buf;
+}
+}  // namespace
+
 std::string format_derived(const DerivedQuantities& q, const Scene& s, double tolerance) {
   const double R = s.particles.radius;
   char buf[4096];
@@ -100,6 +163,7 @@ std::string format_derived(const DerivedQuantities& q, const Scene& s, double to
       s.integration.steps, s.integration.dt, q.memory_bytes / 1e6, q.output_bytes / 1e6,
       q.trajectory_frames, q.energy_frames);
   std::string out = buf;
+  if (q.radii_drawn) out += format_radius_sample(q, s);
   if (q.weight_overlap_ratio > 0.3)
     out += "warning: overlaps under the flow's weight exceed 0.3 R; raise particles.radius or contact.k_N\n";
   if (q.hertz_time_10 / s.integration.dt < 20)

@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "core/scene.hpp"
+#include "setup/radii.hpp"
 
 namespace chute {
 
@@ -23,6 +24,8 @@ struct DerivedQuantities {
   double memory_bytes = 0;
   double output_bytes = 0;  // upper bound of the output file (setup/budget.hpp)
   long energy_frames = 0, trajectory_frames = 0;
+  bool radii_drawn = false;   // particles.radius is a distribution: the sample a run would draw
+  RadiusSample radius_sample;
 };
 
 // Counts the bed and a lattice start arithmetically (no memory per disc) and reads a start file;

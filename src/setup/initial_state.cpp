@@ -14,6 +14,7 @@
 #include "scene/scene_loader.hpp"
 #include "setup/budget.hpp"
 #include "setup/pile.hpp"
+#include "setup/radii.hpp"
 
 namespace chute {
 
@@ -42,6 +43,17 @@ long lattice_columns(const Scene& s, double L) {
 void check_lattice_material(const Scene& s) {
   const double R = s.particles.radius, M = s.particles.mass;
   const double inertia = s.particles.inertia_factor * M * R * R;
+  if (!s.particles.distribution.is_single() && std::isnormal(inertia)) {
+    // The largest disc's: m = M (r/R)^2, so I = f M r^4 / R^2 (the smallest disc's is f M R^2).
+    const double r = s.particles.distribution.largest(), m = disc_mass(s, r);
+    const double largest = s.particles.inertia_factor * m * r * r;
+    if (std::isnormal(m) && std::isnormal(largest)) return;
+    throw SceneError("particles.radius", 0,
+                     "particles.radius: the largest disc (r = " + brief(r) + " m) has mass M (r/R)^2 = " + brief(m) +
+                         " kg and moment of inertia f m r^2 = " + brief(largest) +
+                         " kg m^2 with particles.mass = " + brief(M) +
+                         " kg; valid: both normal numbers (2.2e-308 .. 1.8e308), they divide every step");
+  }
   if (std::isnormal(inertia)) return;
   throw SceneError("particles.radius", 0,
                    "particles.radius = " + brief(R) + " m with particles.mass = " + brief(M) +
@@ -60,6 +72,9 @@ void check_lattice(const Scene& s, double L) {
   check_discs_fit(s, static_cast<double>(s.particles.count), "particles.count", count_text);
 }
 
+// The lattice's sites in row-major order, disc i at site i; with a radius distribution disc i
+// has the i-th drawn radius (setup/radii.hpp). The loader has checked that the pitch holds two
+// of the largest discs with their disturbance, and that the lowest row clears the bed.
 Discs lattice(const Scene& s, double L) {
   const double R = s.particles.radius;
   const double pitch = s.initial.spacing_R * R;
@@ -69,13 +84,18 @@ Discs lattice(const Scene& s, double L) {
   Random rng(s.seed, kStreamLattice);
   Discs d;
   d.resize(static_cast<std::size_t>(s.particles.count));
+  if (!s.particles.distribution.is_single()) {
+    const std::vector<double> radii = draw_radii(s.particles.distribution, d.size(), s.seed);
+    for (std::size_t i = 0; i < d.size(); ++i)
+      set_material(d, i, radii[i], disc_mass(s, radii[i]), s.particles.inertia_factor);
+  }
   for (std::size_t i = 0; i < d.size(); ++i) {
     const long row = static_cast<long>(i) / columns, col = static_cast<long>(i) % columns;
     d.x[i] = (static_cast<double>(col) + 0.5) * column_pitch + rng.uniform(-jitter, jitter);
     d.y[i] = s.initial.first_row_height_R * R + static_cast<double>(row) * pitch +
              rng.uniform(-jitter, jitter);
     wrap_periodic(d.x[i], d.image[i], L);
-    set_material(d, i, R, s.particles.mass, s.particles.inertia_factor);
+    if (s.particles.distribution.is_single()) set_material(d, i, R, s.particles.mass, s.particles.inertia_factor);
   }
   return d;
 }
@@ -378,6 +398,14 @@ StartSummary start_summary(const Scene& s, double chute_length) {
     summary.discs = s.particles.count;
     summary.radius_min = summary.radius_max = s.particles.radius;
     summary.mass_min = summary.mass_max = s.particles.mass;
+    if (!s.particles.distribution.is_single()) {  // drawn, not placed: the radii are the run's
+      const std::vector<double> radii =
+          draw_radii(s.particles.distribution, static_cast<std::size_t>(s.particles.count), s.seed);
+      summary.sample = summarise_radii(radii, s.particles.distribution);
+      summary.drawn = true;
+      summary.radius_min = summary.sample.min, summary.radius_max = summary.sample.max;
+      summary.mass_min = disc_mass(s, summary.sample.min), summary.mass_max = disc_mass(s, summary.sample.max);
+    }
     return summary;
   }
   const Discs d = initial_discs(s, chute_length);

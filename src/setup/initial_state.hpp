@@ -3,6 +3,7 @@
 #include "core/discs.hpp"
 #include "io/disc_reader.hpp"
 #include "core/scene.hpp"
+#include "setup/radii.hpp"
 
 namespace chute {
 
@@ -20,7 +21,16 @@ Discs initial_discs(const Scene& scene, double chute_length);
 struct StartSummary {
   long discs = 0;
   double radius_min = 0, radius_max = 0, mass_min = 0, mass_max = 0;
+  bool drawn = false;   // a lattice start with a radius distribution: `sample` is its radii's
+  RadiusSample sample;
 };
+
+// A flowing disc's mass in 2D scales with its area: m = M (r/R)^2, M = particles.mass being the
+// mass of a disc of the reference radius R (docs/guide/scenes.md). For r = R it is M exactly.
+inline double disc_mass(const Scene& s, double r) {
+  const double q = r / s.particles.radius;
+  return s.particles.mass * (q * q);
+}
 StartSummary start_summary(const Scene& scene, double chute_length);
 
 // CSV with a header naming the columns x,y,vx,vy,omega,radius,mass (any order; vx, vy, omega

@@ -5,6 +5,7 @@
 
 #include "core/errors.hpp"
 #include "core/format.hpp"
+#include "core/radius_maths.hpp"
 
 namespace chute {
 
@@ -16,7 +17,8 @@ double normal_gravity(const Scene& s) {
 double weight_overlap_ratio(double discs, double length, const Scene& s) {
   const double R = s.particles.radius;
   const double rows = discs * 2.0 * R / length;
-  const double bottom_force = rows * s.particles.mass * normal_gravity(s) / std::sqrt(3.0);
+  // A radius distribution weighs the mean disc, M <(r/R)^2>: 1 M for discs of one size.
+  const double bottom_force = rows * (s.particles.mass * mean_mass_ratio(s)) * normal_gravity(s) / std::sqrt(3.0);
   return std::pow(bottom_force / s.contact.k_N, 2.0 / 3.0) / R;
 }
 
@@ -25,7 +27,7 @@ double discs_within_weight_overlap(double limit, double length, const Scene& s) 
   if (!(g_n > 0) || s.bed.type == BedType::none) return INFINITY;
   const double R = s.particles.radius;
   const double bottom_force = s.contact.k_N * std::pow(limit * R, 1.5);
-  const double rows = bottom_force * std::sqrt(3.0) / (s.particles.mass * g_n);
+  const double rows = bottom_force * std::sqrt(3.0) / ((s.particles.mass * mean_mass_ratio(s)) * g_n);
   return rows * length / (2.0 * R);
 }
 
