@@ -375,9 +375,9 @@ std::string without_comments(const std::string& yaml) {
 TEST_CASE("fuzz invariant: the resolved YAML of a loaded scene reloads to itself", "[fuzz]") {
   std::vector<std::string> paths;
   for (const char* config : {"quick-smooth-20.yaml", "paper-smooth-20.yaml", "paper-rough-20.yaml",
-                             "paper-steady-10.yaml", "two-disc-collision.yaml"})
+                             "paper-steady-10.yaml", "two-disc-collision.yaml", "bidisperse-rough-20.yaml"})
     paths.push_back(std::string(CHUTE_SOURCE_DIR) + "/configs/" + config);
-  for (const char* seed : {"minimal.yaml", "every-key.yaml", "file-start.yaml"})
+  for (const char* seed : {"minimal.yaml", "every-key.yaml", "file-start.yaml", "radius-distribution.yaml"})
     paths.push_back(std::string(CHUTE_SOURCE_DIR) + "/tests/fuzz/seeds/" + seed);
   for (const std::string& path : paths) {
     INFO(path);
