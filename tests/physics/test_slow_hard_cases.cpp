@@ -310,3 +310,54 @@ TEST_CASE("slow: each integrator just above its stability limit stops at a guard
       CHECK(all_finite(read_dataset_doubles(out.string(), name)));
   }
 }
+
+TEST_CASE("slow: a 3 to 1 bidisperse pile drawn from the scene settles on the rough bed with bounded overlaps", "[slow][.]") {
+  // Why hard: a lattice start of particles.radius as a distribution (configs/bidisperse-rough-20.yaml,
+  // level): 75 discs of 3 R and 9 M fall up to 78 R onto 225 of R and M; a small disc caught
+  // under a large one takes nine times its own weight per contact, its contacts are the
+  // stiffest and fastest of the pile, and the rough bed's gaps (sized for R) must hold it.
+  const LoadedScene loaded = paper_scene("bidisperse-rough-20.yaml", {"chute.angle_deg=0", "integration.steps=1"});
+  Engine engine = make_engine(loaded.scene);
+  const std::size_t n = engine.discs().size();
+  REQUIRE(n == 300);
+  long large = 0;
+  for (double r : engine.discs().radius) large += r == 30.0;
+  REQUIRE(large == 75);  // exactly a quarter, as the scene asks
+  auto kinetic = [&] {
+    const EnergySample e = engine.energy();
+    return e.kinetic_translational + e.kinetic_rotational;
+  };
+  double deepest = 0, ke_peak = 0;
+  std::vector<double> ke;  // every 10 s
+  ResidualWatch watch;
+  watch.sample(engine);
+  for (int k = 0; k < 12; ++k) {  // 120 s at dt = 1e-3 s: the fall, the landing, the settling
+    for (int c = 0; c < 10; ++c) {
+      engine.advance(1000);
+      INFO("step " << engine.step() << ": " << chute::name_of(engine.trip().guard));
+      REQUIRE_FALSE(engine.trip().tripped());
+      deepest = std::max(deepest, engine.max_overlap_ratio());
+      watch.sample(engine);
+      ke_peak = std::max(ke_peak, kinetic());
+    }
+    ke.push_back(kinetic());
+  }
+  const double residual = watch.max_between(0, watch.residual.size());
+  const Discs& d = engine.discs();
+  double lowest = INFINITY;
+  for (std::size_t i = 0; i < n; ++i) lowest = std::min(lowest, d.y[i]);
+  CHECK(all_finite(d.x));
+  CHECK(all_finite(d.y));
+  CHECK(all_finite(d.vx));
+  CHECK(all_finite(d.vy));
+  std::printf("margin: bidisperse 3:1 pile 300 discs rough XD 1e-3 120 s: max overlap %.3g of the smaller radius, "
+              "max residual %.3g, KE peak %.3g J, at 60 s %.3g J, at 120 s %.3g J, lowest centre %.3g m\n",
+              deepest, residual, ke_peak, ke[5], ke[11], lowest);
+  // Measured 0.57 of the smaller radius at the landing (as the monodisperse column's 0.59),
+  // a residual of 1.1e-6, and the kinetic energy 1.4e-6 of its peak at 120 s, 0.36 of its value at 60 s.
+  CHECK(deepest < 0.75);
+  CHECK(residual < 1e-3);
+  CHECK(lowest > 0);                   // no disc through the bed
+  CHECK(ke[11] < 1e-5 * ke_peak);      // settled: five orders down from the fall
+  CHECK(ke[11] < 0.5 * ke[5]);         // and still decaying, not stuck at a floor
+}
