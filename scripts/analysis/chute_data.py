@@ -257,6 +257,61 @@ def max_energy_residual(run):
     return float(np.nanmax(res)) if np.isfinite(res).any() else np.nan
 
 
+# ---- the observables of one run, as summaries and sweeps report them
+def observable_units(energy_times=(10, 30, 60)):
+    """{column: unit} of observables(), in its column order."""
+    units = {"N": "discs", "dt": "s", "end_time_s": "s", "mean_vx": "m/s"}
+    units.update({f"T_{_time_label(t)}s": "J" for t in energy_times})
+    units.update({"T_end": "J", "steady_reached": "-", "steady_time_s": "s", "kink_detected": "-",
+                  "kink_step": "steps", "kink_time_s": "s", "h95_m": "m", "h50_m": "m",
+                  "max_energy_residual": "of the energy in play"})
+    return units
+
+
+def _time_label(t):
+    t = float(t)
+    return str(int(t)) if t == int(t) else repr(t)
+
+
+def observables(run, energy_times=(10, 30, 60), velocity_window=0.2):
+    """The numbers a summary row holds for one run (NaN where the run has no such output):
+      N, dt             discs, time step (s)
+      end_time_s        the last energy sample's time (the last frame's without energies)
+      mean_vx           mean v_x (m/s, negative = downhill) over all discs and all trajectory
+                        frames in the last `velocity_window` fraction of the frames' time span
+      T_<t>s            translational kinetic energy (J) at each of `energy_times` (s),
+                        interpolated; NaN when the run did not reach t
+      T_end             translational kinetic energy at the last energy sample
+      steady_reached, steady_time_s, kink_detected, kink_step, kink_time_s
+                        the regime markers (/observables/regime); -1 / NaN when not detected
+      h95_m, h50_m      heights below which 95 % / 50 % of the disc centres lie, last frame (m)
+      max_energy_residual   max_energy_residual(run)
+    """
+    row = {c: np.nan for c in observable_units(energy_times)}
+    row.update(N=run.N, dt=run.dt, end_time_s=run.end_time)
+    if len(run.traj_time):
+        t0, t1 = run.traj_time[0], run.traj_time[-1]
+        v = run.velocities_x(t1 - float(velocity_window) * (t1 - t0))
+        row["mean_vx"] = float(v.mean()) if len(v) and np.isfinite(v).all() else np.nan
+        _, pos, _, _ = run.frame(len(run.traj_time) - 1)
+        h = pos[:, 1]
+        if np.isfinite(h).all():
+            row["h95_m"] = float(np.percentile(h, 95))
+            row["h50_m"] = float(np.median(h))
+    for t in energy_times:
+        row[f"T_{_time_label(t)}s"] = run.energy_at("kinetic_translational", float(t))
+    _, T = run.E("kinetic_translational")
+    row["T_end"] = float(T[-1]) if len(T) else np.nan
+    rg = run.regime
+    row["steady_reached"] = bool(rg.get("steady_reached", False))
+    row["steady_time_s"] = float(rg.get("steady_time_s", np.nan)) if row["steady_reached"] else np.nan
+    row["kink_detected"] = bool(rg.get("kink_detected", False))
+    row["kink_step"] = int(rg.get("kink_step", -1)) if row["kink_detected"] else -1
+    row["kink_time_s"] = float(rg.get("kink_time_s", np.nan)) if row["kink_detected"] else np.nan
+    row["max_energy_residual"] = max_energy_residual(run)
+    return row
+
+
 def run_status(path):
     """/parameters/run_status status of a file (completed, steady_state, numerical_failure,
     interrupted, ...) without reading the rest; "unknown" when the file has none. Raises

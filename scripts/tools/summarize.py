@@ -7,6 +7,9 @@ Usage: /usr/bin/python3 scripts/tools/summarize.py FILE.h5 [FILE.h5 ...] -o DIR
   span more than one angle, DIR/velocity_vs_angle.png: the mean flow velocity vs angle, one line
   per bed type, median over seeds with min-max error bars. Unreadable files and runs that stopped
   early (numerical_failure, exit 3) keep their row, with their status.
+  Exit 2 (nothing written) when a named file does not exist; exit 1 when a file is unreadable
+  (its row is kept, marked unreadable). For a sweep, `scripts/sweep gather` writes the summary
+  with each task's exit code, failure message and wall time (docs/guide/sweeps.md).
 Columns:
   file, bed, angle_deg, seed, N, dt, integrator, status, last_step, end_time_s,
   mean_vx   mean v_x (m/s, negative = downhill) over all discs and all trajectory frames in the
@@ -52,68 +55,54 @@ def row_of(path):
                    steady_reached=False, kink_detected=False, kink_step=-1)
         return row
     row.update(bed=r.scene("bed.type", "") or "", angle_deg=r.angle,
-               seed=r.seed if r.seed is not None else -1, N=r.N, dt=r.dt,
+               seed=r.seed if r.seed is not None else -1,
                integrator=str(r.params.get("integrator", "")), status=r.status,
-               last_step=int(r.last_step), end_time_s=r.end_time)
-    # mean flow velocity over the last 20 % of the run's time
-    if len(r.traj_time):
-        t0, t1 = r.traj_time[0], r.traj_time[-1]
-        v = r.velocities_x(t1 - 0.2 * (t1 - t0))
-        row["mean_vx"] = float(v.mean()) if len(v) and np.isfinite(v).all() else np.nan
-        _, pos, _, _ = r.frame(len(r.traj_time) - 1)
-        h = pos[:, 1]
-        if np.isfinite(h).all():
-            row["h95_m"] = float(np.percentile(h, 95))
-            row["h50_m"] = float(np.median(h))
-    for t in (10, 30, 60):
-        row[f"T_{t}s"] = r.energy_at("kinetic_translational", t)
-    tt, T = r.E("kinetic_translational")
-    row["T_end"] = float(T[-1]) if len(T) else np.nan
-    rg = r.regime
-    row["steady_reached"] = bool(rg.get("steady_reached", False))
-    row["steady_time_s"] = float(rg.get("steady_time_s", np.nan)) if row["steady_reached"] else np.nan
-    row["kink_detected"] = bool(rg.get("kink_detected", False))
-    row["kink_step"] = int(rg.get("kink_step", -1)) if row["kink_detected"] else -1
-    row["kink_time_s"] = float(rg.get("kink_time_s", np.nan)) if row["kink_detected"] else np.nan
-    row["max_energy_residual"] = cd.max_energy_residual(r)
+               last_step=int(r.last_step))
+    row.update(cd.observables(r))   # the shared definitions (scripts/analysis/chute_data.py)
     return row
 
 
-def plot(rows, path):
+def plot_velocity_vs_angle(points, path, note=""):
+    """The mean flow velocity against the angle, one line per group: median over the group's
+    runs at each angle (its seeds), bars from the smallest to the largest. `points`: dicts with
+    group (a label), angle_deg, mean_vx, ok (completed or steady_state), end_time_s. Failed or
+    stopped runs are left out and counted in the title."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     fig, ax = plt.subplots(figsize=(6, 4))
-    nfail = 0
-    for k, bed in enumerate(sorted({r["bed"] for r in rows})):
-        sel = [r for r in rows if r["bed"] == bed]
-        angles = sorted({r["angle_deg"] for r in sel if np.isfinite(r["angle_deg"])})
+    nfail = sum(1 for p in points if not p["ok"])
+    for k, group in enumerate(sorted({p["group"] for p in points})):
+        sel = [p for p in points if p["group"] == group and p["ok"] and np.isfinite(p["mean_vx"])
+               and np.isfinite(p["angle_deg"])]
         xs, med, lo, hi, ns = [], [], [], [], []
-        for a in angles:
-            v = [r["mean_vx"] for r in sel if r["angle_deg"] == a and np.isfinite(r["mean_vx"])
-                 and r["status"] in ("completed", "steady_state")]
-            nfail += sum(1 for r in sel if r["angle_deg"] == a
-                         and r["status"] not in ("completed", "steady_state"))
-            if not v:
-                continue
+        for a in sorted({p["angle_deg"] for p in sel}):
+            v = [p["mean_vx"] for p in sel if p["angle_deg"] == a]
             xs.append(a); med.append(np.median(v)); lo.append(np.min(v)); hi.append(np.max(v))
             ns.append(len(v))
         if xs:
             med, lo, hi = map(np.array, (med, lo, hi))
-            ax.errorbar(xs, med, yerr=[med - lo, hi - med], marker="o", capsize=3, color=f"C{k}",
-                        label=f"{bed or '?'} bed (n per angle: {','.join(map(str, ns))})")
+            ax.errorbar(xs, med, yerr=[med - lo, hi - med], marker="o", capsize=3, color=f"C{k % 10}",
+                        label=f"{group or 'all runs'} (n per angle: {','.join(map(str, ns))})")
     ax.set_xlabel("inclination angle [deg]")
     ax.set_ylabel("mean v_x, last 20 % of the run [m/s]")
-    ends = sorted({round(r["end_time_s"], 1) for r in rows if np.isfinite(r["end_time_s"])})
+    ends = sorted({round(p["end_time_s"], 1) for p in points if np.isfinite(p["end_time_s"])})
     ax.set_title("Mean flow velocity vs angle; median over seeds, bars: min-max over seeds\n"
-                 f"(completed runs only; {nfail} failed/stopped runs left out; end times {ends} s)",
+                 f"(completed runs only; {nfail} failed/stopped runs left out; end times {ends} s){note}",
                  fontsize=8)
     ax.grid(alpha=0.3)
-    ax.legend(fontsize=7)
+    if ax.get_legend_handles_labels()[0]:
+        ax.legend(fontsize=7)
     fig.tight_layout()
     fig.savefig(path, dpi=100)
     plt.close(fig)
     print("wrote", path)
+
+
+def plot(rows, path):
+    plot_velocity_vs_angle([{"group": f"{r['bed'] or '?'} bed", "angle_deg": r["angle_deg"],
+                             "mean_vx": r["mean_vx"], "end_time_s": r["end_time_s"],
+                             "ok": r["status"] in ("completed", "steady_state")} for r in rows], path)
 
 
 def main(argv):
@@ -121,6 +110,10 @@ def main(argv):
     ap.add_argument("files", nargs="+")
     ap.add_argument("-o", "--out", required=True, help="output directory")
     a = ap.parse_args(argv[1:])
+    missing = [p for p in a.files if not os.path.isfile(p)]
+    if missing:
+        print(f"summarize.py: no such file: {', '.join(missing)} (nothing written)", file=sys.stderr)
+        return 2
     os.makedirs(a.out, exist_ok=True)
     rows = [row_of(p) for p in sorted(a.files)]
     with open(os.path.join(a.out, "summary.csv"), "w", newline="") as f:
@@ -142,10 +135,14 @@ def main(argv):
                 g.create_dataset(c, data=np.array(vals, dtype=np.int64))
             else:
                 g.create_dataset(c, data=np.array(vals, dtype=float))
-    print(f"wrote {a.out}/summary.csv and summary.h5 ({len(rows)} rows; "
-          f"{sum(r['status'] not in ('completed', 'steady_state') for r in rows)} not completed)")
+    nbad = sum(r['status'] not in ('completed', 'steady_state') for r in rows)
+    print(f"wrote {a.out}/summary.csv and summary.h5 ({len(rows)} rows; {nbad} not completed)")
     if len({r["angle_deg"] for r in rows if np.isfinite(r["angle_deg"])}) > 1:
         plot(rows, os.path.join(a.out, "velocity_vs_angle.png"))
+    unreadable = [r["file"] for r in rows if r["status"] == "unreadable"]
+    if unreadable:
+        print(f"summarize.py: {len(unreadable)} unreadable: {', '.join(unreadable)}", file=sys.stderr)
+        return 1
     return 0
 
 
