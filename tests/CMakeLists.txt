@@ -33,3 +33,20 @@ set_tests_properties(work_precision_quick PROPERTIES LABELS smoke TIMEOUT 300)
 # The layers of src/ (ARCHITECTURE.md): no include runs from a lower folder up, and each outside
 # library is included by its one owner.
 add_test(NAME layering COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/unit/layering.py ${PROJECT_SOURCE_DIR}/src)
+
+# Sweeps (scripts/sweep) end to end with the real chute-sim: the local runner (1 and 2 jobs give
+# the same summary, a SIGKILLed task resumed by the next run, bad sweep files refused before any
+# run), and `sweep submit` on a real single-node Slurm the test starts and stops (label slurm;
+# installs slurm-wlm and munge when missing).
+foreach(case jobs sigkill bad_files)
+  add_test(NAME sweep_local_${case}
+           COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/system/test_sweep_local.py
+                   ${CMAKE_CURRENT_BINARY_DIR}/sweep-local ${case})
+  set_tests_properties(sweep_local_${case} PROPERTIES LABELS sweep TIMEOUT 300
+                       ENVIRONMENT "CHUTE_BIN=$<TARGET_FILE:chute-sim>")
+endforeach()
+add_test(NAME sweep_slurm
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/system/test_sweep_slurm.py
+                 ${CMAKE_CURRENT_BINARY_DIR}/sweep-slurm)
+set_tests_properties(sweep_slurm PROPERTIES LABELS slurm TIMEOUT 600
+                     ENVIRONMENT "CHUTE_BIN=$<TARGET_FILE:chute-sim>")
