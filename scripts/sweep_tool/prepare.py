@@ -42,7 +42,7 @@ def scene_keys(binary):
 
 
 def check_command(binary, sweep, task):
-    cmd = [binary, "check", sweep.scene]
+    cmd = [binary, "check", task.scene]
     for k, v in task.overrides:
         cmd += ["--set", f"{k}={v}"]
     return cmd
@@ -50,7 +50,7 @@ def check_command(binary, sweep, task):
 
 def _fingerprint(sweep, text, binary):
     h = hashlib.sha256(text.encode())
-    for p in (sweep.scene, binary):
+    for p in sorted({t.scene for t in sweep.tasks()}) + [binary]:
         with open(p, "rb") as f:
             h.update(hashlib.sha256(f.read()).digest())
     return h.hexdigest()
@@ -130,7 +130,7 @@ def compare_task_list(sweep, tasks):
     for i, (a, b) in enumerate(zip(old_lines, new_lines)):
         if a != b:
             return f"line {i + 1} of {path} is\n    {a}\n  but the sweep file now gives\n    {b}"
-    return (f"{path} has {len(old_lines) - 3} tasks but the sweep file now gives {len(new_lines) - 3}")
+    return (f"{path} has {len(old_lines) - 2} tasks but the sweep file now gives {len(new_lines) - 2}")
 
 
 def write_task_list(sweep, tasks):

@@ -6,10 +6,12 @@ import os
 import re
 import shlex
 import shutil
+import signal
 import subprocess
 import sys
 import time
 
+from . import gather as gather_mod
 from . import prepare, task as task_mod
 
 SWEEP = os.path.join(prepare.REPO, "scripts", "sweep")
@@ -54,10 +56,30 @@ def run_local(sweep, tasks, jobs, rerun_failed=False, launcher="auto"):
         argv = ["xargs", "-P", str(jobs), "-n", "1"] + cmd
     stdin = "".join(f"{t.index}\n" for t in todo)
     t0 = time.monotonic()
-    r = subprocess.run(argv, input=stdin, text=True)
+    # Ctrl-C reaches the launcher and the tasks (their chute-sims checkpoint and exit 5); this
+    # process waits for them and gathers what there is, rather than leaving them behind.
+    interrupted = []
+    old = {s_: signal.signal(s_, lambda n, _f: interrupted.append(n)) for s_ in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        proc = subprocess.Popen(argv, stdin=subprocess.PIPE, text=True)
+        proc.stdin.write(stdin)
+        proc.stdin.close()
+        while True:
+            try:
+                proc.wait()
+                break
+            except InterruptedError:
+                continue
+        if signal.SIGTERM in interrupted and proc.returncode is None:
+            proc.terminate()
+    finally:
+        for s_, h in old.items():
+            signal.signal(s_, h)
+    r = proc
     if r.returncode in (126, 127) or r.returncode < 0:
         prepare.stderr(f"sweep: {launcher} could not run the tasks (exit {r.returncode})")
-    print(f"sweep: tasks ran in {time.monotonic() - t0:.1f} s of wall time", flush=True)
+    print(f"sweep: tasks ran in {time.monotonic() - t0:.1f} s of wall time"
+          + (" (interrupted: the same command resumes them)" if interrupted else ""), flush=True)
 
 
 # ---- Slurm
@@ -213,7 +235,10 @@ def wait(sweep, submission, poll_s=2.0):
     path = os.path.join(sweep.output, "summary", "gather.json")
     try:
         with open(path) as f:
-            return json.load(f)["exit_code"]
+            result = json.load(f)
+        print(f"sweep: the gather job {gid} wrote {os.path.join(sweep.output, 'summary')}", flush=True)
+        gather_mod.report(result)
+        return result["exit_code"]
     except (OSError, ValueError, KeyError):
         prepare.stderr(f"sweep: the gather job {gid} ended without writing {path}; its log: "
                        f"{os.path.join(sweep.output, 'slurm', 'logs', f'gather-{gid}.out')}")

@@ -34,7 +34,7 @@ KEYS = {
     "output": "the sweep's output folder; a relative path is taken from the current directory",
     "set": "a mapping of scene keys to values applied to every task, e.g. integration.end_time: 60",
     "axes": "a mapping of scene keys to their values (a list, [a, b, ..., z], or a range 1..8), "
-            "or of a label to named sets of overrides",
+            "or of a label to named variants (each a mapping of scene keys, and scene: for its own base scene)",
     "combine": "product (every combination) or zip (the i-th value of every axis)",
     "name": "a task-name template over the axis labels, e.g. '{type}-a{angle_deg}-seed{seed}'",
     "summary": "the gathered observables: energy_times_s, velocity_window",
@@ -71,6 +71,7 @@ class Axis:
     line: int
     values: list        # value texts (scene axis) or variant labels
     variants: dict = None   # label -> [(key, value text, line)] for a variant axis
+    scenes: dict = None     # label -> (scene as written, absolute path) for variants with scene:
     value_lines: list = None
 
 
@@ -78,15 +79,17 @@ class Axis:
 class Task:
     index: int
     name: str
+    scene_text: str     # the base scene as the sweep file writes it (from its folder)
     overrides: list     # [(scene key, value text)], in the order they are applied
     picks: list = None  # the value (or variant label) of each axis
+    scene: str = ""     # the base scene's absolute path
 
     @property
     def output(self):
         return f"runs/{self.name}.h5"
 
     def line(self):
-        return "\t".join([str(self.index), self.name, self.output] +
+        return "\t".join([str(self.index), self.name, self.output, self.scene_text] +
                          [f"{k}={v}" for k, v in self.overrides])
 
 
@@ -111,8 +114,7 @@ class Sweep:
     def task_list_text(self, tasks=None):
         tasks = self.tasks() if tasks is None else tasks
         head = ["# chute-sim sweep task list (written by scripts/sweep; one line per task)",
-                f"# scene: {self.scene_as_written}",
-                "# index\tname\toutput\toverrides (key=value, applied in order)"]
+                "# index\tname\toutput\tscene (from the sweep file's folder)\toverrides (key=value, applied in order)"]
         return "\n".join(head + [t.line() for t in tasks]) + "\n"
 
 
@@ -243,9 +245,9 @@ def _axis_values(path, key, node):
     return values, [_line(node)] * len(values)
 
 
-def _variant_axis(path, label, node):
+def _variant_axis(path, label, node, here):
     where = f"axes.{label}"
-    variants = {}
+    variants, scenes = {}, {}
     for name, k, v in _items(path, node, where):
         if NAME_CHARS.search(name) or not name:
             raise SweepError(path, _line(k), _join(where, name),
@@ -255,11 +257,18 @@ def _variant_axis(path, label, node):
             continue
         entries = []
         for key, kk, vv in _items(path, v, _join(where, name)):
-            entries.append((key, _scalar(path, vv, _join(_join(where, name), key)), _line(kk)))
+            text = _scalar(path, vv, _join(_join(where, name), key))
+            if key == "scene":   # the variant's own base scene
+                scene = os.path.normpath(os.path.join(here, text))
+                if not os.path.isfile(scene):
+                    raise SweepError(path, _line(vv), _join(_join(where, name), key), f"no such file: {scene}")
+                scenes[name] = (text, scene)
+                continue
+            entries.append((key, text, _line(kk)))
         variants[name] = entries
     if not variants:
         raise SweepError(path, _line(node), where, "has no variants")
-    return variants
+    return variants, scenes
 
 
 # ---- the file
@@ -316,7 +325,7 @@ def load(path, output=None, scene_keys=None):
     axes = []
     for key, k, v in _items(path, top["axes"][1], "axes"):
         if isinstance(v, yaml.MappingNode):
-            variants = _variant_axis(path, key, v)
+            variants, scenes = _variant_axis(path, key, v, here)
             for entries in variants.values():
                 for sk, _, line in entries:
                     if scene_keys is not None and sk not in scene_keys:
@@ -328,11 +337,11 @@ def load(path, output=None, scene_keys=None):
             for entries in variants.values():
                 for sk, _, line in entries:
                     key_lines.setdefault(sk, line)
-            axes.append(Axis(key, key, _line(k), list(variants), variants, [_line(k)] * len(variants)))
+            axes.append(Axis(key, key, _line(k), list(variants), variants, scenes, [_line(k)] * len(variants)))
         else:
             scene_key(key, k, f"axes.{key}")
             values, lines = _axis_values(path, key, v)
-            axes.append(Axis(key, key.rpartition(".")[2], _line(k), values, None, lines))
+            axes.append(Axis(key, key.rpartition(".")[2], _line(k), values, None, None, lines))
     if not axes:
         raise SweepError(path, _line(top["axes"][1]), "axes", "no axes; valid: " + KEYS["axes"])
     labels = [a.label for a in axes]
@@ -442,11 +451,14 @@ def expand(sweep):
     tasks, names = [], {}
     for i, picks in enumerate(combos):
         overrides = [(k, v) for k, v, _ in sweep.sets]
+        scene_text, scene = sweep.scene_as_written, sweep.scene
         for a, v in zip(sweep.axes, picks):
             if a.variants is None:
                 overrides.append((a.key, v))
             else:
                 overrides.extend((k, val) for k, val, _ in a.variants[v])
+                if v in a.scenes:
+                    scene_text, scene = a.scenes[v]
         name = _task_name(sweep, picks)
         bad = not name or any(p in ("", ".", "..") for p in name.split("/"))
         if bad:
@@ -457,7 +469,7 @@ def expand(sweep):
                              + ("; put every axis in the name template" if sweep.template else
                                 "; values that differ only in characters other than letters, digits and . _ + = - clash"))
         names[name] = i
-        tasks.append(Task(i, name, overrides, list(picks)))
+        tasks.append(Task(i, name, scene_text, overrides, list(picks), scene))
     return tasks
 
 
@@ -469,6 +481,6 @@ def read_task_list(path):
             if line.startswith("#") or not line.strip():
                 continue
             cols = line.rstrip("\n").split("\t")
-            overrides = [tuple(c.split("=", 1)) for c in cols[3:]]
-            tasks.append(Task(int(cols[0]), cols[1], overrides))
+            overrides = [tuple(c.split("=", 1)) for c in cols[4:]]
+            tasks.append(Task(int(cols[0]), cols[1], cols[3], overrides))
     return tasks

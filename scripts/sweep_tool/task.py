@@ -115,8 +115,10 @@ def run_task(sweep, task, binary, rerun_failed=False, quiet=False):
     p = paths(sweep, task)
     for d in ("h5", "log", "record"):
         os.makedirs(os.path.dirname(p[d]), exist_ok=True)
-    if os.path.exists(os.path.join(sweep.output, "STOP")):
-        print(f"sweep task {task.index} ({task.name}): not started ({sweep.output}/STOP exists)", flush=True)
+    deadline = os.environ.get("CHUTE_BATCH_DEADLINE")
+    if os.path.exists(os.path.join(sweep.output, "STOP")) or (deadline and time.time() >= float(deadline)):
+        print(f"sweep task {task.index} ({task.name}): not started (stop file {sweep.output}/STOP or deadline "
+              f"CHUTE_BATCH_DEADLINE)", flush=True)
         return 0
     lock = open(p["lock"], "w")
     try:
@@ -140,7 +142,7 @@ def run_task(sweep, task, binary, rerun_failed=False, quiet=False):
         say(f"stopped with a numerical failure (exit {code}); kept (--rerun-failed runs it again); log {p['log']}")
         return code
 
-    fresh = [binary, "run", sweep.scene] + [a for k, v in task.overrides for a in ("--set", f"{k}={v}")] + \
+    fresh = [binary, "run", task.scene] + [a for k, v in task.overrides for a in ("--set", f"{k}={v}")] + \
             ["-o", p["h5"]]
     signals = Signals()
     if status == "missing":
