@@ -375,7 +375,23 @@ def quartiles(a, axis=0):
 
 
 def read_wall(out, case, seed):
-    """Wall time (s) of a run from its .wall file, else the simulator's own "in X s" log line."""
+    """Wall time (s) of a run: from its sweep record (OUT/records/<case>/seed<k>.json, written by
+    scripts/sweep: the attempts since the run last started from step 0, resumes added), else its
+    .wall file, else the simulator's own "in X s" log line. A case whose runs folder is a link
+    into another sweep's folder (reproduce-paper.sh's gear case) is read from that sweep."""
+    import json
+    runs = os.path.realpath(os.path.join(out, "runs", case))
+    roots = [os.path.dirname(os.path.dirname(runs)), out]
+    for root in roots:
+        try:
+            with open(os.path.join(root, "records", case, f"seed{seed}.json")) as f:
+                attempts = json.load(f).get("attempts", [])
+        except (OSError, ValueError):
+            continue
+        first = max([i for i, a in enumerate(attempts) if a.get("action") in ("fresh", "rerun")] or [0])
+        walls = [a.get("wall_s") for a in attempts[first:] if a.get("wall_s") is not None]
+        if walls:
+            return float(sum(walls))
     base = os.path.join(out, "logs", case, f"seed{seed}")
     for ext, pat in ((".wall", r"wall_s=([\d.]+)"), (".log", r"steps in ([\d.]+) s")):
         try:

@@ -6,8 +6,8 @@
 #   --quick      2 seeds and short end times (smooth-20 and rough-20 30 s, steady-10 40 s, cheap
 #                variants 20 s, dt/4, N = 1000 and gear 8 s), about 30 s on 2 free cores;
 #                a smoke test of the pipeline, not a reproduction (no kink before 30 s).
-#   --fresh      rerun everything (default: skip runs whose HDF5 has run_status completed or
-#                steady_state).
+#   --fresh      rerun everything: removes DIR's runs, logs, records and summary first (default:
+#                skip complete runs, resume interrupted ones; failed ones are kept).
 #   --out DIR    output directory (default out/reproduce, git-ignored; --quick: out/reproduce-quick).
 #   --jobs N     parallel simulation jobs (default 2).
 #   --deadline M launch no new run after M minutes (runs going then finish); the figures and
@@ -17,8 +17,13 @@
 #   --with-gear  also run the paper's integrator gear-3/16 at dt = 5e-5 s (its stable step) on
 #                the smooth-20 scene, 4 seeds (about 3 min per run or more).
 #
-# Layout: DIR/runs/<case>/seed<k>.h5, DIR/logs/<case>/seed<k>.{log,wall}, DIR/figures/*.png,
-#         DIR/claims.md, DIR/claims.csv, DIR/wall_time.txt, DIR/matrix.tsv.
+# The matrix is written as a sweep file, DIR/reproduce-sweep.yaml (the gear case in
+# DIR/gear/reproduce-gear-sweep.yaml), and run by `scripts/sweep run` (docs/guide/sweeps.md);
+# `scripts/sweep submit DIR/reproduce-sweep.yaml --wait` runs the same matrix on Slurm, after
+# which this script (without --fresh) only renders the figures and claims.
+# Layout: DIR/runs/<case>/seed<k>.h5, DIR/logs/<case>/seed<k>.log, DIR/records/<case>/seed<k>.json,
+#         DIR/summary/ (the sweep's summary), DIR/figures/*.png, DIR/claims.md, DIR/claims.csv,
+#         DIR/wall_time.txt, DIR/matrix.tsv, DIR/batch.log.
 #
 # Run matrix (seeds 1..8, `--set seed=k`):
 #   smooth-20        configs/reproduce/smooth-20.yaml (150 s)
@@ -40,7 +45,7 @@
 #
 # Environment: CHUTE_BIN, the chute-sim binary (default build/chute-sim, built by scripts/build.sh
 # when missing; a relative path is from the calling directory). The runs go through
-# scripts/tools/run-one.sh, the figures and claims through scripts/analysis/paper_figures.py and
+# scripts/sweep, the figures and claims through scripts/analysis/paper_figures.py and
 # paper_claims.py.
 set -euo pipefail
 if [ -n "${CHUTE_BIN:-}" ]; then case "$CHUTE_BIN" in /*) ;; *) CHUTE_BIN="$PWD/$CHUTE_BIN" ;; esac; export CHUTE_BIN; fi
@@ -65,76 +70,96 @@ done
 mkdir -p "$out/runs" "$out/logs" "$out/figures"
 out=$(cd "$out" && pwd)
 [ -e "$out/STOP" ] && { echo "reproduce-paper: removing stale $out/STOP"; rm -f "$out/STOP"; }
+# --fresh: the sweep's own files go, so that every run starts again
+[ $fresh = 0 ] || rm -rf "$out/runs" "$out/logs" "$out/records" "$out/summary" "$out/gear" "$out/tasks.tsv" \
+                         "$out/.checked" "$out/sweep.yaml" "$out/sweep.json"
+mkdir -p "$out/runs"
 
 t_start=$(date +%s)
 [ -n "${CHUTE_BIN:-}" ] || { [ -x build/chute-sim ] || bash scripts/build.sh; }
 [ -x "${CHUTE_BIN:-build/chute-sim}" ] || { echo "reproduce-paper: no chute-sim at ${CHUTE_BIN:-build/chute-sim}" >&2; exit 2; }
 
-S=configs/reproduce/smooth-20.yaml
-R=configs/reproduce/rough-20.yaml
-T=configs/reproduce/steady-10.yaml
+S=$root/configs/reproduce/smooth-20.yaml
+R=$root/configs/reproduce/rough-20.yaml
+T=$root/configs/reproduce/steady-10.yaml
 if [ $quick = 1 ]; then
   seeds="1 2"; gear_seeds="1"
-  e_s="--set integration.end_time=30"; e_r="--set integration.end_time=30"; e_t="--set integration.end_time=40"
-  e_v="--set integration.end_time=20"; e_x="--set integration.end_time=8"
+  e_s=30; e_r=30; e_t=40; e_v=20; e_x=8
 else
   seeds="1 2 3 4 5 6 7 8"; gear_seeds="1 2 3 4"
   e_s=""; e_r=""; e_t=""; e_v=""; e_x=""
 fi
+# One variant of the sweep's case axis: NAME SCENE END_TIME [key: value ...] as YAML lines
+variant() {
+  local name=$1 scene=$2 end=$3; shift 3
+  echo "    $name:"
+  echo "      scene: $scene"
+  [ -z "$end" ] || echo "      integration.end_time: $end"
+  for kv in "$@"; do echo "      $kv"; done
+}
 scale_steps() {  # step keys of the reproduce scenes (dt = 1e-3 s) times factor $1
   local f=$1 ci=$2
-  echo "--set output.energy_interval=$((10*f)) --set output.trajectory_interval=$((500*f))" \
-       "--set output.flush_interval=$((10000*f)) --set profiles.interval=$((100*f))" \
-       "--set clusters.interval=$((500*f)) --set clusters.min_steps=$((5000*f))" \
-       "--set clusters.check_interval=$ci"
+  printf '%s\n' "output.energy_interval: $((10*f))" "output.trajectory_interval: $((500*f))" \
+       "output.flush_interval: $((10000*f))" "profiles.interval: $((100*f))" \
+       "clusters.interval: $((500*f))" "clusters.min_steps: $((5000*f))" "clusters.check_interval: $ci"
 }
-# case <tab> seeds <tab> scene <tab> extra --set arguments. The task list below reorders
-# them into seed rounds; rerunning skips what is done.
+yaml_list() { echo "[$(echo "$1" | sed 's/ /, /g')]"; }
+# The run matrix as a sweep file (docs/guide/sweeps.md): seeds x cases, seed rounds first (every
+# case for seed 1, then seed 2, ...), so that a batch stopped early has every case over the first
+# seeds. `scripts/sweep submit DIR/reproduce-sweep.yaml` runs the same matrix on Slurm.
+sweep_file="$out/reproduce-sweep.yaml"
 {
-  printf 'smooth-20\t%s\t%s\t%s\n' "$seeds" $S "$e_s"
-  printf 'rough-20\t%s\t%s\t%s\n' "$seeds" $R "$e_r"
-  printf 'steady-10\t%s\t%s\t%s\n' "$seeds" $T "$e_t"
-  printf 'smooth-20-N250\t%s\t%s\t%s\n' "$seeds" $S "--set particles.count=250 $e_v"
-  printf 'smooth-20-clamp\t%s\t%s\t%s\n' "$seeds" $S "--set effects.clamp_normal_force=true $e_v"
-  printf 'smooth-20-infmass\t%s\t%s\t%s\n' "$seeds" $S "--set bed.effective_mass=infinite_mass $e_v"
-  printf 'smooth-20-R20\t%s\t%s\t%s\n' "$seeds" $S "--set particles.radius=20 $e_v"
-  printf 'smooth-20-dt2.5e-4\t%s\t%s\t%s\n' "$seeds" $S "--set integration.dt=2.5e-4 $(scale_steps 4 4) $e_x"
-  printf 'smooth-20-N1000\t%s\t%s\t%s\n' "$seeds" $S "--set particles.count=1000 $e_x"
-  if [ $gear = 1 ]; then
-    printf 'smooth-20-gear\t%s\t%s\t%s\n' "$gear_seeds" $S "--set integration.integrator=gear-3/16 --set integration.dt=5e-5 $(scale_steps 20 20) $e_x"
-  fi
+  echo "# The paper-reproduction matrix, written by scripts/experiments/reproduce-paper.sh (quick=$quick)."
+  echo "scene: $S"
+  echo "output: $out"
+  echo 'name: "{case}/seed{seed}"'
+  echo "axes:"
+  echo "  seed: $(yaml_list "$seeds")"
+  echo "  case:"
+  variant smooth-20 $S "$e_s"
+  variant rough-20 $R "$e_r"
+  variant steady-10 $T "$e_t"
+  variant smooth-20-N250 $S "$e_v" "particles.count: 250"
+  variant smooth-20-clamp $S "$e_v" "effects.clamp_normal_force: true"
+  variant smooth-20-infmass $S "$e_v" "bed.effective_mass: infinite_mass"
+  variant smooth-20-R20 $S "$e_v" "particles.radius: 20"
+  mapfile -t steps4 < <(scale_steps 4 4)
+  variant smooth-20-dt2.5e-4 $S "$e_x" "integration.dt: 2.5e-4" "${steps4[@]}"
+  variant smooth-20-N1000 $S "$e_x" "particles.count: 1000"
+} > "$sweep_file"
+# The integrator case over its own seeds, in its own sweep folder; its runs appear under runs/.
+gear_file="$out/gear/reproduce-gear-sweep.yaml"
+if [ $gear = 1 ]; then
+  mkdir -p "$out/gear"
+  mapfile -t steps20 < <(scale_steps 20 20)
+  {
+    echo "# The integrator case of the paper reproduction, written by scripts/experiments/reproduce-paper.sh."
+    echo "scene: $S"
+    echo "output: $out/gear"
+    echo 'name: "{case}/seed{seed}"'
+    echo "axes:"
+    echo "  seed: $(yaml_list "$gear_seeds")"
+    echo "  case:"
+    variant smooth-20-gear $S "$e_x" "integration.integrator: gear-3/16" "integration.dt: 5e-5" "${steps20[@]}"
+  } > "$gear_file"
+  ln -sfn ../gear/runs/smooth-20-gear "$out/runs/smooth-20-gear"
+fi
+# case <tab> seeds: the planned matrix, read by paper_claims.py to name runs that are missing
+{
+  for c in smooth-20 rough-20 steady-10 smooth-20-N250 smooth-20-clamp smooth-20-infmass smooth-20-R20 \
+           smooth-20-dt2.5e-4 smooth-20-N1000; do printf '%s\t%s\n' "$c" "$seeds"; done
+  [ $gear = 0 ] || printf 'smooth-20-gear\t%s\n' "$gear_seeds"
 } > "$out/matrix.tsv"
 
-status_of() {  # run_status of an HDF5 file (the shared reader), or "missing" / "unreadable"
-  [ -f "$1" ] || { echo missing; return; }
-  $PY scripts/analysis/chute_data.py status "$1" 2>/dev/null || echo unreadable
-}
-
-# Task order: seed rounds (all cheap cases for seed 1, then seed 2, ...), then the expensive
-# cases (dt/4, N = 1000, gear) in the same way, so that a batch stopped early has every cheap
-# case over the first few seeds.
-tasks="$out/tasks.txt"; : > "$tasks.tmp"
-nskip=0; ci=0
-while IFS=$'\t' read -r name cseeds scene extra; do
-  ci=$((ci+1))
-  case "$name" in *dt2.5e-4|*N1000|*gear) tier=1 ;; *) tier=0 ;; esac
-  for k in $cseeds; do
-    h5="$out/runs/$name/seed$k.h5"
-    if [ $fresh = 0 ]; then
-      st=$(status_of "$h5")
-      if [ "$st" = completed ] || [ "$st" = steady_state ]; then nskip=$((nskip+1)); continue; fi
-    fi
-    printf '%d %03d %03d\t%s\n' $tier $k $ci "$h5 $out/logs/$name/seed$k $scene $extra --set seed=$k" >> "$tasks.tmp"
-  done
-done < "$out/matrix.tsv"
-sort "$tasks.tmp" | cut -f2 > "$tasks"; rm -f "$tasks.tmp"
-ntask=$(wc -l < "$tasks")
-echo "reproduce-paper: $ntask runs to do, $nskip already done, $jobs parallel jobs, output $out"
-if [ "$ntask" -gt 0 ]; then
-  # a failing run never stops the batch: the figures and claims still run on what is there
-  { xargs -P "$jobs" -L 1 bash scripts/tools/run-one.sh < "$tasks" ||
-      echo "reproduce-paper: xargs exit $? (a run script failed; see $out/logs)"; } | tee "$out/batch.log"
-fi
+# The runs: scripts/sweep run skips complete runs, resumes interrupted ones, and lists the
+# failed ones (a failing run never stops the batch: the figures and claims run on what is there).
+: > "$out/batch.log"
+for f in "$sweep_file" $([ $gear = 1 ] && echo "$gear_file"); do
+  $PY scripts/sweep run "$f" --jobs "$jobs" 2>&1 | tee -a "$out/batch.log" ||
+    echo "reproduce-paper: scripts/sweep run $f: exit ${PIPESTATUS[0]} (see its summary and $out/logs)" | tee -a "$out/batch.log"
+done
+ntask=$(grep -o '^sweep: [0-9]* tasks to run' "$out/batch.log" | awk '{s += $2} END {print s + 0}')
+nskip=$(grep -o 'tasks to run, [0-9]* complete' "$out/batch.log" | awk '{s += $4} END {print s + 0}')
 t_runs=$(date +%s)
 
 echo "reproduce-paper: figures"
@@ -144,7 +169,7 @@ t_fig=$(date +%s)
   echo "total_wall_s=$((t_fig - t_start))"
   echo "runs_wall_s=$((t_runs - t_start))"
   echo "figures_wall_s=$((t_fig - t_runs))"
-  nstop=$(grep -c 'skipped (stop file or deadline)' "$out/batch.log" 2>/dev/null || true)
+  nstop=$(grep -c 'not started (stop file' "$out/batch.log" 2>/dev/null || true)
   echo "runs_listed=$ntask runs_already_done=$nskip runs_not_started_stop_or_deadline=${nstop:-0} jobs=$jobs quick=$quick"
   echo "date=$(date -u +%Y-%m-%dT%H:%M:%SZ)"
 } > "$out/wall_time.txt"
