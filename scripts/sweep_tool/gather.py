@@ -177,16 +177,22 @@ def gather(sweep, tasks, keys_units=None, quiet=False):
     if not quiet:
         print(f"sweep: summary of {len(rows)} tasks in {out}/summary.csv (units: summary.units.csv), summary.h5"
               + (", velocity_vs_angle.png" if angle is not None else ""))
+    report(result, quiet)
+    return result["exit_code"], result
+
+
+def report(result, quiet=False):
+    """'N of M tasks failed; logs: ...' and a line per failed task (stderr), from gather.json."""
+    failed = result["failed_tasks"]
     if failed:
         shown = failed[:20]
-        logs = " ".join(os.path.join(sweep.output, r["log"]) for r in shown) + (" ..." if len(failed) > 20 else "")
-        print(f"sweep: {len(failed)} of {len(rows)} tasks failed; logs: {logs}", file=sys.stderr)
+        logs = " ".join(r["log"] for r in shown) + (" ..." if len(failed) > 20 else "")
+        print(f"sweep: {len(failed)} of {result['tasks']} tasks failed; logs: {logs}", file=sys.stderr)
         for r in shown:
             print(f"  task {r['index']} ({r['name']}): {r['status']}, exit {r['exit_code']}: {r['message']}",
                   file=sys.stderr)
     elif not quiet:
-        print(f"sweep: all {len(rows)} tasks complete")
-    return result["exit_code"], result
+        print(f"sweep: all {result['tasks']} tasks complete")
 
 
 def _write_csv(path, header, rows):
@@ -232,4 +238,4 @@ def _plot(sweep, rows, angle_axis, path):
         group = ", ".join(f"{a.key}={r[a.key]}" for a in others)
         points.append({"group": group, "angle_deg": float(r[angle_axis.key]), "mean_vx": r["mean_vx"],
                        "end_time_s": r["end_time_s"], "ok": not r["failed"]})
-    summarize.plot_velocity_vs_angle(points, path)
+    summarize.plot_velocity_vs_angle(points, path, window=float(sweep.summary["velocity_window"]))

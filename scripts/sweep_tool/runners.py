@@ -210,7 +210,7 @@ def submit(sweep, tasks, options, rerun_failed=False, dry_run=False):
 
 
 def _job_state(job):
-    r = subprocess.run(["squeue", "-h", "-j", job, "-o", "%T"], capture_output=True, text=True)
+    r = subprocess.run(["squeue", "-h", "-r", "-j", job, "-o", "%T"], capture_output=True, text=True)
     return r.stdout.split() if r.returncode == 0 else []
 
 

@@ -62,7 +62,7 @@ def row_of(path):
     return row
 
 
-def plot_velocity_vs_angle(points, path, note=""):
+def plot_velocity_vs_angle(points, path, note="", window=0.2):
     """The mean flow velocity against the angle, one line per group: median over the group's
     runs at each angle (its seeds), bars from the smallest to the largest. `points`: dicts with
     group (a label), angle_deg, mean_vx, ok (completed or steady_state), end_time_s. Failed or
@@ -85,7 +85,7 @@ def plot_velocity_vs_angle(points, path, note=""):
             ax.errorbar(xs, med, yerr=[med - lo, hi - med], marker="o", capsize=3, color=f"C{k % 10}",
                         label=f"{group or 'all runs'} (n per angle: {','.join(map(str, ns))})")
     ax.set_xlabel("inclination angle [deg]")
-    ax.set_ylabel("mean v_x, last 20 % of the run [m/s]")
+    ax.set_ylabel(f"mean v_x, last {100 * float(window):g} % of the run [m/s]")
     ends = sorted({round(p["end_time_s"], 1) for p in points if np.isfinite(p["end_time_s"])})
     ax.set_title("Mean flow velocity vs angle; median over seeds, bars: min-max over seeds\n"
                  f"(completed runs only; {nfail} failed/stopped runs left out; end times {ends} s){note}",
