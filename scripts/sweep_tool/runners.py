@@ -134,6 +134,7 @@ def slurm_scripts(sweep, options, rerun_failed):
         f"#SBATCH --signal=B:TERM@{options['signal_before_s']}",
     ] + common + [
         f"export CHUTE_BIN={shlex.quote(binary)}",
+        "export SWEEP_REQUEUE_ON_TERM=1   # a task stopped by SIGTERM requeues itself to resume",
         f'exec {task_cmd} "$((SLURM_ARRAY_TASK_ID + ${{SWEEP_TASK_OFFSET:-0}}))"',
         ""])
     gather = "\n".join([

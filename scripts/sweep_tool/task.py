@@ -9,10 +9,11 @@ Each task keeps OUT/logs/NAME.log (chute-sim's output, every attempt appended) a
 OUT/records/NAME.json (its attempts: action, command, start, end, wall time, host, exit code,
 signal, Slurm job), written atomically; `sweep gather` reads them.
 
-Under Slurm, a SIGTERM (from --signal=B:TERM@N before the time limit, or scancel --signal=TERM)
-is passed on to chute-sim, which checkpoints and exits 5; the task then requeues its own array
-task (scontrol requeue), so that the next attempt resumes. A task that Slurm itself is
-cancelling or requeueing is not requeued again.
+A SIGTERM or SIGINT is passed on to chute-sim, which checkpoints and exits 5. In a Slurm array
+task started by `sweep submit`'s array script (SWEEP_REQUEUE_ON_TERM=1), a SIGTERM (from
+--signal=B:TERM@N before the time limit, or scancel --signal=TERM) then requeues the array task
+(scontrol requeue), so that its next attempt resumes. A task that Slurm itself is cancelling or
+requeueing is not requeued again.
 """
 import datetime
 import fcntl
@@ -167,7 +168,7 @@ def run_task(sweep, task, binary, rerun_failed=False, quiet=False):
         if st not in DONE:
             code = 70
             record["attempts"][-1]["note"] = f"chute-sim exited 0 but the file's status is {st}"
-    if signals.received and code == 5 and os.environ.get("SLURM_JOB_ID"):
+    if signals.received and code == 5 and os.environ.get("SWEEP_REQUEUE_ON_TERM") == "1":   # set by array.sbatch
         record["attempts"][-1]["requeue"] = _requeue_under_slurm(p["log"])
     record["exit_code"] = code
     record["status"] = file_status(p["h5"])

@@ -41,8 +41,9 @@ def _sbin(name):
 
 
 class SlurmCluster:
-    def __init__(self, root):
+    def __init__(self, root, extra_conf=""):
         self.root = os.path.abspath(root)
+        self.extra_conf = extra_conf
         self.conf = os.path.join(self.root, "slurm.conf")
         self.pids = {}
 
@@ -110,7 +111,7 @@ MinJobAge=600
 KillWait=30
 NodeName={name} NodeAddr=127.0.0.1 CPUs={cpus} RealMemory={mem} State=UNKNOWN
 PartitionName=test Nodes={name} Default=YES MaxTime=INFINITE State=UP
-"""
+{self.extra_conf}"""
         with open(self.conf, "w") as f:
             f.write(conf)
         self._daemon("slurmctld", [_sbin("slurmctld"), "-f", self.conf, "-i"], f"{r}/slurmctld.pid")

@@ -3,7 +3,8 @@
 machine for the test (tests/support/slurm_cluster.py), stopped at the end, also on failure.
 
   array    six short runs, one made to fail, submitted with --wait: every task ran once as its
-           own array task, the failed one is in the summary with its message, the sweep exits 3,
+           own array task (in two arrays: the test cluster's MaxArraySize is 4), the failed one
+           is in the summary with its message, the sweep exits 3,
            and the summary equals the local runner's for the same sweep file (bit for bit but
            for when and where the tasks ran)
   requeue  two longer runs, stopped mid-run on Slurm: one by `scancel --signal=TERM --batch`
@@ -40,14 +41,17 @@ def case_array():
     r = s.sweep("submit", f, "--wait", env=CLUSTER.env())
     local.check_six(slurm_out, r)
     sub = __import__("json").load(open(os.path.join(slurm_out, "slurm", "submitted.json")))
-    array = sub["array_jobs"][0]["job"]
+    # the test cluster's MaxArraySize is 4: tasks 0-3 are one array, 4-5 a second with offset 4
+    arrays = [(j["job"], j["offset"], j["array"]) for j in sub["array_jobs"]]
+    s.check([(o, a) for _, o, a in arrays] == [(0, "0-3%2"), (4, "0-1%2")],
+            "two arrays within MaxArraySize, at most max_parallel tasks at once each", str(arrays))
     for x in s.summary_rows(slurm_out):
+        i = int(x["index"])
+        job, offset, _ = arrays[0] if i < 4 else arrays[1]
         rec = s.record(slurm_out, x["name"])
-        s.check(len(rec["attempts"]) == 1, f"task {x['index']} ran once", str(rec))
-        s.check(rec["attempts"][0]["slurm_job"] == f"{array}_{x['index']}" and x["slurm_job"] == f"{array}_{x['index']}",
-                f"task {x['index']} ran as array task {array}_{x['index']}", str(rec))
-    s.check("%2" in open(os.path.join(slurm_out, "slurm", "array.sbatch")).read() or sub["array_jobs"][0]["array"].endswith("%2"),
-            "the array runs at most max_parallel tasks at once")
+        s.check(len(rec["attempts"]) == 1, f"task {i} ran once", str(rec))
+        s.check(rec["attempts"][0]["slurm_job"] == f"{job}_{i - offset}" and x["slurm_job"] == f"{job}_{i - offset}",
+                f"task {i} ran as array task {job}_{i - offset}", str(rec))
     # the same sweep file on the local runner
     local_out = os.path.join(d, "local-out")
     r = s.sweep("run", f, "--out", local_out, "--jobs", 2)
@@ -116,7 +120,7 @@ CASES = {"array": case_array, "requeue": case_requeue}
 if __name__ == "__main__":
     t0 = time.monotonic()
     slurm_cluster.install()
-    CLUSTER = slurm_cluster.SlurmCluster(os.path.join(WORK, "cluster"))
+    CLUSTER = slurm_cluster.SlurmCluster(os.path.join(WORK, "cluster"), extra_conf="MaxArraySize=4\n")
     try:
         CLUSTER.start()
         print(f"test cluster up in {time.monotonic() - t0:.1f} s (daemons {CLUSTER.pids})", flush=True)
