@@ -104,9 +104,9 @@ class Bench:
 
     # ---------------------------------------------------------------- chute-sim
     def chute_cmd(self, n, integrator, dt, steps, out_h5, energy_interval=0, trajectory_interval=0, extra=(),
-                  threads=1):
+                  threads=1, scene=SCENE):
         start, length_r = self.starts[n]
-        cmd = [self.chute, "run", SCENE, "--overwrite", "-o", out_h5, "--threads", str(threads),
+        cmd = [self.chute, "run", scene, "--overwrite", "-o", out_h5, "--threads", str(threads),
                "--set", "initial.kind=file", "--set", f"initial.file={start}",
                "--set", f"chute.length_R={length_r!r}",
                "--set", f"integration.integrator={integrator}", "--set", f"integration.dt={dt!r}",
@@ -119,16 +119,21 @@ class Bench:
         return cmd
 
     def run_chute(self, n, integrator, dt, steps, tag, energy_interval=0, trajectory_interval=0, extra=(), keep=False,
-                  threads=1):
+                  threads=1, scene=SCENE):
         out_h5 = os.path.join(self.out, "runs", f"{tag}.h5")
         logf = os.path.join(self.out, "runs", f"{tag}.log")
-        cmd = self.chute_cmd(n, integrator, dt, steps, out_h5, energy_interval, trajectory_interval, extra, threads)
+        cmd = self.chute_cmd(n, integrator, dt, steps, out_h5, energy_interval, trajectory_interval, extra, threads,
+                             scene)
         rc, wall, cpu, rss = run_child(cmd, logf)
         text = open(logf).read()
         m = re.search(r"completed: (\d+) steps in ([0-9.]+) s", text)
         if rc != 0 or not m:
             raise SystemExit(f"chute-sim run {tag} failed (exit {rc}):\n{' '.join(cmd)}\n{text}")
         loop = float(m.group(2))
+        # the log gives the loop time to 10 ms; its steps/s has more digits for short runs
+        ms = re.search(r"completed: \d+ steps in [0-9.]+ s \(([0-9.]+) steps/s", text)
+        if ms and float(ms.group(1)) > 0:
+            loop = int(m.group(1)) / float(ms.group(1))
         row = dict(code="chute-sim", variant=integrator, ranks=1, N=n, dt=dt, steps=steps, tag=tag,
                    loop_s=loop, wall_s=wall, cpu_s=cpu, rss_bytes=rss, pss=n * steps / loop if loop > 0 else float("nan"),
                    energy_interval=energy_interval, trajectory_interval=trajectory_interval,
@@ -138,8 +143,8 @@ class Bench:
         return row, out_h5
 
     # ---------------------------------------------------------------- LAMMPS
-    def run_lammps(self, n, dt, steps, ranks, tag, skin=None, thermo=0):
-        data, pair = self.lammps_in[n]
+    def run_lammps(self, n, dt, steps, ranks, tag, skin=None, thermo=0, inputs=None):
+        data, pair = inputs if inputs else self.lammps_in[n]
         logf = os.path.join(self.out, "runs", f"{tag}.lmp.log")
         angle = 20
         cmd = [self.lmp, "-in", DECK, "-log", "none", "-screen", "none", "-nocite",
@@ -357,7 +362,7 @@ class Bench:
     def effects(self):
         n = self.a.effect_n
         steps = max(100, int(self.a.work / n))  # runs of about a second: shorter ones scatter by 30 %
-        variants = [
+        variants = [(name, extra, ei, ti, SCENE) for name, extra, ei, ti in [
             ("frictionless", ["effects.friction=none"], 0, 0),
             ("frictional (Haff-Werner + rotation)", [], 0, 0),
             ("frictional, clamped normal force", ["effects.clamp_normal_force=true"], 0, 0),
@@ -371,14 +376,14 @@ class Bench:
             ("frictional + clusters + profiles + trajectories + energies",
              ["clusters.interval=1000", "clusters.min_steps=10000", "clusters.check_interval=1",
               "profiles.interval=100", "profiles.average=50"], 100, 100),
-        ]
+        ]] + [(name, extra, 0, 0, scene) for name, extra, scene in self.law_variants()]
         self.effect_rows = {name: [] for name, *_ in variants}
         for rep in range(self.a.effect_reps):
-            for name, extra, ei, ti in (variants if rep % 2 == 0 else variants[::-1]):
+            for name, extra, ei, ti, scene in (variants if rep % 2 == 0 else variants[::-1]):
                 for integ, dt in (("velocity-verlet", DT_VERLET),):
                     tag = f"effect-{len(self.effect_rows[name])}-{abs(hash(name)) % 10000}-r{rep}"
                     row, h5 = self.run_chute(n, integ, dt, steps, tag, energy_interval=ei, trajectory_interval=ti,
-                                             extra=extra)
+                                             extra=extra, scene=scene)
                     if os.path.exists(h5):
                         row["output_bytes"] = os.path.getsize(h5)
                         os.remove(h5)
@@ -387,6 +392,79 @@ class Bench:
                     self.rows.append(row)
                     self.effect_rows[name].append(row)
         self.effect_steps = steps
+
+    def scene_without(self, key):
+        """The bench scene without its contact.KEY line: hertz_tsuji takes contact.restitution and must
+        not get gamma_N, cundall_strack must not get gamma_S; --set cannot remove a key."""
+        path = os.path.join(self.out, f"scene-no-{key}.yaml")
+        lines = open(SCENE).read().splitlines(keepends=True)
+        kept = [ln for ln in lines if not ln.strip().startswith(f"{key}:")]
+        if len(kept) != len(lines) - 1:
+            raise SystemExit(f"{SCENE}: expected exactly one {key} line")
+        with open(path, "w") as f:
+            f.write(f"# derived by bench/run_bench.py from {os.path.relpath(SCENE, ROOT)}: contact.{key} removed\n")
+            f.writelines(kept)
+        return path
+
+    def law_variants(self):
+        # the contact laws beyond the paper's, on the same scene and start; k_T = 20 N/m is about 2/7
+        # of the Hertz law's tangent stiffness 1.5 k_N xi^0.5 at xi ~ 0.2-0.3 m (one to a few disc
+        # weights on a contact), tangential spring period 2 pi sqrt(M_eff / k_T) ~ 1 s >> dt
+        a = self.a
+        no_gn = self.scene_without("gamma_N")
+        no_gs = self.scene_without("gamma_S")
+        cs = ["effects.friction=cundall_strack", f"contact.k_T={a.k_t!r}"]
+        roll = ["effects.rolling_resistance=constant_torque", f"contact.mu_R={a.mu_r!r}"]
+        return [
+            ("linear spring-dashpot (k_N 100 N/m, gamma_N 1000/s) + Haff-Werner", ["contact.normal_law=linear"], SCENE),
+            ("Hertz-Tsuji (restitution 0.5) + Haff-Werner", ["contact.normal_law=hertz_tsuji",
+                                                           "contact.restitution=0.5"], no_gn),
+            (f"Hertz + Cundall-Strack (k_T {a.k_t:g} N/m, gamma_T 0)", cs, no_gs),
+            (f"Hertz + Cundall-Strack + rolling constant_torque (mu_R {a.mu_r:g})", cs + roll, no_gs),
+            (f"Hertz + Haff-Werner + rolling constant_torque (mu_R {a.mu_r:g})", roll, SCENE),
+        ]
+
+    def history_compare(self):
+        """Cundall-Strack (chute-sim) vs LAMMPS pair granular ... tangential linear_history, same start,
+        same dt, single thread; runs alternating within each repetition; KE sampled in both."""
+        n = self.a.history_n
+        dt = DT_VERLET
+        steps = max(100, int(self.a.work / n))
+        thermo = max(1, steps // 20)
+        extra = ("effects.friction=cundall_strack", f"contact.k_T={self.a.k_t!r}")
+        init_h5 = os.path.join(self.out, "starts", f"init-cs-{n}.h5")
+        self.history_scene = self.scene_without("gamma_S")
+        cmd = self.chute_cmd(n, "velocity-verlet", dt, 0, init_h5, trajectory_interval=1, extra=extra,
+                             scene=self.history_scene)
+        rc, _, _, _ = run_child(cmd, init_h5 + ".log")
+        if rc != 0:
+            raise SystemExit(open(init_h5 + ".log").read())
+        data = os.path.join(self.out, "starts", f"data-cs-{n}.lmp")
+        pair = os.path.join(self.out, "starts", f"pair-cs-{n}.in")
+        subprocess.run([PY, MAKE_DATA, init_h5, data, pair], check=True, capture_output=True)
+        self.history_pair = open(pair).read()
+        self.history_rows = []
+        self.history_ke = {}
+        self.history_steps = steps
+        for rep in range(self.a.reps):
+            for code in (("lammps", "chute") if rep % 2 == 0 else ("chute", "lammps")):
+                tag = f"cs-N{n}-{code}-r{rep}"
+                if code == "lammps":
+                    row, logf = self.run_lammps(n, dt, steps, 1, tag, thermo=thermo, inputs=(data, pair))
+                    row["variant"] = "linear_history"
+                    if rep == 0:
+                        self.history_ke["lammps"] = self.lammps_ke(logf)
+                else:
+                    row, h5 = self.run_chute(n, "velocity-verlet", dt, steps, tag, energy_interval=thermo, extra=extra,
+                                             scene=self.history_scene)
+                    row["variant"] = "cundall_strack"
+                    if rep == 0:
+                        self.history_ke["chute"] = self.chute_ke(h5)
+                    os.remove(h5)
+                row["group"] = "history"
+                self.rows.append(row)
+                self.history_rows.append(row)
+                log(f"  {tag}: {row['pss']:.3g} particle-steps/s ({row['loop_s']:.1f} s)")
 
     def threads(self):
         # --threads 1 vs 2 on the largest compared size, alternating; outputs must not differ.
@@ -505,6 +583,91 @@ def fmt(x):
 
 def median(xs):
     return statistics.median(xs) if xs else float("nan")
+
+
+def effects_section(b):
+    a = b.a
+    L = []
+    L.append(f"## 5. What each effect costs (chute-sim, N = {a.effect_n}, velocity Verlet, dt = 5e-4 s, "
+             f"{b.effect_steps} steps, median of {a.effect_reps} alternating repetitions)\n")
+    L.append("| variant | particle-steps/s | vs frictional (median of the repetitions' ratios) | per repetition | "
+             "output file |")
+    L.append("|---|---|---|---|---|")
+    frictional = b.effect_rows["frictional (Haff-Werner + rotation)"]
+    for name, rs in b.effect_rows.items():
+        v = median([r["pss"] for r in rs])
+        # each repetition's run against the frictional run of the same repetition: the machine's
+        # speed drifts over minutes, much less within one repetition
+        ratios = [r["pss"] / f["pss"] for r, f in zip(rs, frictional)]
+        size = rs[0].get("output_bytes")
+        L.append(f"| {name} | {fmt(v)} | {median(ratios):.2f} | {', '.join(f'{x:.2f}' for x in ratios)} | "
+                 f"{f'{size / 1e6:.1f} MB' if size else '-'} |")
+    L.append("")
+    return L
+
+
+def history_section(b):
+    a = b.a
+    L = []
+    if not getattr(b, "history_rows", None):
+        return L
+    n, steps = a.history_n, b.history_steps
+    L.append(f"## 5c. Cundall-Strack vs LAMMPS tangential linear_history (N = {n}, velocity Verlet / nve/sphere, "
+             f"dt = {DT_VERLET:g} s, {steps} steps, single thread, {a.reps} alternating repetition(s))\n")
+    L.append("Same tiled start as section 1 (chute-sim's 0-step state of the run with effects.friction cundall_strack "
+             f"-> make_data.py), LAMMPS skin {b.skin} m. Mapping: pair granular hertz k_N/sqrt(R_eff) gamma_N "
+             f"damping mass_velocity tangential linear_history k_T x_t mu with k_T = {a.k_t:g} N/m, x_t = gamma_T / "
+             "gamma_N = 0 (gamma_T = 0), mu = 0.5; both cap at mu |F_N incl. damping| and reset the stretch to the "
+             "cap. Not mapped: the slip's lever arms (LAMMPS full radii, chute-sim r - xi/2).\n")
+    L.append("| repetition | LAMMPS 1 rank p-steps/s | chute-sim p-steps/s | chute-sim / LAMMPS | target | met |")
+    L.append("|---|---|---|---|---|---|")
+    lam = [r for r in b.history_rows if r["code"] == "lammps"]
+    cs = [r for r in b.history_rows if r["code"] == "chute-sim"]
+    ratios = [c["pss"] / l["pss"] for c, l in zip(cs, lam)]
+    for i, (c, l, q) in enumerate(zip(cs, lam, ratios)):
+        L.append(f"| {i} | {fmt(l['pss'])} | {fmt(c['pss'])} | {q:.2f} | >= 3x | {'yes' if q >= 3 else 'NO'} |")
+    if len(ratios) > 1:
+        L.append(f"| median | {fmt(median([r['pss'] for r in lam]))} | {fmt(median([r['pss'] for r in cs]))} | "
+                 f"{median(ratios):.2f} | >= 3x | {'yes' if median(ratios) >= 3 else 'NO'} |")
+    ls, lk = b.history_ke["lammps"]
+    cs_, ck = b.history_ke["chute"]
+    common = np.intersect1d(ls, cs_)
+    lk_, ck_ = lk[np.isin(ls, common)], ck[np.isin(cs_, common)]
+    L.append(f"\nKinetic energy T + T_r (J, {len(common)} common samples, repetition 0): start {ck_[0]:.4g}; "
+             f"mean LAMMPS {lk_.mean():.5g}, chute-sim {ck_.mean():.5g} "
+             f"({(lk_.mean() - ck_.mean()) / ck_.mean() * 100:+.2f}%); end LAMMPS {lk_[-1]:.4g}, chute-sim "
+             f"{ck_[-1]:.4g}; max |dev| {float(np.max(np.abs(lk_ - ck_) / ck_)) * 100:.2f}%.\n")
+    return L
+
+
+def write_partial_report(b, meta):
+    """--only: the header and the sections that ran."""
+    a = b.a
+    L = ["# chute-sim benchmark (partial: --only " + ",".join(a.only) + ")\n",
+         f"- date: {meta['date']}; command: `{meta['command']}`",
+         f"- machine: {meta['machine']}",
+         f"- chute-sim {meta['chute_version']} ({b.chute}); LAMMPS {meta['lammps_version']} ({b.lmp})",
+         f"- load average at start / end: {meta['load_start']} / {os.getloadavg()}",
+         f"- scene: configs/paper-smooth-20.yaml settled {a.settle} s, tiled to N = 400 K; repetitions: "
+         f"{a.effect_reps} (effects), {a.reps} (history).\n"]
+    if b.skin is not None:
+        L.append("- LAMMPS skin tuned: " + ", ".join(f"{s_} m: {fmt(r)} p-steps/s ({nb} builds)"
+                                                  for s_, r, nb in b.skin_table) + f" -> {b.skin} m\n")
+    if "effects" in a.only:
+        L += effects_section(b)
+    if "history" in a.only:
+        L += history_section(b)
+    text = "\n".join(L) + "\n"
+    with open(os.path.join(b.out, "report.md"), "w") as f:
+        f.write(text)
+    with open(os.path.join(b.out, "results.csv"), "w", newline="") as f:
+        keys = ["group", "code", "variant", "ranks", "N", "dt", "steps", "loop_s", "wall_s", "cpu_s", "pss",
+                "rss_bytes", "extra", "tag", "output_bytes"]
+        w = csv.DictWriter(f, fieldnames=keys, extrasaction="ignore")
+        w.writeheader()
+        for r in b.rows:
+            w.writerow(r)
+    return text
 
 
 def write_report(b, meta):
@@ -645,21 +808,8 @@ def write_report(b, meta):
                          f"{r['rss_resume'] / a.big_n:.0f} |")
         L.append("")
 
-    L.append(f"## 5. What each effect costs (chute-sim, N = {a.effect_n}, velocity Verlet, dt = 5e-4 s, "
-             f"{b.effect_steps} steps, median of {a.effect_reps} alternating repetitions)\n")
-    L.append("| variant | particle-steps/s | vs frictional (median of the repetitions' ratios) | per repetition | "
-             "output file |")
-    L.append("|---|---|---|---|---|")
-    frictional = b.effect_rows["frictional (Haff-Werner + rotation)"]
-    for name, rs in b.effect_rows.items():
-        v = median([r["pss"] for r in rs])
-        # each repetition's run against the frictional run of the same repetition: the machine's
-        # speed drifts over minutes, much less within one repetition
-        ratios = [r["pss"] / f["pss"] for r, f in zip(rs, frictional)]
-        size = rs[0].get("output_bytes")
-        L.append(f"| {name} | {fmt(v)} | {median(ratios):.2f} | {', '.join(f'{x:.2f}' for x in ratios)} | "
-                 f"{f'{size / 1e6:.1f} MB' if size else '-'} |")
-    L.append("")
+    L += effects_section(b)
+    L += history_section(b)
     L.append(f"## 5b. Threads (chute-sim --threads, N = {max(a.sizes)}: the per-disc pass, the pair responses "
              f"and the accumulation by disc ranges in parallel; far and bed pairs serial)\n")
     L.append("| integrator | 1 thread | 2 threads | speed-up |")
@@ -708,7 +858,15 @@ def main():
     ap.add_argument("--chute-sim", default=os.environ.get("CHUTE_BIN") or os.path.join(ROOT, "build", "chute-sim"),
                     help="the chute-sim binary (default: $CHUTE_BIN, else build/chute-sim)")
     ap.add_argument("--lmp", default=shutil.which("lmp") or "lmp")
+    ap.add_argument("--only", default="", help="comma-separated parts to run alone: effects (section 5), history "
+                    "(5c: Cundall-Strack vs LAMMPS linear_history); default: everything")
+    ap.add_argument("--k-t", type=float, default=20.0, help="contact.k_T / N/m of the Cundall-Strack runs (20)")
+    ap.add_argument("--mu-r", type=float, default=0.1, help="contact.mu_R of the rolling-resistance runs (0.1)")
     a = ap.parse_args()
+    a.only = [x for x in a.only.split(",") if x]
+    if set(a.only) - {"effects", "history"}:
+        ap.error("--only takes effects and/or history")
+    a.history_n = 4000
     a.settle = 10.0
     a.sizes = [400, 4000, 40000]
     a.max_lammps_n = 40000
@@ -743,6 +901,20 @@ def main():
         os.makedirs(os.path.join(a.out, d), exist_ok=True)
     b = Bench(a)
     settle_h5 = b.settle()
+    if a.only:
+        nbed, length = b.make_start(settle_h5, 4000)
+        log(f"start N=4000: {nbed} bed discs, L = {length:.6g} m")
+        if "history" in a.only:
+            b.tune_skin()
+            log("Cundall-Strack vs LAMMPS linear_history ...")
+            b.history_compare()
+        if "effects" in a.only:
+            log("per-effect costs ...")
+            b.effects()
+        text = write_partial_report(b, meta)
+        print(text)
+        log(f"benchmark done in {time.time() - t0:.0f} s; report: {os.path.join(a.out, 'report.md')}")
+        return
     for n in a.sizes + [a.big_n]:
         nbed, length = b.make_start(settle_h5, n)
         log(f"start N={n}: {nbed} bed discs, L = {length:.6g} m")
@@ -753,6 +925,8 @@ def main():
     b.chute_alone()
     log("per-effect costs ...")
     b.effects()
+    log("Cundall-Strack vs LAMMPS linear_history ...")
+    b.history_compare()
     log("threads ...")
     b.threads()
     log("profile ...")
