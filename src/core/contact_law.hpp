@@ -20,6 +20,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <string>
 #include <string_view>
 
@@ -63,11 +64,13 @@ inline double hertz_elastic_energy(double k_N, double overlap) {
   return k_N * overlap * root + alpha * std::sqrt(m_eff * k_N) * std::sqrt(root) * overlap_rate;
 }
 
-// F_N >= 0 when asked: no attraction from the damping while discs separate, as most DEM codes.
-[[gnu::always_inline]] inline double clamped_if(bool clamp, double force) {
-  const double repulsive = force > 0 ? force : 0.0;
-  return clamp ? repulsive : force;
+// F_N >= 0 when asked (least_force 0; -inf: not clamped): no attraction from the damping while
+// discs separate, as most DEM codes do. A number, not a flag: with a bool in the law the pair
+// loop does not vectorise (GCC 12), with a number it does, and max(F, -inf) is F to the bit.
+[[gnu::always_inline]] inline double no_less_than(double least_force, double force) {
+  return force < least_force ? least_force : force;
 }
+inline constexpr double kNoClamp = -std::numeric_limits<double>::infinity();
 
 // A damping term -c u on a normal relative velocity u, alone over a time h and solved exactly:
 // u(h) = u0 exp(-c inv_mu h) for a pair of reduced inverse mass inv_mu; the impulse along n that
@@ -86,13 +89,14 @@ struct HertzNormal {
   double k_N = 0;
   double gamma_N = 0;  // 1/s, times M_eff
   bool clamp = false;
+  double least_force = clamp ? 0.0 : kNoClamp;
   static constexpr std::string_view scene_name = "hertz";
   bool damps() const { return gamma_N != 0; }
   std::string name() const { return gamma_N == 0 ? "hertz-elastic" : clamp ? "hertz-damped-clamped" : "hertz-damped"; }
   [[gnu::always_inline]] double elastic_force(double overlap) const { return hertz_elastic_force(k_N, overlap); }
   double elastic_energy(double overlap) const { return hertz_elastic_energy(k_N, overlap); }
   [[gnu::always_inline]] double force(double m_eff, double overlap, double overlap_rate) const {
-    return clamped_if(clamp, damped_hertz_normal_force(k_N, gamma_N, m_eff, overlap, overlap_rate));
+    return no_less_than(least_force, damped_hertz_normal_force(k_N, gamma_N, m_eff, overlap, overlap_rate));
   }
   double damping_impulse(double u0, double m_eff, double inv_mu, double h, double spring_impulse, double) const {
     return exact_damping_impulse(gamma_N * m_eff, u0, inv_mu, h, spring_impulse, clamp);
@@ -104,6 +108,7 @@ struct LinearNormal {
   double k_N = 0;      // N/m
   double gamma_N = 0;  // 1/s, times M_eff
   bool clamp = false;
+  double least_force = clamp ? 0.0 : kNoClamp;
   static constexpr std::string_view scene_name = "linear";
   bool damps() const { return gamma_N != 0; }
   std::string name() const {
@@ -112,7 +117,7 @@ struct LinearNormal {
   [[gnu::always_inline]] double elastic_force(double overlap) const { return k_N * overlap; }
   double elastic_energy(double overlap) const { return 0.5 * k_N * overlap * overlap; }
   [[gnu::always_inline]] double force(double m_eff, double overlap, double overlap_rate) const {
-    return clamped_if(clamp, linear_normal_force(k_N, gamma_N, m_eff, overlap, overlap_rate));
+    return no_less_than(least_force, linear_normal_force(k_N, gamma_N, m_eff, overlap, overlap_rate));
   }
   double damping_impulse(double u0, double m_eff, double inv_mu, double h, double spring_impulse, double) const {
     return exact_damping_impulse(gamma_N * m_eff, u0, inv_mu, h, spring_impulse, clamp);
@@ -124,6 +129,7 @@ struct TsujiHertzNormal {
   double k_N = 0;    // N/m^1.5
   double alpha = 0;  // dimensionless, from contact.restitution
   bool clamp = false;
+  double least_force = clamp ? 0.0 : kNoClamp;
   static constexpr std::string_view scene_name = "hertz_tsuji";
   bool damps() const { return alpha != 0; }
   std::string name() const {
@@ -132,7 +138,7 @@ struct TsujiHertzNormal {
   [[gnu::always_inline]] double elastic_force(double overlap) const { return hertz_elastic_force(k_N, overlap); }
   double elastic_energy(double overlap) const { return hertz_elastic_energy(k_N, overlap); }
   [[gnu::always_inline]] double force(double m_eff, double overlap, double overlap_rate) const {
-    return clamped_if(clamp, tsuji_hertz_normal_force(k_N, alpha, m_eff, overlap, overlap_rate));
+    return no_less_than(least_force, tsuji_hertz_normal_force(k_N, alpha, m_eff, overlap, overlap_rate));
   }
   // At the overlap the conservative pass left (the split method holds positions during it).
   double damping_impulse(double u0, double m_eff, double inv_mu, double h, double spring_impulse,
@@ -161,20 +167,28 @@ struct TsujiHertzNormal {
 // linear_history does the same), so a sliding contact holds mu |F_N| and, when the slip reverses,
 // starts from it. In 2D the tangent plane is a line: the stretch is a signed length along t, so
 // carrying it with the contact as the contact turns is exact.
+//
+// What the contact loses: the dashpot's gamma_T M_eff v_t^2, and at a truncation the energy the
+// spring gives up, (k_T/2)(s_trial^2 - s'^2), per step (inv_dt: 1/dt). The spring's own work is not
+// a loss: its energy is stored (Engine::energy reports it as elastic), and the velocity Verlet
+// step exchanges it with the discs' kinetic energy to second order, with no drift.
 struct TangentialSpring {
-  double force;    // along t
-  double stretch;  // after this step
+  double force;      // along t
+  double stretch;    // after this step
+  double loss_rate;  // energy lost per unit time, >= 0
 };
 [[gnu::always_inline]] inline TangentialSpring cundall_strack_force(double k_T, double gamma_T, double mu, double dt,
-                                                                    double m_eff, double slip, double normal_force,
-                                                                    double stretch) {
+                                                                    double inv_dt, double m_eff, double slip,
+                                                                    double normal_force, double stretch) {
   const double trial_stretch = stretch + slip * dt;
   const double dashpot = gamma_T * m_eff * slip;
   const double trial = -k_T * trial_stretch - dashpot;
   const double cap = mu * std::abs(normal_force);
   const bool slides = std::abs(trial) > cap;
   const double force = slides ? std::copysign(cap, trial) : trial;
-  return {force, slides ? -(force + dashpot) / k_T : trial_stretch};
+  const double kept = slides ? -(force + dashpot) / k_T : trial_stretch;
+  const double released = 0.5 * k_T * (trial_stretch * trial_stretch - kept * kept);
+  return {force, kept, dashpot * slip + (slides ? released * inv_dt : 0.0)};
 }
 
 struct NoFriction {
@@ -207,18 +221,19 @@ struct HaffWernerFriction {
 
 // effects.friction: cundall_strack. dt is the step the stretch advances by per force
 // evaluation (every integrator here evaluates the forces once per step); 0 holds it (the
-// evaluation an integrator's start makes, which is not a step).
+// evaluation an integrator's start makes, which is not a step), with inv_dt = 0.
 struct CundallStrackFriction {
   double k_T = 0;      // N/m
   double gamma_T = 0;  // 1/s, times M_eff
   double mu = 0;
   double dt = 0;
+  double inv_dt = 0;
   static constexpr bool has_tangential = true;
   static constexpr bool has_history = true;
   static constexpr bool active() { return true; }
   static const char* name() { return "cundall-strack"; }
   [[gnu::always_inline]] TangentialSpring force(double m_eff, double slip, double normal_force, double stretch) const {
-    return cundall_strack_force(k_T, gamma_T, mu, dt, m_eff, slip, normal_force, stretch);
+    return cundall_strack_force(k_T, gamma_T, mu, dt, inv_dt, m_eff, slip, normal_force, stretch);
   }
   double spring_energy(double stretch) const { return 0.5 * k_T * stretch * stretch; }
 };
@@ -274,10 +289,7 @@ struct ContactResponse {
   double fx = 0, fy = 0;           // force on i (j gets the opposite)
   double torque_i = 0, torque_j = 0;
   double power_normal = 0;         // rate of energy loss to normal damping, >= 0 in exact arithmetic
-  // Tangential forces' and rolling torques' work rate on the discs (>= 0). Without history it is
-  // the loss rate; with it, the part the spring stores is taken off where energies are reported
-  // (Engine::energy).
-  double power_tangential = 0;
+  double power_tangential = 0;     // rate of energy loss to friction and rolling resistance, >= 0
   double stretch = 0;              // the tangential spring's stretch after this step (laws with history)
 };
 
@@ -324,15 +336,16 @@ struct ContactLaw {
         const TangentialSpring spring = friction.force(c.m_eff, slip, fn, c.stretch);
         fs = spring.force;
         out.stretch = spring.stretch;
+        out.power_tangential = spring.loss_rate;
       } else {
         fs = friction.force(c.m_eff, slip, fn);
+        out.power_tangential = -fs * slip;
       }
       out.fx += fs * tx;
       out.fy += fs * ty;
       // Torque of F_S t applied at -l_i n from i (and -F_S t at +l_j n from j): n x t = +1.
       out.torque_i = -c.lever_i * fs;
       out.torque_j = -c.lever_j * fs;
-      out.power_tangential = -fs * slip;
       if constexpr (has_rolling) {
         const double spin = c.omega_i - c.omega_j;
         const double tr = rolling.torque(spin, fn, c.rolling_radius, c.rolling_inertia);

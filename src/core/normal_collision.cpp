@@ -30,21 +30,31 @@ CollisionOutcome dimensionless_collision(NormalFamily family, double c, bool cla
   // The undamped contact lasts pi (linear) or 3.2187 (Hertz) units; damping lengthens it.
   const double h = (family == NormalFamily::linear ? M_PI : 3.2187) / 20000.0;
   const double horizon = 60.0;
-  auto accel = [&](double x, double v) { return x > 0 ? -scaled_force(family, c, clamp, x, v) : 0.0; };
-  double x = 0, v = 1, t = 0;
+  // The force acts from the touch on (x = 0 while closing: the damping's c x' at once), not once
+  // apart (x < 0): a step across the end would integrate across that jump, so the steps shrink
+  // as they reach it (below), and the end is located inside a step of h / 8^7.
+  auto accel = [&](double x, double v) {
+    return x > 0 || (x == 0 && v > 0) ? -scaled_force(family, c, clamp, std::max(x, 0.0), v) : 0.0;
+  };
+  double x = 0, v = 1, t = 0, step = h;
   CollisionOutcome out;
   while (t < horizon) {
     const double k1x = v, k1v = accel(x, v);
-    const double k2x = v + 0.5 * h * k1v, k2v = accel(x + 0.5 * h * k1x, v + 0.5 * h * k1v);
-    const double k3x = v + 0.5 * h * k2v, k3v = accel(x + 0.5 * h * k2x, v + 0.5 * h * k2v);
-    const double k4x = v + h * k3v, k4v = accel(x + h * k3x, v + h * k3v);
-    const double x1 = x + h / 6 * (k1x + 2 * k2x + 2 * k3x + k4x);
-    const double v1 = v + h / 6 * (k1v + 2 * k2v + 2 * k3v + k4v);
+    const double k2x = v + 0.5 * step * k1v, k2v = accel(x + 0.5 * step * k1x, v + 0.5 * step * k1v);
+    const double k3x = v + 0.5 * step * k2v, k3v = accel(x + 0.5 * step * k2x, v + 0.5 * step * k2v);
+    const double k4x = v + step * k3v, k4v = accel(x + step * k3x, v + step * k3v);
+    const double x1 = x + step / 6 * (k1x + 2 * k2x + 2 * k3x + k4x);
+    const double v1 = v + step / 6 * (k1v + 2 * k2v + 2 * k3v + k4v);
     if (x1 <= 0 && t > 0) {
-      // The crossing of x = 0 inside [t, t + h] on the cubic Hermite through both ends.
+      if (step > h * 5e-7) {
+        step *= 0.125;  // the same state again, in smaller steps up to the end
+        continue;
+      }
+      // The crossing of x = 0 inside [t, t + step] on the cubic Hermite through both ends.
       auto hermite = [&](double s) {
         const double s2 = s * s, s3 = s2 * s;
-        return (2 * s3 - 3 * s2 + 1) * x + (s3 - 2 * s2 + s) * h * v + (-2 * s3 + 3 * s2) * x1 + (s3 - s2) * h * v1;
+        return (2 * s3 - 3 * s2 + 1) * x + (s3 - 2 * s2 + s) * step * v + (-2 * s3 + 3 * s2) * x1 +
+               (s3 - s2) * step * v1;
       };
       double lo = 0, hi = 1;
       for (int k = 0; k < 60; ++k) {
@@ -54,14 +64,14 @@ CollisionOutcome dimensionless_collision(NormalFamily family, double c, bool cla
       const double s = 0.5 * (lo + hi);
       // Velocity on the same cubic: its derivative.
       const double s2 = s * s;
-      const double dxds = (6 * s2 - 6 * s) * x + (3 * s2 - 4 * s + 1) * h * v + (-6 * s2 + 6 * s) * x1 +
-                          (3 * s2 - 2 * s) * h * v1;
+      const double dxds = (6 * s2 - 6 * s) * x + (3 * s2 - 4 * s + 1) * step * v + (-6 * s2 + 6 * s) * x1 +
+                          (3 * s2 - 2 * s) * step * v1;
       out.separates = true;
-      out.restitution = -dxds / h;
-      out.contact_time = t + s * h;
+      out.restitution = -dxds / step;
+      out.contact_time = t + s * step;
       return out;
     }
-    x = x1, v = v1, t += h;
+    x = x1, v = v1, t += step;
     out.max_overlap = std::max(out.max_overlap, x);
   }
   out.separates = false;

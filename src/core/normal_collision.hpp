@@ -27,11 +27,12 @@ struct CollisionOutcome {
 };
 
 // The dimensionless collision of a family at damping strength c (see above), clamp: F_N >= 0.
-// Classical RK4 with a step of 1/20000 of the undamped contact time; the end is located on the
-// cubic Hermite interpolant of the last step (tests/unit/test_normal_collision.cpp checks the
-// closed forms of the linear law and the convergence in the step). A pair still touching after
-// 60 units of time (20 undamped contact times) never separates: the paper's constants, whose
-// damping's attraction holds the pair.
+// Classical RK4 with a step of 1/20000 of the undamped contact time, shrinking to 1/8^7 of
+// that at the end, which is located on the cubic Hermite interpolant of the last step
+// (tests/physics/test_contact_models.cpp checks it against the closed form of the linear law and
+// a DOP853 table of the Tsuji law, data/reference/tsuji_restitution.csv). A pair still touching
+// after 60 units of time (20 undamped contact times) never separates: the paper's constants,
+// whose damping's attraction holds the pair.
 CollisionOutcome dimensionless_collision(NormalFamily family, double c, bool clamp);
 
 // The same collision in SI units for a pair of reduced mass m_eff at impact speed v; `damping`

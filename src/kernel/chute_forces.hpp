@@ -139,7 +139,7 @@ class ChuteForces {
   // Whether force evaluations advance the springs and the rolling cap (false: an integrator's
   // start, which evaluates the forces at a state without stepping to it).
   void set_stepping(double dt) {
-    if constexpr (Law::has_history) law_.friction.dt = dt;
+    if constexpr (Law::has_history) law_.friction.dt = dt, law_.friction.inv_dt = dt > 0 ? 1.0 / dt : 0.0;
     if constexpr (Law::has_rolling) law_.rolling.inv_dt = dt > 0 ? 1.0 / dt : 0.0;
   }
 
@@ -385,18 +385,18 @@ class ChuteForces {
   template <class Partner>
   void respond_pairs(const Discs& d, const std::vector<CandidatePair>& pairs, std::size_t first, std::size_t last,
                      PairBlock& b) {
+    double* stretch = nullptr;  // the block's springs (laws with history)
+    if constexpr (Law::has_history) stretch = stretches_of(pairs).data() + first;
     if (uniform_)
-      respond_block<Partner, true>(d, pairs, first, last, b);
+      respond_block<Partner, true>(d, pairs, first, last, b, stretch);
     else
-      respond_block<Partner, false>(d, pairs, first, last, b);
+      respond_block<Partner, false>(d, pairs, first, last, b, stretch);
   }
 
   template <class Partner, bool Uniform>
   void respond_block(const Discs& d, const std::vector<CandidatePair>& pairs, std::size_t first, std::size_t last,
-                     PairBlock& b) {
+                     PairBlock& b, double* __restrict stretch) const {
     const CandidatePair* __restrict pair = pairs.data() + first;
-    double* __restrict stretch = nullptr;  // the block's springs (laws with history)
-    if constexpr (Law::has_history) stretch = stretches_of(pairs).data() + first;
     const double* __restrict inertia = d.inertia.data();
     const double uniform_inertia = uniform_inertia_;
     const double* __restrict xi = d.x.data();

@@ -176,9 +176,7 @@ EnergySample Engine::energy() {
   }
   e.elastic = kernel_->elastic_energy(d);
   e.dissipated_normal = ledger_.normal;
-  // The ledger holds the tangential forces' work on the discs; what of it the springs still
-  // store is elastic energy, not lost.
-  e.dissipated_tangential = ledger_.tangential - kernel_->spring_energy();
+  e.dissipated_tangential = ledger_.tangential;
   return e;
 }
 

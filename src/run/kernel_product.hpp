@@ -153,7 +153,7 @@ std::unique_ptr<KernelBase> make_kernel_for(const Normal& normal, const Scene& s
       return kernel_for_law(ContactLaw<Normal, HaffWernerFriction>{normal, f}, s, std::move(bed), setup);
     }
     case FrictionLaw::cundall_strack: {
-      const CundallStrackFriction f{c.k_T, c.gamma_T, c.mu, s.integration.dt};
+      const CundallStrackFriction f{c.k_T, c.gamma_T, c.mu, s.integration.dt, 1.0 / s.integration.dt};
       if (rolling)
         return kernel_for_law(ContactLaw<Normal, CundallStrackFriction, RollingResistance>{normal, f, resistance}, s,
                               std::move(bed), setup);

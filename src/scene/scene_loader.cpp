@@ -1924,6 +1924,18 @@ void resolve_contact_constants(Resolution& r) {
     fail(law, "needs its stiffness; valid: contact.k_N > 0, or contact.contact_time");
   const double m_pair = 0.5 * r.scene.particles.mass;
   const double speed = impact_speed != nullptr ? c.impact_speed : 1.0;
+  if (family == NormalFamily::linear && !e.clamp_normal_force) {
+    // The damped oscillator in closed form (docs/model.md#contact-models-beyond-the-paper).
+    const double L = -std::log(c.restitution);
+    if (contact_time != nullptr) {
+      c.k_N = m_pair * (M_PI * M_PI + L * L) / (c.contact_time * c.contact_time);
+      c.gamma_N = 2 * L / c.contact_time;
+    } else {
+      const double omega0 = std::sqrt(c.k_N / m_pair);
+      c.gamma_N = 2 * omega0 * L / std::sqrt(M_PI * M_PI + L * L);  // e = exp(-gamma pi / (2 omega))
+    }
+    return;
+  }
   double strength;
   try {
     strength = damping_for_restitution(family, c.restitution, e.clamp_normal_force);

@@ -88,20 +88,9 @@ std::string linear_scene(double e, double t_c, double dt, const std::string& int
 
 }  // namespace
 
-// KNOWN SRC ISSUE (reported): fails today by 1e-5 to 1.2e-4 relative, see the comment. Marked
-// [!mayfail] so that it documents the expectation without failing the suite.
-TEST_CASE("linear law: the loader inverts restitution and contact time in closed form", "[laws][linear][!mayfail]") {
-  // Measured today: k_N off by 1.1e-5 (e 0.3), 3.8e-6 (0.6), 2.7e-7 (0.9); gamma_N by 4.2e-5,
-  // 7.4e-5, 1.2e-4. The cause is in dimensionless_collision (core/normal_collision.cpp): its
-  // accel() returns 0 for x <= 0, so the first RK4 stage, at x = 0, x' = 1, leaves out the
-  // damping force -c x' that acts from the first touch on, and the step across x = 0 at the
-  // end integrates across the force's jump as well: RK4 is first order at both ends (the
-  // restitution of the linear law is off by 1e-5 at h = pi/6000; handling the first stage
-  // one-sidedly halves it; the closed form would remove it). e = 1 has no damping and is exact.
+TEST_CASE("linear law: the loader inverts restitution and contact time in closed form", "[laws][linear]") {
   // k = M_eff (pi^2 + ln^2 e) / t_c^2, gamma = -2 ln e / t_c for a pair of two flow discs,
-  // M_eff = M / 2. The loader finds them through the dimensionless RK4 collision and a
-  // bisection to 1e-10 in the damping strength (core/normal_collision.cpp), so 1e-9 is that
-  // bisection's tolerance with a margin of 10.
+  // M_eff = M / 2: the loader's own closed form for the unclamped law, so to round-off.
   const double mass = 3.0, m_eff = 1.5, t_c = 1e-3;
   for (double e : {0.3, 0.6, 0.9, 1.0}) {
     const Scene s = load(linear_scene(e, t_c, 1e-6, "velocity-verlet", mass));
@@ -118,22 +107,18 @@ TEST_CASE("linear law: the loader inverts restitution and contact time in closed
   }
 }
 
-TEST_CASE("linear law: the loader's constants give the requested e within 3e-5 and t_c within 1e-8",
-          "[laws][linear]") {
-  // What the loader achieves today (the closed-form inversion above is the expectation): e of the
-  // resolved constants, by the closed form, within 3e-5 of the requested e (measured 1.5e-5,
-  // 2.3e-5, 1.2e-5 at e 0.3, 0.6, 0.9: the RK4 inversion's first-order error at the contact's
-  // ends) and their contact time within 1e-8 (measured <= 2e-9).
-  const double mass = 3.0, t_c = 1e-3;
-  for (double e : {0.3, 0.6, 0.9, 1.0}) {
-    const Scene s = load(linear_scene(e, t_c, 1e-6, "velocity-verlet", mass));
-    const double w = std::sqrt(s.contact.k_N / (0.5 * mass) - 0.25 * s.contact.gamma_N * s.contact.gamma_N);
-    const double e_of = std::exp(-0.5 * s.contact.gamma_N * M_PI / w), t_of = M_PI / w;
-    INFO("e " << e << ": resolved constants give e " << e_of << ", t_c " << t_of);
-    CHECK(std::abs(e_of - e) < 3e-5);
-    CHECK(std::abs(t_of - t_c) < 1e-8 * t_c);
-    report("linear loader e %.1f: resolved constants give e - e_req = %+.2e, t_c rel err %+.2e\n", e, e_of - e,
-           (t_of - t_c) / t_c);
+TEST_CASE("linear law: the dimensionless collision solver reproduces the closed form", "[laws][linear]") {
+  // The solver the loader uses for the laws without a closed form (core/normal_collision.cpp):
+  // x'' = -x - c x', e = exp(-c pi / (2 w)), t_c = pi / w with w = sqrt(1 - c^2/4). RK4 at
+  // pi/20000 with the steps shrinking into the end of the contact: measured within 5e-12 in e
+  // and 5e-13 relative in t_c; asserted 1e-10.
+  for (double c : {0.0, 0.2, 0.5, 1.0, 1.5}) {
+    const CollisionOutcome o = dimensionless_collision(NormalFamily::linear, c, false);
+    const double w = std::sqrt(1 - 0.25 * c * c), t_c = M_PI / w, e = std::exp(-0.5 * c * t_c);
+    INFO("c " << c << ": e " << o.restitution << " vs " << e << ", t_c " << o.contact_time << " vs " << t_c);
+    CHECK(o.separates);
+    CHECK(std::abs(o.restitution - e) < 1e-10);
+    CHECK(std::abs(o.contact_time / t_c - 1) < 1e-10);
   }
 }
 
@@ -213,7 +198,7 @@ TEST_CASE("linear law: measured restitution and contact time converge to the clo
           CHECK(errors[2].e < 1e-8);
           CHECK(errors[0].t_c < 3e-8);  // measured 1.5e-8 at N = 200
           CHECK(errors[1].t_c < 1e-8);
-          CHECK(errors[2].t_c < 1e-8);
+          CHECK(errors[2].t_c < 2e-8);  // round-off floor: about N ulp of the positions
         }
       }
     }
@@ -542,24 +527,16 @@ TEST_CASE("cundall_strack: below the Coulomb limit the spring oscillates without
   CHECK(worst[1] < worst[0] / 3);
 }
 
-// KNOWN SRC ISSUE (reported): the energy ledger's dissipated_tangential grows linearly in time
-// for this loss-free spring, by pi w_t dt E_osc per period (measured 32 E_osc after 200 periods
-// at w_t dt = 0.058, 17.5 E_osc at dt/2: first order in dt). The cause: the ledger integrates
-// the tangential power -F_t v_t with the trapezoidal rule over force evaluations
-// (run/kernel_product.hpp, Kernel::advance), and with velocity Verlet v_t is the half-step slip
-// v_{n+1/2} while F_t = -k_T s_{n+1}: per step the ledger adds dt/2 k_T (s_n v_{n-1/2} + s_{n+1}
-// v_{n+1/2}), the spring's energy changes by dt/2 k_T (s_n + s_{n+1}) v_{n+1/2}, and the
-// difference, dt/2 k_T s_n (v_{n-1/2} - v_{n+1/2}) = (w_t dt)^2 k_T s_n^2 / 2 > 0, never cancels.
-// The physical energy is conserved (the case above); only the reported loss is wrong (and with
-// it `total` and the energy-residual guard). [!mayfail]: documents the expectation.
-TEST_CASE("cundall_strack: a loss-free spring reports no tangential dissipation", "[laws][spring][!mayfail]") {
+// The ledger counts only what the contact loses (the dashpot, and the energy a truncation takes
+// from the spring): the spring's own work is stored, not lost, so a loss-free spring reports none.
+TEST_CASE("cundall_strack: a loss-free spring reports no tangential dissipation", "[laws][spring]") {
   // Expected: |dissipated_tangential| bounded by the same O((w_t dt)^2) E_osc as the energy
   // error, without drift.
   const Oscillation o = oscillate(1.0);
   INFO("|dissipated_tangential| / E_osc: max " << o.lost << ", first 20 periods " << o.lost_first << ", last 20 "
                                               << o.lost_last);
   CHECK(o.lost < o.w_t_dt * o.w_t_dt / 2);
-  CHECK(o.lost_last < 1.1 * o.lost_first);
+  CHECK(o.lost_last <= 1.1 * o.lost_first);
 }
 
 TEST_CASE("cundall_strack: the force is truncated exactly at mu |F_N| and a reversal starts from there",
@@ -568,17 +545,17 @@ TEST_CASE("cundall_strack: the force is truncated exactly at mu |F_N| and a reve
   const double cap = mu * fn;
   SECTION("below the limit: -k_T s' - gamma_T M_eff v_t with s' = s + v_t dt") {
     const double s0 = 1e-5;
-    const TangentialSpring r = cundall_strack_force(k_T, gamma_T, mu, dt, m_eff, v, fn, s0);
+    const TangentialSpring r = cundall_strack_force(k_T, gamma_T, mu, dt, 1.0 / dt, m_eff, v, fn, s0);
     CHECK(r.stretch == s0 + v * dt);
     CHECK(r.force == Approx(-k_T * (s0 + v * dt) - gamma_T * m_eff * v).epsilon(4e-16));
     CHECK(std::abs(r.force) < cap);
     // dt = 0 (an integrator's start): the stretch holds.
-    CHECK(cundall_strack_force(k_T, gamma_T, mu, 0.0, m_eff, v, fn, s0).stretch == s0);
+    CHECK(cundall_strack_force(k_T, gamma_T, mu, 0.0, 0.0, m_eff, v, fn, s0).stretch == s0);
   }
   for (double normal : {fn, -fn}) {  // -fn: an attracting (unclamped, damped) normal force: the cap is mu |F_N|
     INFO("F_N " << normal);
     const double s_beyond = 3 * cap / k_T;
-    const TangentialSpring r = cundall_strack_force(k_T, gamma_T, mu, dt, m_eff, v, normal, s_beyond);
+    const TangentialSpring r = cundall_strack_force(k_T, gamma_T, mu, dt, 1.0 / dt, m_eff, v, normal, s_beyond);
     // Exactly the cap, against the stretch.
     CHECK(r.force == -cap);
     // The stretch is set back to where spring and dashpot give exactly that force (to round-off:
@@ -586,16 +563,16 @@ TEST_CASE("cundall_strack: the force is truncated exactly at mu |F_N| and a reve
     const double dashpot = gamma_T * m_eff * v;
     CHECK(std::abs(-k_T * r.stretch - dashpot - r.force) <= 4 * 2.3e-16 * cap);
     // Without a dashpot the spring itself sits at the limit.
-    const TangentialSpring q = cundall_strack_force(k_T, 0.0, mu, dt, m_eff, v, normal, s_beyond);
+    const TangentialSpring q = cundall_strack_force(k_T, 0.0, mu, dt, 1.0 / dt, m_eff, v, normal, s_beyond);
     CHECK(q.force == -cap);
     CHECK(std::abs(k_T * q.stretch - cap) <= 2 * 2.3e-16 * cap);
     // Still sliding the same way: the force stays at the cap, the stretch at its limit.
-    const TangentialSpring again = cundall_strack_force(k_T, gamma_T, mu, dt, m_eff, v, normal, r.stretch);
+    const TangentialSpring again = cundall_strack_force(k_T, gamma_T, mu, dt, 1.0 / dt, m_eff, v, normal, r.stretch);
     CHECK(again.force == -cap);
     CHECK(again.stretch == Approx(r.stretch).epsilon(1e-14));
     // The slip reverses: the spring unloads from the limit, it does not start from zero.
     // F = -k_T (s - v dt) + gamma_T M_eff v = (-cap + dashpot) + k_T v dt + dashpot.
-    const TangentialSpring back = cundall_strack_force(k_T, gamma_T, mu, dt, m_eff, -v, normal, r.stretch);
+    const TangentialSpring back = cundall_strack_force(k_T, gamma_T, mu, dt, 1.0 / dt, m_eff, -v, normal, r.stretch);
     const double expected = -cap + dashpot + k_T * v * dt + dashpot;
     CHECK(std::abs(back.force) < cap);
     CHECK(back.force == Approx(expected).epsilon(1e-13));
@@ -604,7 +581,7 @@ TEST_CASE("cundall_strack: the force is truncated exactly at mu |F_N| and a reve
   }
   SECTION("through ContactLaw::respond: the components, torques and stretch of a sliding contact") {
     const ContactLaw<LinearNormal, CundallStrackFriction> law{LinearNormal{1e5, 0.0, false},
-                                                             CundallStrackFriction{k_T, gamma_T, mu, dt}};
+                                                             CundallStrackFriction{k_T, gamma_T, mu, dt, 1.0 / dt}};
     const double angle = 0.3, nx = std::cos(angle), ny = std::sin(angle), overlap = 7e-5;
     ContactKinematics c{nx, ny, overlap, 0.0, 0.0, 0.0, 0.0, 0.01, 0.02, m_eff};
     // Relative velocity along t = (-n_y, n_x) only: slip v, no normal motion.
@@ -618,7 +595,12 @@ TEST_CASE("cundall_strack: the force is truncated exactly at mu |F_N| and a reve
     CHECK(r.torque_i == Approx(-0.01 * fs).epsilon(1e-14));
     CHECK(r.torque_j == Approx(-0.02 * fs).epsilon(1e-14));
     CHECK(-k_T * r.stretch - gamma_T * m_eff * v == Approx(-mu * f_n).epsilon(1e-14));
-    CHECK(r.power_tangential == Approx(mu * f_n * v).epsilon(1e-14));
+    // Sliding on from the limit: the loss is the dashpot's gamma_T M_eff v^2 plus the energy the
+    // truncation takes back, (k_T/2)((s + v dt)^2 - s^2) per step, i.e. mu F_N v + k_T v^2 dt / 2.
+    c.stretch = r.stretch;
+    const ContactResponse on = law.respond(c);
+    CHECK(on.stretch == Approx(r.stretch).epsilon(1e-14));
+    CHECK(on.power_tangential == Approx(mu * f_n * v + 0.5 * k_T * v * v * dt).epsilon(1e-9));
   }
 }
 

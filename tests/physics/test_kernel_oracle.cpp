@@ -58,7 +58,7 @@ struct GeneralNormal {
 enum class Tangential { none, haff_werner, cundall_strack };
 
 struct GeneralFriction {
-  double gamma_S = 0, mu = 0, k_T = 0, gamma_T = 0, dt = 0;
+  double gamma_S = 0, mu = 0, k_T = 0, gamma_T = 0, dt = 0, inv_dt = 0;
   Tangential kind = Tangential::haff_werner;
   static constexpr bool has_tangential = true;
   static constexpr bool has_history = true;
@@ -66,9 +66,12 @@ struct GeneralFriction {
   static const char* name() { return "general"; }
   TangentialSpring force(double m_eff, double slip, double normal_force, double stretch) const {
     if (kind == Tangential::cundall_strack)
-      return cundall_strack_force(k_T, gamma_T, mu, dt, m_eff, slip, normal_force, stretch);
-    if (kind == Tangential::haff_werner) return {haff_werner_tangential_force(gamma_S, mu, m_eff, slip, normal_force), 0.0};
-    return {0.0, 0.0};
+      return cundall_strack_force(k_T, gamma_T, mu, dt, inv_dt, m_eff, slip, normal_force, stretch);
+    if (kind == Tangential::haff_werner) {
+      const double f = haff_werner_tangential_force(gamma_S, mu, m_eff, slip, normal_force);
+      return {f, 0.0, -f * slip};
+    }
+    return {0.0, 0.0, 0.0};
   }
   double spring_energy(double stretch) const { return 0.5 * k_T * stretch * stretch; }
   double slip_impulse(double w0, double m_eff, double inv_k, double h, double normal_impulse) const {
@@ -235,9 +238,9 @@ void compare_all_laws(double dt, Args... args) {
       auto with_normal = [&](auto normal) {
         using Normal = decltype(normal);
         const HaffWernerFriction hw{p.contact.gamma_S, p.contact.mu};
-        const CundallStrackFriction cs{40.0, 5.0, p.contact.mu, dt};
+        const CundallStrackFriction cs{40.0, 5.0, p.contact.mu, dt, 1.0 / dt};
         const RollingResistance rr{0.05, 20.0, 1.0 / dt};
-        const GeneralFriction g_none{p.contact.gamma_S, p.contact.mu, 40.0, 5.0, dt, Tangential::none};
+        const GeneralFriction g_none{p.contact.gamma_S, p.contact.mu, 40.0, 5.0, dt, 1.0 / dt, Tangential::none};
         GeneralFriction g_hw = g_none, g_cs = g_none;
         g_hw.kind = Tangential::haff_werner, g_cs.kind = Tangential::cundall_strack;
         const GeneralRolling off{}, on{0.05, 20.0, 1.0 / dt, true};
