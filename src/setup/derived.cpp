@@ -153,7 +153,7 @@ std::string format_derived(const DerivedQuantities& q, const Scene& s, double to
       "bed discs                  %ld (%s, R_S = %g m)\n"
       "chute length L             %.6g m = %.4f R (requested %g R)\n"
       "close-packed rows          %.1f\n"
-      "overlap under own weight   %.3f R at the bottom contact (Hertz, close-packed column)\n"
+      "overlap under own weight   %.3f R at the bottom contact (elastic law, close-packed column)\n"
       "first impact speed         %.3g m/s (lowest lattice row onto the bed)\n"
       "elastic collision time     %.4g s at first impact, %.4g s at 1 m/s, %.4g s at 10 m/s\n"
       "steps per collision        %.0f at 10 m/s (t_c / dt)\n"
