@@ -20,9 +20,11 @@
 #include "run/run_driver.hpp"
 #include "scene/scene_loader.hpp"
 #include "support/shell_support.hpp"
+#include "support/run_series.hpp"
 #include "support/test_support.hpp"
 
 using namespace chute;
+using chute::testing::require_identical_series;
 namespace fs = std::filesystem;
 
 namespace {
@@ -150,15 +152,6 @@ std::string spring_scene(const std::string& integrator, double dt, long steps) {
          std::to_string(steps / 20) + ", flush_interval: " + std::to_string(steps / 5) + "}\n";
 }
 
-const std::vector<std::string> kSeries = {
-    "/particles/flow/position/step",          "/particles/flow/position/time",
-    "/particles/flow/position/value",         "/particles/flow/image/value",
-    "/particles/flow/velocity/value",         "/particles/flow/angular_velocity/value",
-    "/observables/energy/kinetic_translational/step", "/observables/energy/kinetic_translational/value",
-    "/observables/energy/kinetic_rotational/value",   "/observables/energy/elastic/value",
-    "/observables/energy/potential_gravity/value",    "/observables/energy/dissipated_normal/value",
-    "/observables/energy/dissipated_tangential/value", "/observables/energy/total/value"};
-
 // How many springs of the engine's state sit at the Coulomb limit (sliding) and how many are
 // loaded at all. F_N is recomputed from the state as velocity Verlet's last force evaluation saw
 // it: positions as they are, velocities half a kick back (v - dt/2 f/m).
@@ -200,21 +193,6 @@ SpringCount count_springs(const Engine& engine, const Scene& s) {
     if (std::abs(s.contact.k_T * stretch) > (1 - 1e-6) * s.contact.mu * std::abs(fn)) ++c.sliding;
   }
   return c;
-}
-
-void require_identical_series(const fs::path& a, const fs::path& b) {
-  for (const std::string& name : kSeries) {
-    const std::vector<double> x = read_dataset_doubles(a.string(), name);
-    const std::vector<double> y = read_dataset_doubles(b.string(), name);
-    INFO(name << ": " << x.size() << " and " << y.size() << " values");
-    REQUIRE(x.size() == y.size());
-    REQUIRE(!x.empty());
-    std::size_t first_difference = x.size();
-    for (std::size_t k = 0; k < x.size() && first_difference == x.size(); ++k)
-      if (std::memcmp(&x[k], &y[k], sizeof(double)) != 0) first_difference = k;
-    INFO("first difference at element " << first_difference);
-    CHECK(first_difference == x.size());
-  }
 }
 
 }  // namespace

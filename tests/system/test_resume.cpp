@@ -10,6 +10,7 @@
 #include <random>
 
 #include "run/engine.hpp"
+#include "support/run_series.hpp"
 #include "support/kinds_printing.hpp"
 #include "run/run_driver.hpp"
 #include "core/errors.hpp"
@@ -20,6 +21,7 @@
 #include "support/shell_support.hpp"
 
 using namespace chute;
+using chute::testing::require_identical_series;
 namespace fs = std::filesystem;
 
 namespace {
@@ -42,26 +44,6 @@ std::string scene_yaml(const std::string& integrator, double dt, long steps) {
          std::to_string(steps / 20) + ", flush_interval: " + std::to_string(steps / 5) + "}\n";
 }
 
-const std::vector<std::string> kSeries = {
-    "/particles/flow/position/step",          "/particles/flow/position/time",
-    "/particles/flow/position/value",         "/particles/flow/image/value",
-    "/particles/flow/velocity/value",         "/particles/flow/angular_velocity/value",
-    "/observables/energy/kinetic_translational/step", "/observables/energy/kinetic_translational/value",
-    "/observables/energy/kinetic_rotational/value",   "/observables/energy/elastic/value",
-    "/observables/energy/potential_gravity/value",    "/observables/energy/dissipated_normal/value",
-    "/observables/energy/dissipated_tangential/value", "/observables/energy/total/value"};
-
-// Every time series of the two files, bit for bit (memcmp of the doubles as stored).
-void require_identical_series(const fs::path& a, const fs::path& b) {
-  for (const std::string& name : kSeries) {
-    const std::vector<double> x = read_dataset_doubles(a.string(), name);
-    const std::vector<double> y = read_dataset_doubles(b.string(), name);
-    INFO(name << ": " << x.size() << " and " << y.size() << " values");
-    REQUIRE(x.size() == y.size());
-    REQUIRE(!x.empty());
-    CHECK(std::memcmp(x.data(), y.data(), x.size() * sizeof(double)) == 0);
-  }
-}
 
 RunSummary run_to(const LoadedScene& loaded, const fs::path& out, long stop_at = -1) {
   RunOptions options;
