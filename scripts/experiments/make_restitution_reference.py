@@ -7,6 +7,9 @@ pair and impact speed reduces to (src/core/normal_collision.hpp):
 time in units of T = (M_eff / (k_N sqrt(v)))^{2/5}, overlap in units of v T. restitution is
 -x'(t_end), contact_time is t_end, the first return to x = 0.
 
+Run: /usr/bin/python3 scripts/experiments/make_restitution_reference.py  (needs Debian's
+python3-scipy, which the test suite does not: the table is in the repository).
+
 Integrated with scipy's DOP853 (8th order, adaptive) at rtol = atol = 1e-13, near x = 0 with
 the overlap as the independent variable, in which the equations are smooth (see collide). The
 clamped law stops at the event f = 0, after which the force stays zero (x^{5/4} + alpha x' < 0
