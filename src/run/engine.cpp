@@ -3,11 +3,8 @@
 #include <algorithm>
 #include <limits>
 #include <cmath>
-#include <variant>
 
-#include <optional>
 #include <stdexcept>
-#include <tuple>
 #include <utility>
 
 #include "core/contact_laws.hpp"

@@ -104,7 +104,6 @@ class Kernel final : public KernelBase {
   long neighbour_builds() const override { return forces_.neighbour_builds(); }
   std::size_t occupied_cells() const override { return forces_.occupied_cells(); }
   double elastic_energy(const Discs& d) override { return forces_.elastic_energy(d); }
-  double spring_energy() const override { return forces_.spring_energy(); }
 
  private:
   ForcesFor<Law, Integrator> forces_;

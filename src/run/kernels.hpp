@@ -38,7 +38,6 @@ class KernelBase {
   virtual long neighbour_builds() const = 0;
   virtual std::size_t occupied_cells() const = 0;
   virtual double elastic_energy(const Discs& d) = 0;  // springs included
-  virtual double spring_energy() const = 0;
 };
 
 // Every kernel of one normal law (with each tangential part and integrator the scene can ask
