@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # One command from a fresh Debian 12 machine to a tested build: installs what is missing,
-# builds, and runs the test suite with ctest (about 3.5 minutes on 2 cores after a first build of about
-# 2.5 minutes). The long hard cases
+# builds, and runs the test suite with ctest (about 3 minutes on 2 cores after a first build of about
+# 6 minutes). The long hard cases
 # (ctest label `slow`, about 2 minutes with -j2) run only with --slow. The default run includes
 # the label `slurm`: a single-node Slurm cluster started and stopped by the test itself (as root;
 # slurm-wlm and munge come from install-deps.sh) for `scripts/sweep submit`.
