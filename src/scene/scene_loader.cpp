@@ -1915,10 +1915,10 @@ void resolve_contact_constants(Resolution& r) {
     fail(*restitution, "needs the damping term that dissipates; valid: 1, or effects.normal_damping: true");
   const bool speed_matters = family == NormalFamily::hertz || (hertz_like && contact_time != nullptr);
   if (speed_matters && impact_speed == nullptr)
-    fail(*restitution, std::string("of a Hertz contact") +
-                           (family == NormalFamily::hertz ? " damped by gamma_N M_eff dxi/dt depends on the impact "
-                                                            "speed"
-                                                          : ": its contact time depends on the impact speed") +
+    fail(*restitution, std::string(family == NormalFamily::hertz
+                                       ? "the restitution of a Hertz contact damped by gamma_N M_eff dxi/dt depends on "
+                                         "the impact speed"
+                                       : "the contact time of a Hertz contact depends on the impact speed") +
                            "; valid: give contact.impact_speed > 0 (m/s) at which it holds");
   if (!k_given && !contact_time && family != NormalFamily::hertz)
     fail(law, "needs its stiffness; valid: contact.k_N > 0, or contact.contact_time");

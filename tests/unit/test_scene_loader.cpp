@@ -877,3 +877,61 @@ TEST_CASE("contact.normal_law takes the registered laws' names only", "[scene_lo
   CHECK_THAT(e.what(), Contains("hertz"));
   CHECK_THAT(e.what(), Contains("hooke"));
 }
+
+TEST_CASE("contact models: a conflicting or missing constant is named with its line and the valid form",
+          "[scene_loader]") {
+  // Each case: the contact and effects sections, the key the error must name, its line in the
+  // file (kMinimal's 7 lines come first), and words of the valid form.
+  struct Case {
+    std::string sections, key;
+    int line;
+    std::string valid;
+  };
+  const std::vector<Case> cases = {
+      {"contact:\n  normal_law: linear\n", "contact.normal_law", 9, "contact.k_N > 0 (N/m)"},
+      {"contact:\n  normal_law: hertz_tsuji\n  k_N: 100\n", "contact.normal_law", 9, "contact.restitution in (0, 1]"},
+      {"contact:\n  normal_law: hertz_tsuji\n  restitution: 0.8\n  k_N: 100\n  gamma_N: 5\n"
+       "effects:\n  normal_damping: true\n",
+       "contact.gamma_N", 12, "leave gamma_N out"},
+      {"contact:\n  restitution: 0.8\n  gamma_N: 5\n  impact_speed: 1\neffects:\n  normal_damping: true\n",
+       "contact.gamma_N", 10, "one of them"},
+      {"contact:\n  normal_law: linear\n  restitution: 0.8\n  contact_time: 0.01\n  k_N: 100\n"
+       "effects:\n  normal_damping: true\n",
+       "contact.k_N", 12, "one of them"},
+      {"contact:\n  normal_law: linear\n  restitution: 0.8\n  contact_time: 0.01\n  impact_speed: 2\n"
+       "effects:\n  normal_damping: true\n",
+       "contact.impact_speed", 12, "leave it out"},
+      {"contact:\n  restitution: 0.8\n  impact_speed: 1\n", "contact.restitution", 9, "effects.normal_damping: true"},
+      {"contact:\n  k_T: 10\neffects:\n  friction: haff_werner\n", "contact.k_T", 9, "cundall_strack"},
+      {"effects:\n  friction: cundall_strack\n", "effects.friction", 9, "contact.k_T > 0"},
+      {"contact:\n  k_T: 10\n  gamma_S: 5\neffects:\n  friction: cundall_strack\n", "contact.gamma_S", 10,
+       "contact.gamma_T"},
+      {"effects:\n  rolling_resistance: constant_torque\n", "effects.rolling_resistance", 9, "effects.friction"},
+      {"contact:\n  mu_R: 0.1\neffects:\n  friction: haff_werner\n  rolling_resistance: viscous\n", "contact.mu_R", 9,
+       "constant_torque"},
+  };
+  for (const Case& c : cases) {
+    INFO(c.sections);
+    const SceneError e = error_of(kMinimal + c.sections);
+    CHECK(e.key() == c.key);
+    CHECK(e.line() == c.line);
+    CHECK_THAT(e.what(), Contains(c.valid));
+  }
+  SECTION("the split method refuses a law with history, naming the integrator and the choices") {
+    const SceneError e = error_of(kMinimal + "contact:\n  k_T: 10\neffects:\n  friction: cundall_strack\n",
+                                  {"integration.integrator=verlet-exact-damping"});
+    CHECK(e.key() == "integration.integrator");
+    CHECK_THAT(e.what(), Contains("velocity-verlet, gear-3/16 or gear-3/20"));
+  }
+  SECTION("the physical form reloads from the resolved scene to the same constants") {
+    const std::string scene = kMinimal +
+                              "contact:\n  normal_law: hertz_tsuji\n  restitution: 0.7\n  contact_time: 0.002\n"
+                              "  impact_speed: 3\neffects:\n  normal_damping: true\n";
+    const chute::LoadedScene first = chute::load_scene_text(scene, "first.yaml");
+    const chute::LoadedScene again = chute::load_scene_text(first.resolved_yaml, "resolved.yaml");
+    CHECK(again.scene.contact.k_N == first.scene.contact.k_N);
+    CHECK(again.scene.contact.alpha == first.scene.contact.alpha);
+    CHECK(again.resolved_yaml == first.resolved_yaml);
+    CHECK_THAT(first.resolved_yaml, Contains("resolved: k_N = "));
+  }
+}
