@@ -105,7 +105,7 @@ class ChuteForces {
       const ContactHistory h = kept_history(n);
       out.reserve(3 * h.entries.size());
       for (const auto& [key, stretch] : h.entries) {
-        const auto [i, partner] = split_key(key, n);
+        const auto [i, partner] = split_key(key);
         out.insert(out.end(), {static_cast<double>(i), partner, stretch});
       }
     }
@@ -117,9 +117,8 @@ class ChuteForces {
       ContactHistory h;
       for (std::size_t k = 0; k + 2 < triples.size(); k += 3) {
         const double partner = triples[k + 1];
-        const std::uint64_t key = partner < 0 ? wall_key(static_cast<std::size_t>(triples[k]), n)
-                                              : pair_key(static_cast<std::size_t>(triples[k]),
-                                                         static_cast<std::size_t>(partner), n);
+        const auto i = static_cast<std::size_t>(triples[k]);
+        const std::uint64_t key = partner < 0 ? wall_key(i) : pair_key(i, static_cast<std::size_t>(partner));
         h.entries.push_back({key, triples[k + 2]});
       }
       std::sort(h.entries.begin(), h.entries.end());
@@ -680,11 +679,11 @@ class ChuteForces {
   };
   // Keys: (i, partner) with partner j < n a flow disc, n + k bed disc k, and 2^32 - 1 the wall.
   static constexpr std::uint64_t kWallPartner = 0xffffffffULL;
-  static std::uint64_t pair_key(std::size_t i, std::size_t partner, std::size_t) {
+  static std::uint64_t pair_key(std::size_t i, std::size_t partner) {
     return (static_cast<std::uint64_t>(i) << 32) | static_cast<std::uint64_t>(partner);
   }
-  static std::uint64_t wall_key(std::size_t i, std::size_t) { return (static_cast<std::uint64_t>(i) << 32) | kWallPartner; }
-  static std::pair<std::size_t, double> split_key(std::uint64_t key, std::size_t) {
+  static std::uint64_t wall_key(std::size_t i) { return (static_cast<std::uint64_t>(i) << 32) | kWallPartner; }
+  static std::pair<std::size_t, double> split_key(std::uint64_t key) {
     const std::uint64_t partner = key & 0xffffffffULL;
     return {static_cast<std::size_t>(key >> 32), partner == kWallPartner ? -1.0 : static_cast<double>(partner)};
   }
@@ -700,13 +699,13 @@ class ChuteForces {
       auto keep = [&](const std::vector<CandidatePair>& pairs, const std::vector<double>& s, std::size_t offset) {
         if (s.size() != pairs.size()) return;
         for (std::size_t q = 0; q < pairs.size(); ++q)
-          if (s[q] != 0) h.entries.push_back({pair_key(pairs[q].i, offset + pairs[q].j, n), s[q]});
+          if (s[q] != 0) h.entries.push_back({pair_key(pairs[q].i, offset + pairs[q].j), s[q]});
       };
       keep(list_.pairs(), near_stretch_, 0);
       keep(list_.far_pairs(), far_stretch_, 0);
       keep(list_.bed_pairs(), bed_stretch_, n);
       for (std::size_t i = 0; i < wall_stretch_.size(); ++i)
-        if (wall_stretch_[i] != 0) h.entries.push_back({wall_key(i, n), wall_stretch_[i]});
+        if (wall_stretch_[i] != 0) h.entries.push_back({wall_key(i), wall_stretch_[i]});
       std::sort(h.entries.begin(), h.entries.end());
     } else {
       (void)n;
@@ -722,14 +721,14 @@ class ChuteForces {
       auto carry = [&](const std::vector<CandidatePair>& pairs, std::vector<double>& s, std::size_t offset) {
         s.assign(pairs.size(), 0.0);
         if (h.entries.empty()) return;
-        for (std::size_t q = 0; q < pairs.size(); ++q) s[q] = find(pair_key(pairs[q].i, offset + pairs[q].j, n));
+        for (std::size_t q = 0; q < pairs.size(); ++q) s[q] = find(pair_key(pairs[q].i, offset + pairs[q].j));
       };
       carry(list_.pairs(), near_stretch_, 0);
       carry(list_.far_pairs(), far_stretch_, 0);
       carry(list_.bed_pairs(), bed_stretch_, n);
       if (setup_.flat_wall) {
         wall_stretch_.assign(n, 0.0);
-        for (std::size_t i = 0; i < n && !h.entries.empty(); ++i) wall_stretch_[i] = find(wall_key(i, n));
+        for (std::size_t i = 0; i < n && !h.entries.empty(); ++i) wall_stretch_[i] = find(wall_key(i));
       }
     } else {
       (void)h, (void)n;

@@ -29,19 +29,15 @@ std::unique_ptr<KernelBase> make_kernel(const Scene& s, BedDiscs bed, const Forc
   return made;
 }
 
-// The same words for a tangential spring as for the paper's friction, the law's name changed.
-std::string e_for_spring(std::string e) {
-  const std::string paper = "friction=haff-werner";
-  e.replace(e.find(paper), paper.size(), "friction=cundall-strack");
-  return e;
-}
-
 std::string describe_effects(const Scene& s) {
   const bool friction = s.effects.friction != FrictionLaw::none;
   std::string e = "normal=" + s.contact.normal_law + (s.effects.normal_damping ? "+linear-damping" : "");
   e += s.effects.clamp_normal_force ? ", clamp=on" : ", clamp=off";
-  e += friction ? ", friction=haff-werner, rotation=on" : ", friction=none, rotation=off";
-  if (s.effects.friction == FrictionLaw::cundall_strack) e = e_for_spring(e);
+  if (friction)
+    e += s.effects.friction == FrictionLaw::cundall_strack ? ", friction=cundall-strack, rotation=on"
+                                                           : ", friction=haff-werner, rotation=on";
+  else
+    e += ", friction=none, rotation=off";
   if (s.effects.rolling != RollingLaw::none) e += ", rolling_resistance=" + to_string(s.effects.rolling);
   e += s.effects.gravity ? ", gravity=on" : ", gravity=off";
   e += ", bed=" + to_string(s.bed.type);

@@ -57,13 +57,12 @@ std::string format_contact_law(const Scene& s) {
   std::vector<Pair> pairs = {{"flow pair", 0.5 * M}};
   if (s.bed.type != BedType::none)
     pairs.push_back({"on the bed", s.bed.effective_mass == BedEffectiveMass::infinite_mass ? M : effective_mass(M, M)});
-  std::vector<double> speeds;
-  if (given(c.impact_speed)) speeds.push_back(c.impact_speed);
-  if (family == NormalFamily::linear) {
-    speeds = {1.0};  // the same at every speed
-  } else {
-    for (double v : {0.1, 1.0, 10.0})
-      if (!given(c.impact_speed) || v != c.impact_speed) speeds.push_back(v);
+  // The linear law's collision is the same at every speed: one suffices.
+  std::vector<double> speeds = {1.0};
+  if (family != NormalFamily::linear) {
+    speeds = {0.1, 1.0, 10.0};
+    if (given(c.impact_speed) && c.impact_speed != 0.1 && c.impact_speed != 1.0 && c.impact_speed != 10.0)
+      speeds.insert(speeds.begin(), c.impact_speed);
   }
   bool stuck = false;
   for (const Pair& p : pairs) {
