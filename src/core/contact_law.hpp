@@ -72,13 +72,23 @@ inline double hertz_elastic_energy(double k_N, double overlap) {
 }
 inline constexpr double kNoClamp = -std::numeric_limits<double>::infinity();
 
+// The overlap rate eq. 4's damping acts on. As written it acts on every rate; read as acting
+// only while the contact closes (effects.normal_damping_while: closing), the opening rates are
+// scaled by opening_share = 0. A multiply, not a branch: 1 x rate is rate to the bit.
+[[gnu::always_inline]] inline double damped_overlap_rate(double opening_share, double overlap_rate) {
+  return overlap_rate < 0 ? opening_share * overlap_rate : overlap_rate;
+}
+
 // A damping term -c u on a normal relative velocity u, alone over a time h and solved exactly:
 // u(h) = u0 exp(-c inv_mu h) for a pair of reduced inverse mass inv_mu; the impulse along n that
 // does this. Clamped, the total normal impulse over h stays >= 0: the damping takes back at
-// most the spring's `spring_impulse`.
+// most the spring's `spring_impulse`. u > 0 opens the contact; the decay never changes u's
+// sign, so damping that acts on opening rates with a share (damped_overlap_rate) is solved
+// exactly by the same exponential at c times that share.
 inline double exact_damping_impulse(double rate, double u0, double inv_mu, double h, double spring_impulse,
-                                    bool clamp) {
-  const double u1 = u0 * std::exp(-rate * inv_mu * h);
+                                    bool clamp, double opening_share) {
+  const double c = u0 > 0 ? opening_share * rate : rate;
+  const double u1 = u0 * std::exp(-c * inv_mu * h);
   const double p = (u1 - u0) / inv_mu;
   return clamp ? std::max(p, -spring_impulse) : p;
 }
@@ -90,16 +100,17 @@ struct HertzNormal {
   double gamma_N = 0;  // 1/s, times M_eff
   bool clamp = false;
   double least_force = clamp ? 0.0 : kNoClamp;
+  double opening_share = 1.0;  // damped_overlap_rate
   static constexpr std::string_view scene_name = "hertz";
   bool damps() const { return gamma_N != 0; }
   std::string name() const { return gamma_N == 0 ? "hertz-elastic" : clamp ? "hertz-damped-clamped" : "hertz-damped"; }
   [[gnu::always_inline]] double elastic_force(double overlap) const { return hertz_elastic_force(k_N, overlap); }
   double elastic_energy(double overlap) const { return hertz_elastic_energy(k_N, overlap); }
   [[gnu::always_inline]] double force(double m_eff, double overlap, double overlap_rate) const {
-    return no_less_than(least_force, damped_hertz_normal_force(k_N, gamma_N, m_eff, overlap, overlap_rate));
+    return no_less_than(least_force, damped_hertz_normal_force(k_N, gamma_N, m_eff, overlap, damped_overlap_rate(opening_share, overlap_rate)));
   }
   double damping_impulse(double u0, double m_eff, double inv_mu, double h, double spring_impulse, double) const {
-    return exact_damping_impulse(gamma_N * m_eff, u0, inv_mu, h, spring_impulse, clamp);
+    return exact_damping_impulse(gamma_N * m_eff, u0, inv_mu, h, spring_impulse, clamp, opening_share);
   }
 };
 
@@ -109,6 +120,7 @@ struct LinearNormal {
   double gamma_N = 0;  // 1/s, times M_eff
   bool clamp = false;
   double least_force = clamp ? 0.0 : kNoClamp;
+  double opening_share = 1.0;  // damped_overlap_rate
   static constexpr std::string_view scene_name = "linear";
   bool damps() const { return gamma_N != 0; }
   std::string name() const {
@@ -117,10 +129,10 @@ struct LinearNormal {
   [[gnu::always_inline]] double elastic_force(double overlap) const { return k_N * overlap; }
   double elastic_energy(double overlap) const { return 0.5 * k_N * overlap * overlap; }
   [[gnu::always_inline]] double force(double m_eff, double overlap, double overlap_rate) const {
-    return no_less_than(least_force, linear_normal_force(k_N, gamma_N, m_eff, overlap, overlap_rate));
+    return no_less_than(least_force, linear_normal_force(k_N, gamma_N, m_eff, overlap, damped_overlap_rate(opening_share, overlap_rate)));
   }
   double damping_impulse(double u0, double m_eff, double inv_mu, double h, double spring_impulse, double) const {
-    return exact_damping_impulse(gamma_N * m_eff, u0, inv_mu, h, spring_impulse, clamp);
+    return exact_damping_impulse(gamma_N * m_eff, u0, inv_mu, h, spring_impulse, clamp, opening_share);
   }
 };
 
@@ -130,6 +142,7 @@ struct TsujiHertzNormal {
   double alpha = 0;  // dimensionless, from contact.restitution
   bool clamp = false;
   double least_force = clamp ? 0.0 : kNoClamp;
+  double opening_share = 1.0;  // damped_overlap_rate
   static constexpr std::string_view scene_name = "hertz_tsuji";
   bool damps() const { return alpha != 0; }
   std::string name() const {
@@ -138,13 +151,13 @@ struct TsujiHertzNormal {
   [[gnu::always_inline]] double elastic_force(double overlap) const { return hertz_elastic_force(k_N, overlap); }
   double elastic_energy(double overlap) const { return hertz_elastic_energy(k_N, overlap); }
   [[gnu::always_inline]] double force(double m_eff, double overlap, double overlap_rate) const {
-    return no_less_than(least_force, tsuji_hertz_normal_force(k_N, alpha, m_eff, overlap, overlap_rate));
+    return no_less_than(least_force, tsuji_hertz_normal_force(k_N, alpha, m_eff, overlap, damped_overlap_rate(opening_share, overlap_rate)));
   }
   // At the overlap the conservative pass left (the split method holds positions during it).
   double damping_impulse(double u0, double m_eff, double inv_mu, double h, double spring_impulse,
                          double overlap) const {
     const double rate = alpha * std::sqrt(m_eff * k_N) * std::sqrt(std::sqrt(overlap));
-    return exact_damping_impulse(rate, u0, inv_mu, h, spring_impulse, clamp);
+    return exact_damping_impulse(rate, u0, inv_mu, h, spring_impulse, clamp, opening_share);
   }
 };
 
@@ -298,12 +311,26 @@ struct ContactResponse {
 // torque of the pair (lever sum 2R != |x_i - x_j|), so a free pair would not conserve angular
 // momentum. With r - xi/2 the two arms add up to the centre distance exactly.
 [[gnu::always_inline]] inline double contact_lever(double radius, double overlap) { return radius - 0.5 * overlap; }
+// The lever the law uses (effects.lever_arm): contact_lever at overlap_share 0.5, the radius as
+// eq. 6 writes it at 0.
+[[gnu::always_inline]] inline double lever_arm(double radius, double overlap, double overlap_share) {
+  return radius - overlap_share * overlap;
+}
+
+// How the tangential part reads eqs. 5-6 where the text leaves a choice
+// (docs/model.md#open-choices); the defaults are the physical reading. Numbers, not flags, so
+// the pair loop still vectorises; at the defaults every term is the same to the bit.
+struct TangentialReading {
+  double partner_spin_sign = 1.0;  // -1: eq. 6's rotation term l (w_i - w_j) as printed
+  double cap_on_elastic = 0.0;     // > 0: Coulomb's cap mu |F_N| on the elastic normal force only
+};
 
 template <class Normal, class Friction, class Rolling = NoRolling>
 struct ContactLaw {
   Normal normal;
   Friction friction;
   Rolling rolling{};
+  TangentialReading reading{};
   static constexpr bool uses_rotation = Friction::has_tangential;
   static constexpr bool has_history = Friction::has_history;
   static constexpr bool has_rolling = Rolling::active;
@@ -318,7 +345,8 @@ struct ContactLaw {
   // Eqs. 3-6. t = (-n_y, n_x); the slip at the contact point is
   //   v_t = (v_i - v_j).t - (l_i w_i + l_j w_j)
   // (the paper's eq. 6 writes R (w_i - w_j): a sign slip, since surface velocities of two discs
-  // spinning the same way oppose each other at their contact).
+  // spinning the same way oppose each other at their contact; reading.partner_spin_sign -1
+  // runs it as printed).
   // Always inlined: the pair loop vectorises only with the law inside it.
   [[gnu::always_inline]] ContactResponse respond(const ContactKinematics& c) const {
     ContactResponse out;
@@ -330,15 +358,20 @@ struct ContactLaw {
     out.fy = fn * c.ny;
     if constexpr (Friction::has_tangential) {
       const double tx = -c.ny, ty = c.nx;
-      const double slip = c.dvx * tx + c.dvy * ty - (c.lever_i * c.omega_i + c.lever_j * c.omega_j);
+      const double along_t = c.dvx * tx + c.dvy * ty;
+      const double slip = along_t - (c.lever_i * c.omega_i + c.lever_j * c.omega_j);
+      // The slip the force opposes; as printed, it is not the contact point's, so the force can
+      // do positive work: the energy ledger takes the work on the real slip either way.
+      const double read_slip = along_t - (c.lever_i * c.omega_i + reading.partner_spin_sign * (c.lever_j * c.omega_j));
+      const double cap_force = reading.cap_on_elastic > 0 ? normal.elastic_force(c.overlap) : fn;
       double fs;
       if constexpr (Friction::has_history) {
-        const TangentialSpring spring = friction.force(c.m_eff, slip, fn, c.stretch);
+        const TangentialSpring spring = friction.force(c.m_eff, read_slip, cap_force, c.stretch);
         fs = spring.force;
         out.stretch = spring.stretch;
         out.power_tangential = spring.loss_rate;
       } else {
-        fs = friction.force(c.m_eff, slip, fn);
+        fs = friction.force(c.m_eff, read_slip, cap_force);
         out.power_tangential = -fs * slip;
       }
       out.fx += fs * tx;

@@ -24,14 +24,31 @@ using RegisteredNormalLaws = NormalLawList<HertzNormal, LinearNormal, TsujiHertz
 
 // The law a scene's resolved constants and effects give (the loader has resolved k_N, gamma_N
 // and alpha from restitution and contact_time where the scene gave those).
+// effects.normal_damping_while: the share of the damping that acts while a contact opens.
+inline double opening_share_of(const Scene& s) { return s.effects.damping_phase == DampingPhase::closing ? 0.0 : 1.0; }
+template <class Normal>
+Normal with_opening_share(Normal law, const Scene& s) {
+  law.opening_share = opening_share_of(s);
+  return law;
+}
 inline HertzNormal normal_law_of(const Scene& s, HertzNormal) {
-  return {s.contact.k_N, s.effects.normal_damping ? s.contact.gamma_N : 0.0, s.effects.clamp_normal_force};
+  return with_opening_share(
+      HertzNormal{s.contact.k_N, s.effects.normal_damping ? s.contact.gamma_N : 0.0, s.effects.clamp_normal_force}, s);
 }
 inline LinearNormal normal_law_of(const Scene& s, LinearNormal) {
-  return {s.contact.k_N, s.effects.normal_damping ? s.contact.gamma_N : 0.0, s.effects.clamp_normal_force};
+  return with_opening_share(
+      LinearNormal{s.contact.k_N, s.effects.normal_damping ? s.contact.gamma_N : 0.0, s.effects.clamp_normal_force}, s);
 }
 inline TsujiHertzNormal normal_law_of(const Scene& s, TsujiHertzNormal) {
-  return {s.contact.k_N, s.effects.normal_damping ? s.contact.alpha : 0.0, s.effects.clamp_normal_force};
+  return with_opening_share(
+      TsujiHertzNormal{s.contact.k_N, s.effects.normal_damping ? s.contact.alpha : 0.0, s.effects.clamp_normal_force},
+      s);
+}
+
+// effects.slip_velocity and effects.coulomb_cap as the tangential part's numbers.
+inline TangentialReading tangential_reading_of(const Scene& s) {
+  return {s.effects.slip == SlipReading::as_printed ? -1.0 : 1.0,
+          s.effects.coulomb_cap == CoulombCap::elastic_normal_force ? 1.0 : 0.0};
 }
 
 inline NormalFamily normal_family_of(const Scene& s) {

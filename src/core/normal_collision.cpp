@@ -12,21 +12,26 @@ namespace {
 
 // The scaled force f(x, x') of each family with k_N = M_eff = v = 1, through the kernel's own law
 // types, so that what this file says a law does is what the kernels do.
-double scaled_force(NormalFamily family, double c, bool clamp, double x, double rate) {
+template <class Normal>
+double scaled_force_of(Normal law, double opening_share, double x, double rate) {
+  law.opening_share = opening_share;
+  return law.force(1.0, x, rate);
+}
+double scaled_force(NormalFamily family, double c, bool clamp, double opening_share, double x, double rate) {
   switch (family) {
     case NormalFamily::linear:
-      return LinearNormal{1.0, c, clamp}.force(1.0, x, rate);
+      return scaled_force_of(LinearNormal{1.0, c, clamp}, opening_share, x, rate);
     case NormalFamily::hertz_tsuji:
-      return TsujiHertzNormal{1.0, c, clamp}.force(1.0, x, rate);
+      return scaled_force_of(TsujiHertzNormal{1.0, c, clamp}, opening_share, x, rate);
     case NormalFamily::hertz:
       break;
   }
-  return HertzNormal{1.0, c, clamp}.force(1.0, x, rate);
+  return scaled_force_of(HertzNormal{1.0, c, clamp}, opening_share, x, rate);
 }
 
 }  // namespace
 
-CollisionOutcome dimensionless_collision(NormalFamily family, double c, bool clamp) {
+CollisionOutcome dimensionless_collision(NormalFamily family, double c, bool clamp, double opening_share) {
   // The undamped contact lasts pi (linear) or 3.2187 (Hertz) units; damping lengthens it.
   const double h = (family == NormalFamily::linear ? M_PI : 3.2187) / 20000.0;
   const double horizon = 60.0;
@@ -34,7 +39,7 @@ CollisionOutcome dimensionless_collision(NormalFamily family, double c, bool cla
   // apart (x < 0): a step across the end would integrate across that jump, so the steps shrink
   // as they reach it (below), and the end is located inside a step of h / 8^7.
   auto accel = [&](double x, double v) {
-    return x > 0 || (x == 0 && v > 0) ? -scaled_force(family, c, clamp, std::max(x, 0.0), v) : 0.0;
+    return x > 0 || (x == 0 && v > 0) ? -scaled_force(family, c, clamp, opening_share, std::max(x, 0.0), v) : 0.0;
   };
   double x = 0, v = 1, t = 0, step = h;
   CollisionOutcome out;
@@ -85,26 +90,27 @@ double collision_time_scale(NormalFamily family, double k_N, double m_eff, doubl
   return std::pow(m_eff / (k_N * std::sqrt(speed)), 0.4);
 }
 
-CollisionOutcome collision(NormalFamily family, double k_N, double damping, bool clamp, double m_eff, double speed) {
+CollisionOutcome collision(NormalFamily family, double k_N, double damping, bool clamp, double m_eff, double speed,
+                           double opening_share) {
   const double T = collision_time_scale(family, k_N, m_eff, speed);
   const double c = family == NormalFamily::hertz_tsuji ? damping : damping * T;
-  CollisionOutcome out = dimensionless_collision(family, c, clamp);
+  CollisionOutcome out = dimensionless_collision(family, c, clamp, opening_share);
   out.contact_time *= T;
   out.max_overlap *= speed * T;
   return out;
 }
 
-double damping_for_restitution(NormalFamily family, double e, bool clamp) {
+double damping_for_restitution(NormalFamily family, double e, bool clamp, double opening_share) {
   if (!(e > 0 && e <= 1)) throw std::domain_error("restitution must lie in (0, 1]");
   if (e == 1) return 0;
   double lo = 0, hi = 1;
-  while (dimensionless_collision(family, hi, clamp).restitution > e) {
+  while (dimensionless_collision(family, hi, clamp, opening_share).restitution > e) {
     lo = hi, hi *= 2;
     if (hi > 1e4) throw std::domain_error("no damping gives a restitution this small");
   }
   for (int k = 0; k < 60 && hi - lo > 1e-10 * hi; ++k) {
     const double mid = 0.5 * (lo + hi);
-    (dimensionless_collision(family, mid, clamp).restitution > e ? lo : hi) = mid;
+    (dimensionless_collision(family, mid, clamp, opening_share).restitution > e ? lo : hi) = mid;
   }
   return 0.5 * (lo + hi);
 }

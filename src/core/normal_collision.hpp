@@ -26,24 +26,26 @@ struct CollisionOutcome {
   bool separates = false;
 };
 
-// The dimensionless collision of a family at damping strength c (see above), clamp: F_N >= 0.
+// The dimensionless collision of a family at damping strength c (see above), clamp: F_N >= 0;
+// opening_share: the damping's share while the overlap shrinks (damped_overlap_rate).
 // Classical RK4 with a step of 1/20000 of the undamped contact time, shrinking to 1/8^7 of
 // that at the end, which is located on the cubic Hermite interpolant of the last step
 // (tests/physics/test_contact_models.cpp checks it against the closed form of the linear law and
 // a DOP853 table of the Tsuji law, data/reference/tsuji_restitution.csv). A pair still touching
 // after 60 units of time (20 undamped contact times) never separates: the paper's constants,
 // whose damping's attraction holds the pair.
-CollisionOutcome dimensionless_collision(NormalFamily family, double c, bool clamp);
+CollisionOutcome dimensionless_collision(NormalFamily family, double c, bool clamp, double opening_share = 1.0);
 
 // The same collision in SI units for a pair of reduced mass m_eff at impact speed v; `damping`
 // is gamma_N (1/s) for hertz and linear, alpha for hertz_tsuji.
-CollisionOutcome collision(NormalFamily family, double k_N, double damping, bool clamp, double m_eff, double speed);
+CollisionOutcome collision(NormalFamily family, double k_N, double damping, bool clamp, double m_eff, double speed,
+                           double opening_share = 1.0);
 
 // The time scale T above.
 double collision_time_scale(NormalFamily family, double k_N, double m_eff, double speed);
 
 // The dimensionless damping strength c that gives restitution e (0 < e <= 1), by bisection on the
 // monotone e(c); throws std::domain_error when no c up to 1e4 gives an e that small.
-double damping_for_restitution(NormalFamily family, double e, bool clamp);
+double damping_for_restitution(NormalFamily family, double e, bool clamp, double opening_share = 1.0);
 
 }  // namespace chute

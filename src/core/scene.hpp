@@ -14,7 +14,18 @@ enum class BedType { smooth, rough, flat, none };
 // Effective mass of a contact between a flowing disc and a fixed bed disc / the flat wall.
 // same_as_flow: the paper's eq. 7, M_eff = M_i M /(M_i + M) (bed discs "of the same material").
 // infinite_mass: a fixed body of infinite mass, M_eff = M_i.
-enum class BedEffectiveMass { same_as_flow, infinite_mass };
+// half_flow_mass: a bed disc of half a flow disc's mass, M_eff = M_i (M/2) / (M_i + M/2).
+enum class BedEffectiveMass { same_as_flow, infinite_mass, half_flow_mass };
+// The readings of the paper's law where its text leaves a choice (docs/model.md#open-choices).
+// Eq. 4's damping: on every overlap rate as written (always), or only while the contact closes.
+enum class DampingPhase { always, closing };
+// Eq. 6's slip: the physical relative surface velocity, or the rotation term R (w_i - w_j) as
+// printed.
+enum class SlipReading { physical, as_printed };
+// Eq. 5's Coulomb cap mu |F_N|: on the total normal force, or on its elastic part.
+enum class CoulombCap { total_normal_force, elastic_normal_force };
+// The lever of the tangential force: centre to the middle of the overlap (r - xi/2), or R.
+enum class LeverArm { contact_point, radius };
 enum class FrictionLaw { none, haff_werner, cundall_strack };
 // Rolling resistance (effects.rolling_resistance): a torque against the relative rolling rate.
 enum class RollingLaw { none, constant_torque, viscous };
@@ -58,6 +69,7 @@ struct Scene {
     BedType type = BedType::smooth;
     double radius_ratio = 0.66;  // R_S / R
     BedEffectiveMass effective_mass = BedEffectiveMass::same_as_flow;
+    bool friction = true;  // false: bed contacts carry no tangential force (a frictionless bed)
   } bed;
 
   struct Particles {
@@ -91,6 +103,10 @@ struct Scene {
   struct Effects {
     bool normal_damping = true;        // the gamma_N M_eff dxi/dt term of eq. 4
     bool clamp_normal_force = false;   // F_N >= 0 (no attraction while separating)
+    DampingPhase damping_phase = DampingPhase::always;  // eq. 4's damping on which overlap rates
+    SlipReading slip = SlipReading::physical;           // eq. 6
+    CoulombCap coulomb_cap = CoulombCap::total_normal_force;  // eq. 5
+    LeverArm lever_arm = LeverArm::contact_point;
     FrictionLaw friction = FrictionLaw::haff_werner;  // eq. 5, or the tangential spring
     RollingLaw rolling = RollingLaw::none;
     bool rotation = true;              // angular degrees of freedom; exist exactly with friction
@@ -188,6 +204,10 @@ inline bool given(double value) { return !std::isnan(value); }
 std::string to_string(BedType);
 std::string to_string(BedEffectiveMass);
 std::string to_string(FrictionLaw);
+std::string to_string(DampingPhase);
+std::string to_string(SlipReading);
+std::string to_string(CoulombCap);
+std::string to_string(LeverArm);
 std::string to_string(RollingLaw);
 std::string to_string(IntegratorKind);
 std::string to_string(InitialKind);

@@ -12,6 +12,7 @@
 #include <cstring>
 #include <limits>
 #include <span>
+#include <stdexcept>
 #include <type_traits>
 #include <vector>
 
@@ -30,7 +31,25 @@ struct ForceSetup {
   double bed_mass = 0;                  // mass a bed disc/wall counts with in eq. 7
   bool bed_infinite_mass = false;       // M_eff = M_i for bed contacts
   bool flat_wall = false;               // frictional wall on y = 0
+  bool bed_friction = true;             // false: bed and wall contacts carry no tangential force
+  double lever_overlap_share = 0.5;     // the levers r - share xi (lever_arm): 0.5 contact point, 0 radius
 };
+
+// The law of the bed's contacts: the flow's, or with a frictionless bed the flow's normal part
+// alone (a viscous friction with gamma_S = mu = 0 gives a zero force and no loss). A law with
+// a tangential spring has no frictionless form here: its spring would still release energy.
+template <class Law>
+Law bed_law_of(const Law& law, bool bed_friction) {
+  Law bed = law;
+  if (bed_friction) return bed;
+  if constexpr (Law::has_history || Law::has_rolling) {
+    throw std::logic_error("a frictionless bed is defined for the viscous tangential law without rolling resistance");
+  } else if constexpr (Law::uses_rotation) {
+    bed.friction.gamma_S = 0;
+    bed.friction.mu = 0;
+  }
+  return bed;
+}
 
 // Rates summed over all contacts at the last evaluation.
 struct ForceTally {
@@ -56,7 +75,7 @@ class ChuteForces {
   static constexpr double kSkinFraction = 0.1;
 
   ChuteForces(Law law, BedDiscs bed, ForceSetup setup)
-      : law_(law), bed_(std::move(bed)), setup_(setup),
+      : law_(law), bed_law_(bed_law_of(law, setup.bed_friction)), bed_(std::move(bed)), setup_(setup),
         list_(setup.cell_size, kSkinFraction * setup.cell_size, 1.0, kMaxLag) {}
 
   // Pairs whose indices lie further apart go to the list's far pairs, computed after the pass
@@ -141,9 +160,11 @@ class ChuteForces {
   void set_stepping(double dt) {
     if constexpr (Law::has_history) law_.friction.dt = dt, law_.friction.inv_dt = dt > 0 ? 1.0 / dt : 0.0;
     if constexpr (Law::has_rolling) law_.rolling.inv_dt = dt > 0 ? 1.0 / dt : 0.0;
+    bed_law_ = bed_law_of(law_, setup_.bed_friction);
   }
 
   const Law& law() const { return law_; }
+  const Law& bed_law() const { return bed_law_; }  // of bed discs and the wall
   const ForceTally& tally() const { return tally_; }
   const ForceSetup& setup() const { return setup_; }
   std::size_t occupied_cells() const { return list_.occupied_cells(); }  // at the last neighbour-list build
@@ -209,7 +230,7 @@ class ChuteForces {
           if (!(d.radius[i] - d.y[i] > 0)) wall_stretch_[i] = 0;  // opened (or never closed)
       }
     for_each_wall_contact(d, [&](std::size_t i, std::size_t, const ContactKinematics& c) {
-      const ContactResponse r = law_.respond(c);
+      const ContactResponse r = bed_law_.respond(c);
       if constexpr (Law::has_history) wall_stretch_[i] = r.stretch;
       d.fx[i] += r.fx;
       d.fy[i] += r.fy;
@@ -259,8 +280,9 @@ class ChuteForces {
     Law law = law_;
     if constexpr (Law::has_history) law.friction.dt = 0, law.friction.inv_dt = 0;
     if constexpr (Law::has_rolling) law.rolling.inv_dt = 0;
+    const Law bed_law = bed_law_of(law, setup_.bed_friction);
     auto add = [&](std::size_t i, std::int32_t partner, PartnerKind kind, const ContactKinematics& c, double branch) {
-      const ContactResponse r = law.respond(c);
+      const ContactResponse r = (kind == PartnerKind::disc ? law : bed_law).respond(c);
       Contact k;
       k.i = static_cast<std::int32_t>(i), k.partner = partner, k.kind = kind;
       k.nx = c.nx, k.ny = c.ny, k.overlap = c.overlap;
@@ -277,8 +299,8 @@ class ChuteForces {
       for (std::size_t q = 0; q < flow->size(); ++q)
         if (pair_contact<FlowPartner>(d, (*flow)[q], f)) {
           if constexpr (Law::has_history) f.c.stretch = stretch[q];
-          // Centre to centre: the two levers add up to the distance (contact_lever).
-          add(f.i, static_cast<std::int32_t>(f.j), PartnerKind::disc, f.c, f.c.lever_i + f.c.lever_j);
+          // Centre to centre, whatever lever the law reads (lever_arm).
+          add(f.i, static_cast<std::int32_t>(f.j), PartnerKind::disc, f.c, d.radius[f.i] + d.radius[f.j] - f.c.overlap);
         }
     }
     const double* bed_stretch = nullptr;
@@ -286,10 +308,10 @@ class ChuteForces {
     for (std::size_t q = 0; q < list_.bed_pairs().size(); ++q)
       if (pair_contact<BedPartner>(d, list_.bed_pairs()[q], f)) {
         if constexpr (Law::has_history) f.c.stretch = bed_stretch[q];
-        add(f.i, static_cast<std::int32_t>(f.j), PartnerKind::bed, f.c, f.c.lever_i);  // contact point to centre
+        add(f.i, static_cast<std::int32_t>(f.j), PartnerKind::bed, f.c, contact_lever(d.radius[f.i], f.c.overlap));  // contact point to centre
       }
     for_each_wall_contact(d, [&](std::size_t i, std::size_t, const ContactKinematics& c) {
-      add(i, -1, PartnerKind::wall, c, c.lever_i);
+      add(i, -1, PartnerKind::wall, c, contact_lever(d.radius[i], c.overlap));
     });
   }
 
@@ -321,7 +343,8 @@ class ChuteForces {
       note_overlap(overlap, d.radius[i], i, kWall);
       ContactKinematics c{0.0, 1.0, overlap, d.vx[i], d.vy[i],
                           Law::uses_rotation ? d.omega[i] : 0.0, 0.0,
-                          contact_lever(d.radius[i], overlap), 0.0, bed_effective_mass(d.mass[i])};
+                          lever_arm(d.radius[i], overlap, setup_.lever_overlap_share), 0.0,
+                          bed_effective_mass(d.mass[i])};
       if constexpr (Law::has_history) c.stretch = i < wall_stretch_.size() ? wall_stretch_[i] : 0.0;
       if constexpr (Law::has_rolling) c.rolling_radius = d.radius[i], c.rolling_inertia = d.inertia[i];
       visit(i, kWall, c);
@@ -363,7 +386,8 @@ class ChuteForces {
     const double overlap = reach - dist;
     ContactKinematics c{dx * inv_dist, dy * inv_dist, overlap, d.vx[i] - vxj, d.vy[i] - vyj,
                         Law::uses_rotation ? d.omega[i] : 0.0, wj,
-                        contact_lever(d.radius[i], overlap), contact_lever(rj, overlap), m_eff};
+                        lever_arm(d.radius[i], overlap, setup_.lever_overlap_share),
+                        lever_arm(rj, overlap, setup_.lever_overlap_share), m_eff};
     if constexpr (Law::has_rolling) {
       c.rolling_radius = d.radius[i] * rj / (d.radius[i] + rj);
       c.rolling_inertia = Partner::moves ? effective_mass(d.inertia[i], d.inertia[j]) : d.inertia[i];
@@ -455,7 +479,8 @@ class ChuteForces {
     const double* __restrict rj = Partner::moves ? d.radius.data() : bed_.radius.data();
     // Locals, not members: the stores into the block could alias `this` as far as the compiler
     // knows, which would reload every constant per candidate and keep the loop scalar.
-    const Law law = law_;
+    const Law law = Partner::moves ? law_ : bed_law_;
+    const double lever_share = setup_.lever_overlap_share;
     const bool bed_infinite_mass = setup_.bed_infinite_mass;
     const double bed_mass = setup_.bed_mass;
     const double length = setup_.length, half = 0.5 * setup_.length;
@@ -498,7 +523,8 @@ class ChuteForces {
       }
       ContactKinematics c{dx * inv_dist, dy * inv_dist, overlap, vxi[i] - vxj, vyi[i] - vyj,
                           Law::uses_rotation ? wi[i] : 0.0, wj,
-                          contact_lever(radius_i(i), overlap), contact_lever(radius_j(j), overlap), m_eff};
+                          lever_arm(radius_i(i), overlap, lever_share), lever_arm(radius_j(j), overlap, lever_share),
+                          m_eff};
       if constexpr (Law::has_history) c.stretch = stretch[k];
       if constexpr (Law::has_rolling) {
         auto inertia_of = [&](std::size_t q) { return Uniform ? uniform_inertia : inertia[q]; };
@@ -989,6 +1015,7 @@ class ChuteForces {
   }
 
   Law law_;
+  Law bed_law_;  // bed_law_of(law_)
   BedDiscs bed_;
   ForceSetup setup_;
   NeighbourList list_;

@@ -68,9 +68,9 @@ class SplitDampingForces : public ChuteForces<Law> {
 
  private:
   void relax_one(Discs& d, const ContactRecord& c, double h) {
-    const Law& law = this->law();
     const std::size_t i = c.i, j = c.j;
     const bool free_j = j != kImmovable;
+    const Law& law = free_j ? this->law() : this->bed_law();
     const double inv_mi = 1.0 / d.mass[i], inv_mj = free_j ? 1.0 / d.mass[j] : 0.0;
     const double vxj = free_j ? d.vx[j] : 0.0, vyj = free_j ? d.vy[j] : 0.0;
     // Normal: impulse p on i along n (and -p on j).
@@ -89,13 +89,22 @@ class SplitDampingForces : public ChuteForces<Law> {
       const double inv_ii = 1.0 / d.inertia[i], inv_ij = free_j ? 1.0 / d.inertia[j] : 0.0;
       const double wj = free_j ? d.omega[j] : 0.0;
       const double vxj2 = free_j ? d.vx[j] : 0.0, vyj2 = free_j ? d.vy[j] : 0.0;
-      const double w0 = (d.vx[i] - vxj2) * tx + (d.vy[i] - vyj2) * ty - (c.lever_i * d.omega[i] + c.lever_j * wj);
+      // The contact point's slip w0 and what an impulse q along t does to it (w0 + q inv_k), and
+      // the slip as the law reads eq. 6 (ContactLaw::respond), which the relaxation decays: the
+      // partner's rotation enters it with the reading's sign, in the slip and in its response.
+      const double spin_sign = law.reading.partner_spin_sign;
+      const double along_t = (d.vx[i] - vxj2) * tx + (d.vy[i] - vyj2) * ty;
+      const double w0 = along_t - (c.lever_i * d.omega[i] + c.lever_j * wj);
       const double inv_k = inv_mi + inv_mj + c.lever_i * c.lever_i * inv_ii + c.lever_j * c.lever_j * inv_ij;
-      const double q = law.friction.slip_impulse(w0, c.m_eff, inv_k, h, spring_impulse + p);
+      const double read_w0 = along_t - (c.lever_i * d.omega[i] + spin_sign * (c.lever_j * wj));
+      const double read_inv_k =
+          inv_mi + inv_mj + c.lever_i * c.lever_i * inv_ii + spin_sign * (c.lever_j * c.lever_j * inv_ij);
+      const double cap_impulse = law.reading.cap_on_elastic > 0 ? spring_impulse : spring_impulse + p;
+      const double q = law.friction.slip_impulse(read_w0, c.m_eff, read_inv_k, h, cap_impulse);
       apply_impulse(d, i, j, free_j, q * tx, q * ty, inv_mi, inv_mj);
       d.omega[i] -= c.lever_i * q * inv_ii;
       if (free_j) d.omega[j] -= c.lever_j * q * inv_ij;
-      losses_.tangential -= q * (w0 + (w0 + q * inv_k)) * 0.5;
+      losses_.tangential -= q * (w0 + (w0 + q * inv_k)) * 0.5;  // kinetic energy removed (as printed: may be < 0)
     }
   }
 

@@ -39,6 +39,12 @@ std::string describe_effects(const Scene& s) {
   else
     e += ", friction=none, rotation=off";
   if (s.effects.rolling != RollingLaw::none) e += ", rolling_resistance=" + to_string(s.effects.rolling);
+  // The readings of the paper's open choices, named only where they differ from the default.
+  if (s.effects.damping_phase != DampingPhase::always) e += ", normal_damping_while=" + to_string(s.effects.damping_phase);
+  if (s.effects.slip != SlipReading::physical) e += ", slip_velocity=" + to_string(s.effects.slip);
+  if (s.effects.coulomb_cap != CoulombCap::total_normal_force) e += ", coulomb_cap=" + to_string(s.effects.coulomb_cap);
+  if (s.effects.lever_arm != LeverArm::contact_point) e += ", lever_arm=" + to_string(s.effects.lever_arm);
+  if (!s.bed.friction) e += ", bed_friction=off";
   e += s.effects.gravity ? ", gravity=on" : ", gravity=off";
   e += ", bed=" + to_string(s.bed.type);
   if (s.bed.type != BedType::none)
@@ -64,9 +70,11 @@ Engine::Engine(const Scene& s, Chute chute, Discs discs)
   setup.gravity_y = gravity_y_;
   setup.length = chute_.length;
   setup.cell_size = 2.0 * max_radius;
-  setup.bed_mass = s.particles.mass;
+  setup.bed_mass = s.bed.effective_mass == BedEffectiveMass::half_flow_mass ? 0.5 * s.particles.mass : s.particles.mass;
   setup.bed_infinite_mass = s.bed.effective_mass == BedEffectiveMass::infinite_mass;
   setup.flat_wall = s.bed.type == BedType::flat;
+  setup.bed_friction = s.bed.friction;
+  setup.lever_overlap_share = s.effects.lever_arm == LeverArm::radius ? 0.0 : 0.5;
   if (chute_.length < 2.0 * setup.cell_size)
     throw SceneError("chute.length_R", 0,
                      "chute.length_R: the chute (L = " + std::to_string(chute_.length) +

@@ -7,6 +7,7 @@
 #include <utility>
 #include <vector>
 
+#include "core/contact_laws.hpp"
 #include "core/kinds.hpp"
 #include "kernel/chute_forces.hpp"
 #include "kernel/integrators.hpp"
@@ -142,22 +143,23 @@ std::unique_ptr<KernelBase> make_kernel_for(const Normal& normal, const Scene& s
   const RollingResistance resistance{s.effects.rolling == RollingLaw::constant_torque ? c.mu_R : 0.0,
                                      s.effects.rolling == RollingLaw::viscous ? c.eta_R : 0.0,
                                      1.0 / s.integration.dt};
+  const TangentialReading reading = tangential_reading_of(s);
   switch (s.effects.friction) {
     case FrictionLaw::none:
       return kernel_for_law(ContactLaw<Normal, NoFriction>{normal, {}}, s, std::move(bed), setup);
     case FrictionLaw::haff_werner: {
       const HaffWernerFriction f{c.gamma_S, c.mu};
       if (rolling)
-        return kernel_for_law(ContactLaw<Normal, HaffWernerFriction, RollingResistance>{normal, f, resistance}, s,
+        return kernel_for_law(ContactLaw<Normal, HaffWernerFriction, RollingResistance>{normal, f, resistance, reading}, s,
                               std::move(bed), setup);
-      return kernel_for_law(ContactLaw<Normal, HaffWernerFriction>{normal, f}, s, std::move(bed), setup);
+      return kernel_for_law(ContactLaw<Normal, HaffWernerFriction>{normal, f, {}, reading}, s, std::move(bed), setup);
     }
     case FrictionLaw::cundall_strack: {
       const CundallStrackFriction f{c.k_T, c.gamma_T, c.mu, s.integration.dt, 1.0 / s.integration.dt};
       if (rolling)
-        return kernel_for_law(ContactLaw<Normal, CundallStrackFriction, RollingResistance>{normal, f, resistance}, s,
+        return kernel_for_law(ContactLaw<Normal, CundallStrackFriction, RollingResistance>{normal, f, resistance, reading}, s,
                               std::move(bed), setup);
-      return kernel_for_law(ContactLaw<Normal, CundallStrackFriction>{normal, f}, s, std::move(bed), setup);
+      return kernel_for_law(ContactLaw<Normal, CundallStrackFriction>{normal, f, {}, reading}, s, std::move(bed), setup);
     }
   }
   throw std::logic_error("unknown effects.friction");

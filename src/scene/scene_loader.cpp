@@ -69,9 +69,26 @@ constexpr std::array<NamedValue<BedType>, 4> kBedTypeNames{{
     {BedType::flat, "flat"},
     {BedType::none, "none"},
 }};
-constexpr std::array<NamedValue<BedEffectiveMass>, 2> kBedEffectiveMassNames{{
+constexpr std::array<NamedValue<BedEffectiveMass>, 3> kBedEffectiveMassNames{{
     {BedEffectiveMass::same_as_flow, "same_as_flow"},
     {BedEffectiveMass::infinite_mass, "infinite_mass"},
+    {BedEffectiveMass::half_flow_mass, "half_flow_mass"},
+}};
+constexpr std::array<NamedValue<DampingPhase>, 2> kDampingPhaseNames{{
+    {DampingPhase::always, "always"},
+    {DampingPhase::closing, "closing"},
+}};
+constexpr std::array<NamedValue<SlipReading>, 2> kSlipReadingNames{{
+    {SlipReading::physical, "physical"},
+    {SlipReading::as_printed, "as_printed"},
+}};
+constexpr std::array<NamedValue<CoulombCap>, 2> kCoulombCapNames{{
+    {CoulombCap::total_normal_force, "total_normal_force"},
+    {CoulombCap::elastic_normal_force, "elastic_normal_force"},
+}};
+constexpr std::array<NamedValue<LeverArm>, 2> kLeverArmNames{{
+    {LeverArm::contact_point, "contact_point"},
+    {LeverArm::radius, "radius"},
 }};
 constexpr std::array<NamedValue<FrictionLaw>, 3> kFrictionLawNames{{
     {FrictionLaw::none, "none"},
@@ -117,6 +134,10 @@ constexpr std::span<const NamedValue<BedEffectiveMass>> names_of(BedEffectiveMas
   return kBedEffectiveMassNames;
 }
 constexpr std::span<const NamedValue<FrictionLaw>> names_of(FrictionLaw) { return kFrictionLawNames; }
+constexpr std::span<const NamedValue<DampingPhase>> names_of(DampingPhase) { return kDampingPhaseNames; }
+constexpr std::span<const NamedValue<SlipReading>> names_of(SlipReading) { return kSlipReadingNames; }
+constexpr std::span<const NamedValue<CoulombCap>> names_of(CoulombCap) { return kCoulombCapNames; }
+constexpr std::span<const NamedValue<LeverArm>> names_of(LeverArm) { return kLeverArmNames; }
 constexpr std::span<const NamedValue<RollingLaw>> names_of(RollingLaw) { return kRollingLawNames; }
 constexpr std::span<const NamedValue<IntegratorKind>> names_of(IntegratorKind) { return kIntegratorNames; }
 constexpr std::span<const NamedValue<InitialKind>> names_of(InitialKind) { return kInitialKindNames; }
@@ -158,6 +179,10 @@ std::vector<std::string_view> choice_names() {
 std::string to_string(BedType value) { return name_of(value); }
 std::string to_string(BedEffectiveMass value) { return name_of(value); }
 std::string to_string(FrictionLaw value) { return name_of(value); }
+std::string to_string(DampingPhase value) { return name_of(value); }
+std::string to_string(SlipReading value) { return name_of(value); }
+std::string to_string(CoulombCap value) { return name_of(value); }
+std::string to_string(LeverArm value) { return name_of(value); }
 std::string to_string(RollingLaw value) { return name_of(value); }
 std::string to_string(GuardAction value) { return name_of(value); }
 std::string to_string(IntegratorKind value) { return name_of(value); }
@@ -641,7 +666,15 @@ const std::vector<KeyDescriptor>& schema() {
        .kind = ValueKind::choice,
        .default_yaml = "same_as_flow",
        .choices = choice_names<BedEffectiveMass>(),
+       .rule = "the bed's mass in eq. 7: same_as_flow M_eff = M_i M/(M_i + M) (the paper), infinite_mass M_eff = "
+               "M_i, half_flow_mass M_eff = M_i (M/2)/(M_i + M/2)",
        .access = field<&S::bed, &S::Bed::effective_mass>()},
+      {.path = "bed.friction",
+       .kind = ValueKind::boolean,
+       .default_yaml = "true",
+       .rule = "false: bed contacts carry no tangential force (a frictionless bed); needs effects.friction "
+               "haff_werner and no rolling resistance",
+       .access = field<&S::bed, &S::Bed::friction>()},
 
       {.path = "particles.count",
        .kind = ValueKind::integer,
@@ -753,6 +786,34 @@ const std::vector<KeyDescriptor>& schema() {
        .rule = "true: F_N >= 0, no attraction while discs separate; needs effects.normal_damping (only the "
                "damping can make F_N negative)",
        .access = field<&S::effects, &S::Effects::clamp_normal_force>()},
+      {.path = "effects.normal_damping_while",
+       .kind = ValueKind::choice,
+       .default_yaml = "always",
+       .choices = choice_names<DampingPhase>(),
+       .rule = "always: eq. 4's damping on every overlap rate, as written; closing: only while dxi/dt > 0 (no "
+               "damping while discs separate); needs effects.normal_damping",
+       .access = field<&S::effects, &S::Effects::damping_phase>()},
+      {.path = "effects.slip_velocity",
+       .kind = ValueKind::choice,
+       .default_yaml = "physical",
+       .choices = choice_names<SlipReading>(),
+       .rule = "physical: v_t = (v_i - v_j).t - (l_i w_i + l_j w_j); as_printed: eq. 6's rotation term "
+               "l (w_i - w_j); needs effects.friction",
+       .access = field<&S::effects, &S::Effects::slip>()},
+      {.path = "effects.coulomb_cap",
+       .kind = ValueKind::choice,
+       .default_yaml = "total_normal_force",
+       .choices = choice_names<CoulombCap>(),
+       .rule = "the F_N of the Coulomb cap mu |F_N|: the total normal force (damping included), or its elastic "
+               "part k_N xi^{3/2}; needs effects.friction",
+       .access = field<&S::effects, &S::Effects::coulomb_cap>()},
+      {.path = "effects.lever_arm",
+       .kind = ValueKind::choice,
+       .default_yaml = "contact_point",
+       .choices = choice_names<LeverArm>(),
+       .rule = "contact_point: r - xi/2, the two levers adding up to the centre distance; radius: r, as eq. 6 "
+               "writes R; needs effects.friction",
+       .access = field<&S::effects, &S::Effects::lever_arm>()},
       {.path = "effects.friction",
        .kind = ValueKind::choice,
        .default_yaml = "none",
@@ -1905,6 +1966,36 @@ void resolve_effects(Resolution& r) {
     fail(*rotation, "frictional discs must rotate (effects.friction = " + to_string(e.friction) + ", " +
                         r.at("effects.friction").location() + "); valid: true, or leave it out");
   }
+  if (const Entry& phase = r.at("effects.normal_damping_while"); e.damping_phase != DampingPhase::always && !e.normal_damping)
+    fail(phase, "has no damping to restrict: effects.normal_damping is false (" + r.at("effects.normal_damping").location() +
+                    "); valid: always, or effects.normal_damping: true");
+  // A reading other than the default of a tangential law the scene does not have is an error
+  // (the defaults themselves come back in every resolved scene).
+  for (const auto& [key, read] : {std::pair{"effects.slip_velocity", e.slip != SlipReading::physical},
+                                  std::pair{"effects.coulomb_cap", e.coulomb_cap != CoulombCap::total_normal_force},
+                                  std::pair{"effects.lever_arm", e.lever_arm != LeverArm::contact_point}})
+    if (read && !frictional)
+      fail(r.at(key), "reads the tangential law, which this scene does not have (effects.friction = none, " +
+                          r.at("effects.friction").location() + "); valid: leave it out, or effects.friction: haff_werner");
+  if (const Entry& slip = r.at("effects.slip_velocity"); e.slip == SlipReading::as_printed) {
+    if (!r.scene.particles.distribution.is_single())
+      fail(slip, "as_printed is eq. 6 with one radius R for every disc (particles.radius is a distribution, " +
+                     r.at("particles.radius").location() + "); valid: physical");
+    if (e.friction == FrictionLaw::cundall_strack)
+      fail(slip, "as_printed is eq. 6, read with eq. 5's viscous friction (effects.friction = cundall_strack, " +
+                     r.at("effects.friction").location() + "); valid: physical, or effects.friction: haff_werner");
+  }
+  if (!r.scene.bed.friction) {
+    const Entry& bed_friction = r.at("bed.friction");
+    if (e.friction != FrictionLaw::haff_werner)
+      fail(bed_friction, "a frictionless bed is defined for effects.friction haff_werner (effects.friction = " +
+                             to_string(e.friction) + ", " + r.at("effects.friction").location() + "); valid: true");
+    if (e.rolling != RollingLaw::none)
+      fail(bed_friction, "a frictionless bed is defined without rolling resistance (effects.rolling_resistance = " +
+                             to_string(e.rolling) + "); valid: true, or effects.rolling_resistance: none");
+    if (r.scene.bed.type == BedType::none)
+      fail(bed_friction, "a frictionless bed needs a bed (bed.type none); valid: leave it out");
+  }
   if (e.clamp_normal_force && !e.normal_damping)
     fail(r.at("effects.clamp_normal_force"),
          "has nothing to clamp: without effects.normal_damping the Hertz force is never attractive; valid: false, or "
@@ -1993,7 +2084,8 @@ void resolve_contact_constants(Resolution& r) {
     fail(law, "needs its stiffness; valid: contact.k_N > 0, or contact.contact_time");
   const double m_pair = 0.5 * r.scene.particles.mass;
   const double speed = impact_speed != nullptr ? c.impact_speed : 1.0;
-  if (family == NormalFamily::linear && !e.clamp_normal_force) {
+  const double opening_share = e.damping_phase == DampingPhase::closing ? 0.0 : 1.0;
+  if (family == NormalFamily::linear && !e.clamp_normal_force && opening_share == 1.0) {
     // The damped oscillator in closed form (docs/model.md#contact-models-beyond-the-paper).
     const double L = -std::log(c.restitution);
     if (contact_time != nullptr) {
@@ -2007,12 +2099,12 @@ void resolve_contact_constants(Resolution& r) {
   }
   double strength;
   try {
-    strength = damping_for_restitution(family, c.restitution, e.clamp_normal_force);
+    strength = damping_for_restitution(family, c.restitution, e.clamp_normal_force, opening_share);
   } catch (const std::domain_error&) {
     fail(*restitution, "is too small for any damping of this law to give; valid: 1e-4 < restitution <= 1");
   }
   if (contact_time != nullptr) {
-    const double tau = dimensionless_collision(family, strength, e.clamp_normal_force).contact_time;
+    const double tau = dimensionless_collision(family, strength, e.clamp_normal_force, opening_share).contact_time;
     const double T = c.contact_time / tau;
     c.k_N = family == NormalFamily::linear ? m_pair / (T * T) : m_pair / (std::pow(T, 2.5) * std::sqrt(speed));
   }

@@ -43,20 +43,25 @@ std::string format_contact_law(const Scene& s) {
       out += printf_string("normal law                 hertz_tsuji: k_N = %.6g N/m^1.5, alpha = %.6g", c.k_N, damping);
       break;
   }
-  out += clamp ? ", clamped (F_N >= 0)\n" : ", not clamped\n";
+  out += clamp ? ", clamped (F_N >= 0)" : ", not clamped";
+  out += s.effects.damping_phase == DampingPhase::closing ? ", damped only while closing\n" : "\n";
   if (given(c.restitution))
     out += printf_string("  from                     restitution %.6g%s%s\n", c.restitution,
                          given(c.contact_time) ? printf_string(", contact_time %.6g s", c.contact_time).c_str() : "",
                          given(c.impact_speed) ? printf_string(" at %.6g m/s", c.impact_speed).c_str() : "");
-  // The pairs a chute has: two flow discs, and a flow disc on the bed (eq. 7 or infinite mass).
+  // The pairs a chute has: two flow discs, and a flow disc on the bed (eq. 7 with bed.effective_mass).
   const double M = s.particles.mass;
   struct Pair {
     const char* name;
     double m_eff;
   };
   std::vector<Pair> pairs = {{"flow pair", 0.5 * M}};
-  if (s.bed.type != BedType::none)
-    pairs.push_back({"on the bed", s.bed.effective_mass == BedEffectiveMass::infinite_mass ? M : effective_mass(M, M)});
+  if (s.bed.type != BedType::none) {
+    const double bed_m_eff = s.bed.effective_mass == BedEffectiveMass::infinite_mass    ? M
+                             : s.bed.effective_mass == BedEffectiveMass::half_flow_mass ? effective_mass(M, 0.5 * M)
+                                                                                        : effective_mass(M, M);
+    pairs.push_back({"on the bed", bed_m_eff});
+  }
   // The linear law's collision is the same at every speed: one suffices.
   std::vector<double> speeds = {1.0};
   if (family != NormalFamily::linear) {
@@ -68,7 +73,7 @@ std::string format_contact_law(const Scene& s) {
   for (const Pair& p : pairs) {
     std::string line = printf_string("  head-on, %-10s       M_eff = %.4g kg:", p.name, p.m_eff);
     for (std::size_t k = 0; k < speeds.size(); ++k) {
-      const CollisionOutcome o = collision(family, c.k_N, damping, clamp, p.m_eff, speeds[k]);
+      const CollisionOutcome o = collision(family, c.k_N, damping, clamp, p.m_eff, speeds[k], opening_share_of(s));
       stuck |= !o.separates;
       line += (k ? "; " : " ") +
               (family == NormalFamily::linear ? std::string("at any speed ") : printf_string("at %g m/s ", speeds[k])) +

@@ -53,6 +53,7 @@ const std::string kFull =
     "effects:\n"
     "  normal_damping: true\n"
     "  clamp_normal_force: true\n"
+    "  normal_damping_while: closing\n"
     "  friction: none\n"
     "  rotation: false\n"
     "  gravity: true\n"
@@ -136,6 +137,11 @@ void check_same_scene(const chute::Scene& a, const chute::Scene& b) {
   CHECK(a.contact.gamma_S == b.contact.gamma_S);
   CHECK(a.contact.mu == b.contact.mu);
   CHECK(a.effects.clamp_normal_force == b.effects.clamp_normal_force);
+  CHECK(a.effects.damping_phase == b.effects.damping_phase);
+  CHECK(a.effects.slip == b.effects.slip);
+  CHECK(a.effects.coulomb_cap == b.effects.coulomb_cap);
+  CHECK(a.effects.lever_arm == b.effects.lever_arm);
+  CHECK(a.bed.friction == b.bed.friction);
   CHECK(a.effects.friction == b.effects.friction);
   CHECK(a.initial.kind == b.initial.kind);
   CHECK(a.initial.spacing_R == b.initial.spacing_R);
@@ -714,6 +720,34 @@ TEST_CASE("scene files: size limit and read failures", "[scene_loader]") {
   }
 }
 
+TEST_CASE("the readings of the paper's open choices load, reload, and are refused where they read nothing",
+          "[scene_loader]") {
+  const std::string frictional = kMinimal +
+                                 "effects:\n  normal_damping: true\n  friction: haff_werner\n"
+                                 "  slip_velocity: as_printed\n  coulomb_cap: elastic_normal_force\n"
+                                 "  lever_arm: radius\n";
+  const chute::LoadedScene first = load(frictional, {"bed.friction=false", "bed.effective_mass=half_flow_mass"});
+  CHECK(first.scene.effects.slip == chute::SlipReading::as_printed);
+  CHECK(first.scene.effects.coulomb_cap == chute::CoulombCap::elastic_normal_force);
+  CHECK(first.scene.effects.lever_arm == chute::LeverArm::radius);
+  CHECK_FALSE(first.scene.bed.friction);
+  CHECK(first.scene.bed.effective_mass == chute::BedEffectiveMass::half_flow_mass);
+  const chute::LoadedScene second = load(first.resolved_yaml);
+  check_same_scene(first.scene, second.scene);
+  CHECK(second.resolved_yaml == first.resolved_yaml);
+
+  CHECK_THAT(error_of(kMinimal, {"effects.normal_damping_while=closing"}).what(),
+             Contains("--set effects.normal_damping_while=closing: has no damping to restrict"));
+  CHECK_THAT(error_of(kMinimal, {"effects.slip_velocity=as_printed"}).what(),
+             Contains("--set effects.slip_velocity=as_printed: reads the tangential law, which this scene does not have"));
+  CHECK_THAT(error_of(kMinimal, {"effects.lever_arm=radius"}).what(), Contains("--set effects.lever_arm=radius: reads the"));
+  CHECK_THAT(error_of(kMinimal, {"effects.coulomb_cap=sometimes"}).what(), Contains("total_normal_force"));
+  CHECK_THAT(error_of(frictional, {"particles.radius={distribution: uniform, min: 8, max: 12}"}).what(),
+             Contains("as_printed is eq. 6 with one radius R"));
+  CHECK_THAT(error_of(kMinimal + "effects:\n  friction: cundall_strack\ncontact:\n  k_T: 10\n", {"bed.friction=false"}).what(),
+             Contains("--set bed.friction=false: a frictionless bed is defined for effects.friction haff_werner"));
+}
+
 TEST_CASE("resolved_yaml loads back to the same scene", "[scene_loader]") {
   SECTION("full scene") {
     const chute::LoadedScene first = load(kFull);
@@ -799,7 +833,7 @@ TEST_CASE("to_string names every enumerator", "[scene_loader]") {
 
 TEST_CASE("describe_schema lists every key once", "[scene_loader]") {
   const std::string schema = chute::describe_schema();
-  CHECK(std::count(schema.begin(), schema.end(), '\n') == 68);  // 68 keys
+  CHECK(std::count(schema.begin(), schema.end(), '\n') == 73);  // 73 keys
   CHECK_THAT(schema, Contains("chute.angle_deg"));
   CHECK_THAT(schema, Contains("-90 < angle_deg < 90"));
   CHECK_THAT(schema, Contains("integration.end_time"));
