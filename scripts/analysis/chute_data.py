@@ -329,11 +329,12 @@ def load(path):
         return None
 
 
-def load_cases(out, include_interrupted=False):
-    """{case: [Run sorted by seed]} from OUT/runs/<case>/seed<k>.h5; interrupted runs (a batch
-    stopped by hand) are left out unless include_interrupted."""
+def load_cases(out, include_interrupted=False, runs="runs"):
+    """{case: [Run sorted by seed]} from OUT/<runs>/<case>/seed<k>.h5 (runs: "runs", or
+    "runs/<reading>" for the readings sweep); interrupted runs (a batch stopped by hand) are
+    left out unless include_interrupted."""
     cases = {}
-    for d in sorted(glob.glob(os.path.join(out, "runs", "*"))):
+    for d in sorted(glob.glob(os.path.join(out, runs, "*"))):
         if not os.path.isdir(d):
             continue
         runs = [load(p) for p in glob.glob(os.path.join(d, "seed*.h5"))]

@@ -2,6 +2,12 @@
 """Checks the paper's claims against a reproduce-paper.sh output directory.
 
 Usage: /usr/bin/python3 scripts/analysis/paper_claims.py OUT
+       /usr/bin/python3 scripts/analysis/paper_claims.py --readings OUT
+  --readings: OUT/runs/<reading>/<case>/seed<k>.h5 (configs/sweeps/paper-readings.yaml): every
+  reading scored seed by seed against the paper's 12 claims (READING_CLAIMS below, each with the
+  test a seed passes); a reading reproduces a claim when >= 75 % of its seeds pass it, partly at
+  >= 50 %. Writes OUT/readings.md (the ranked table and the claims), readings.csv and
+  readings_seeds.csv.
   reads OUT/runs/<case>/seed<k>.h5 (and OUT/logs/*/seed<k>.wall, OUT/wall_time.txt) and writes
   OUT/claims.md and OUT/claims.csv: one row per claim with the paper's statement, our metric,
   our value over seeds (a fraction, or median [IQR] over seeds, never a single run), the
@@ -202,7 +208,204 @@ def T_per_disc(runs, t):
         if runs else np.nan
 
 
+# ---------------------------------------------------------------------------------------------
+# Readings: every reading of the open choices scored against the paper's 12 claims, seed by seed
+# (--readings OUT; OUT/runs/<reading>/<case>/seed<k>.h5 from configs/sweeps/paper-readings.yaml).
+
+READING_CLAIMS = (
+    ("kink", "smooth 20°: the energy rises with a sharp kink (fig. 3)",
+     "a paper-like kink (rising on both sides, the slope at least 3 times steeper after it)"),
+    ("kink_time", "... between 90,000 and 110,000 steps",
+     "that kink at 90 s <= t <= 110 s"),
+    ("block", "low-energy regime: all grains below h ~ 100 form one block (fig. 4)",
+     "at t_low: the largest cluster holds >= 0.7 of the discs with h < 100 m, its members' 90th height percentile in [60, 140] m"),
+    ("surface", "... the free surface grains are 1.3-1.5 times as fast as the block (fig. 6)",
+     "at t_low (11 frames, ±2.5 s): mean |v_x| of the free discs above the block / the block's in [1.2, 1.6]"),
+    ("density", "the density profile barely changes across the kink (figs 5, 9)",
+     "max |Δ area fraction| <= 0.15 between the windows before and after the seed's kink (without a kink: the 90 s and 110 s windows), bins > 0.1 in both"),
+    ("breakup", "high-energy regime: the block breaks into many smaller clusters (fig. 8)",
+     "at t_high: >= 3 clusters of >= 3 discs, the largest at most half the size of the block at t_low"),
+    ("shear", "... the velocity rises continually from the bed to the top (fig. 10)",
+     "in the window at t_high: Spearman rank correlation of -v_x with h over the dense bins (area fraction > 0.1) >= 0.9, and no step between neighbouring bins above 0.3 of the total rise"),
+    ("parabolic", "rough 20°: the energy is roughly parabolic in time, with no kink (fig. 12)",
+     "R² >= 0.98 of a parabola fitted to T(t) over 10-100 s, and no paper-like kink"),
+    ("zones", "rough 20°: three zones in the velocity profile (fig. 15)",
+     "in the 80 s window: u = -v_x rises in the lower third of the dense flow (s_low > 0), is flat in the middle third (s_mid < 0.5 s_low), and the grains above the dense top are faster (u_top > 1.1 u_mid)"),
+    ("cluster_middle", "rough 20°: the cluster density is highest in the middle zone (fig. 16)",
+     "at 80 s: the cluster density's maximum over the dense bins is interior and exceeds both ends by >= 0.1"),
+    ("rotation", "the rotational energy is negligible (all cases)",
+     "median over t >= 1 s of T_rot / T_trans < 0.05 in each of the seed's three runs"),
+    ("steady", "10°: the energy rises and saturates to a steady state (fig. 17)",
+     "steady_reached, the last two 20 s means of T within 5 %, and the plateau above twice the mean T over 20-40 s"),
+)
+REPRODUCED_FRACTION = 0.75  # of the seeds: reproduced; PARTLY_FRACTION: partly
+PARTLY_FRACTION = 0.5
+
+
+def regime_times(run):
+    """(t_low, t_high): the low-energy snapshot (90 s, or 5 s before an earlier kink) and the
+    high-energy one (110 s, or 10 s after an earlier kink), as the paper's figs 4 and 8."""
+    k = run.kink_time
+    if np.isfinite(k):
+        return min(90.0, k - 5.0), min(110.0, k + 10.0) if k < 100 else 110.0
+    return 90.0, 110.0
+
+
+def cluster_sizes(run, t):
+    """Sizes of the clusters in the trajectory frame nearest t (within 1 s), largest first."""
+    if run.clusters is None or len(run.traj_time) == 0 or not np.isfinite(t):
+        return None
+    i = run.frame_index(t)
+    if abs(run.traj_time[i] - t) > 1.0:
+        return None
+    _, _, _, cid = run.frame(i)
+    if cid is None:
+        return None
+    _, counts = np.unique(cid[cid >= 0], return_counts=True)
+    return np.sort(counts)[::-1]
+
+
+def rank_correlation(a, b):
+    ra, rb = np.argsort(np.argsort(a)), np.argsort(np.argsort(b))
+    if ra.std() == 0 or rb.std() == 0:
+        return np.nan
+    return float(np.corrcoef(ra, rb)[0, 1])
+
+
+def continual_rise(run, t):
+    """(Spearman of u with h, largest neighbour step / total rise) over the dense bins of the
+    profile window containing t."""
+    j = run.profile_record(t, "contains") if run.profiles is not None else None
+    if j is None or run.end_time < t - 2.5:
+        return np.nan, np.nan
+    af = run.profiles["area_fraction"][j]
+    u = -run.profiles["velocity_x"][j]
+    h = run.bin_centres()
+    dense = np.nonzero((af > 0.1) & np.isfinite(u))[0]
+    if len(dense) < 6:
+        return np.nan, np.nan
+    rise = u[dense].max() - u[dense].min()
+    step = np.abs(np.diff(u[dense])).max() / rise if rise > 0 else np.nan
+    return rank_correlation(h[dense], u[dense]), float(step)
+
+
+def seed_claims(S, R, T):
+    """{claim id: bool} for one seed's three runs (None where a run is missing: the claim fails)."""
+    c = {k: False for k, _, _ in READING_CLAIMS}
+    if S is not None:
+        c["kink"] = bool(S.kink_detected)
+        c["kink_time"] = bool(S.kink_detected and 90.0 <= S.kink_time <= 110.0)
+        t_low, t_high = regime_times(S)
+        share, p90, ratio, _ = block_metrics(S, t_low)
+        c["block"] = bool(np.isfinite(share) and share >= 0.7 and 60.0 <= p90 <= 140.0)
+        c["surface"] = bool(np.isfinite(ratio) and 1.2 <= ratio <= 1.6)
+        if S.kink_detected:
+            daf = max_daf(S, S.profile_record(S.kink_time, "before"), S.profile_record(S.kink_time, "after"))
+        else:
+            daf = max_daf(S, S.profile_record(90, "contains"), S.profile_record(110, "contains")) \
+                if S.end_time >= 110 else np.nan
+        c["density"] = bool(np.isfinite(daf) and daf <= 0.15)
+        low, high = cluster_sizes(S, t_low), cluster_sizes(S, t_high)
+        if low is not None and high is not None and len(low):
+            c["breakup"] = bool((high >= 3).sum() >= 3 and (high[0] if len(high) else 0) <= 0.5 * low[0])
+        rho, step = continual_rise(S, t_high)
+        c["shear"] = bool(np.isfinite(rho) and rho >= 0.9 and step <= 0.3)
+    if R is not None:
+        r2 = parabola_r2(R)
+        c["parabolic"] = bool(np.isfinite(r2) and r2 >= 0.98 and not R.kink_detected)
+        _, _, three, interior = zones(R)
+        c["zones"], c["cluster_middle"] = bool(three), bool(interior)
+    rot = [rot_ratio(x) if x is not None else np.nan for x in (S, R, T)]
+    c["rotation"] = bool(all(np.isfinite(x) and x < 0.05 for x in rot))
+    if T is not None:
+        t, v = T.E("kinetic_translational")
+        if len(t) and t[-1] >= 60:
+            te = t[-1]
+            a = v[t > te - 20].mean()
+            b = v[(t > te - 40) & (t <= te - 20)].mean()
+            early = v[(t >= 20) & (t <= 40)].mean()
+            change = abs(a - b) / b if b > 0 else np.inf
+            c["steady"] = bool(T.regime.get("steady_reached", False) and change < 0.05 and a > 2 * early)
+    return c
+
+
+def score_readings(out):
+    """Scores every reading under OUT/runs; writes OUT/readings.md, readings.csv (a row per
+    reading and claim) and readings_seeds.csv (a row per reading and seed). Returns the rows of
+    the ranked table."""
+    readings = sorted(d for d in os.listdir(os.path.join(out, "runs"))
+                      if os.path.isdir(os.path.join(out, "runs", d)))
+    ids = [k for k, _, _ in READING_CLAIMS]
+    table, claim_rows, seed_rows = [], [], []
+    for name in readings:
+        cases = cd.load_cases(out, runs=os.path.join("runs", name))
+        by_seed = {}
+        for case, runs in cases.items():
+            for r in runs:
+                by_seed.setdefault(r.seed, {})[case] = r
+        seeds = sorted(s for s in by_seed if s is not None)
+        if not seeds:
+            continue
+        per_seed = {}
+        failed = 0
+        for s in seeds:
+            got = by_seed[s]
+            failed += sum(not r.ok for r in got.values())
+            per_seed[s] = seed_claims(got.get("smooth-20"), got.get("rough-20"), got.get("steady-10"))
+            seed_rows.append(dict(reading=name, seed=s, passed=sum(per_seed[s].values()),
+                                  **{k: int(per_seed[s][k]) for k in ids}))
+        frac_of = {k: np.mean([per_seed[s][k] for s in seeds]) for k in ids}
+        reproduced = [k for k in ids if frac_of[k] >= REPRODUCED_FRACTION]
+        partly = [k for k in ids if PARTLY_FRACTION <= frac_of[k] < REPRODUCED_FRACTION]
+        counts = np.array([sum(per_seed[s].values()) for s in seeds])
+        kinks = [by_seed[s]["smooth-20"].kink_time for s in seeds if "smooth-20" in by_seed[s]
+                 and by_seed[s]["smooth-20"].kink_detected]
+        for k in ids:
+            claim_rows.append(dict(reading=name, claim=k, seeds=len(seeds), fraction=f"{frac_of[k]:.3f}",
+                                   verdict="reproduced" if k in reproduced else "partly" if k in partly else "not reproduced"))
+        table.append(dict(reading=name, k=len(reproduced), partly=len(partly), seeds=len(seeds),
+                          seed_median=float(np.median(counts)), seed_min=int(counts.min()), seed_max=int(counts.max()),
+                          reproduced=reproduced, partly_ids=partly, failed=failed,
+                          runs=sum(len(v) for v in by_seed.values()),
+                          kink=f"{len(kinks)}/{len(seeds)}" + (f" at {np.median(kinks):.0f} s" if kinks else "")))
+    table.sort(key=lambda r: (-r["k"], -r["partly"], -r["seed_median"], r["reading"]))
+    with open(os.path.join(out, "readings.csv"), "w", newline="") as f:
+        wr = csv.DictWriter(f, fieldnames=["reading", "claim", "seeds", "fraction", "verdict"])
+        wr.writeheader()
+        wr.writerows(claim_rows)
+    with open(os.path.join(out, "readings_seeds.csv"), "w", newline="") as f:
+        wr = csv.DictWriter(f, fieldnames=["reading", "seed", "passed"] + ids)
+        wr.writeheader()
+        wr.writerows(seed_rows)
+    with open(os.path.join(out, "readings.md"), "w") as f:
+        f.write(readings_markdown(table, out))
+    with open(os.path.join(out, "readings_ranked.txt"), "w") as f:
+        f.write("".join(r["reading"] + "\n" for r in table))
+    print("wrote", os.path.join(out, "readings.md"), "readings.csv, readings_seeds.csv and readings_ranked.txt")
+    return table
+
+
+def readings_markdown(table, out):
+    lines = ["| rank | reading | claims reproduced (of 12) | partly | claims per seed, median [min, max] | "
+             "smooth-20 kinks | reproduced | runs that did not complete |",
+             "|---|---|---|---|---|---|---|---|"]
+    for i, r in enumerate(table, 1):
+        lines.append(f"| {i} | `{r['reading']}` | {r['k']} | {r['partly']} | {r['seed_median']:g} "
+                     f"[{r['seed_min']}, {r['seed_max']}] (n={r['seeds']}) | {r['kink']} | "
+                     f"{', '.join(r['reproduced']) or '—'} | {r['failed']} of {r['runs']} |")
+    legend = ["", "Claims (a reading reproduces a claim when at least "
+              f"{REPRODUCED_FRACTION:.0%} of its seeds pass it, partly at {PARTLY_FRACTION:.0%}; "
+              "t_low = 90 s, or 5 s before a kink that comes earlier; t_high = 110 s, or 10 s after such a kink):", "",
+              "| claim | the paper | passed by a seed when |", "|---|---|---|"]
+    esc = lambda text: text.replace("|", "\\|")
+    legend += [f"| {k} | {esc(p)} | {esc(t)} |" for k, p, t in READING_CLAIMS]
+    return "\n".join(lines + legend) + "\n"
+
+
 def main(argv):
+    if len(argv) == 3 and argv[1] == "--readings":
+        score_readings(argv[2])
+        return 0
     if len(argv) != 2:
         print(__doc__)
         return 1
