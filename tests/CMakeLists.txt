@@ -37,6 +37,9 @@ add_test(NAME layering COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/unit
 # The rheology report's fits and its reading of steady, stopped and unsteady runs, on inputs whose
 # answers are known (scripts/analysis/rheology.py).
 add_test(NAME rheology_analysis COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/unit/test_rheology_analysis.py)
+# The readings table's arithmetic (scripts/analysis/paper_claims.py --readings, readings_report.py)
+# and the balance of configs/sweeps/paper-readings.yaml's fractional design.
+add_test(NAME readings_analysis COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/unit/test_readings_analysis.py)
 
 # Sweeps (scripts/sweep) end to end with the real chute-sim: the local runner (1 and 2 jobs give
 # the same summary, a SIGKILLed task resumed by the next run, bad sweep files refused before any
