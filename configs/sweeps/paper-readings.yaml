@@ -12,9 +12,9 @@
 # seven would be 128 readings per damping form, 3 x 128 x 24 runs; the fraction gives every main
 # effect from 4 readings against 4, at the price of confounding it with two-factor interactions,
 # which is enough to find the choices that matter. Four readings are added one at a time: eq. 6
-# as printed with each damping form, which pumps energy into the discs' spins and stops every run
-# within seconds (so it is kept out of the fraction, where it would void half the rows), and a
-# bed of half the flow discs' mass.
+# as printed with each damping form, whose friction pumps energy into the discs' spins within
+# seconds (kept out of the fraction, where it would void half the rows), and a bed of half the
+# flow discs' mass.
 #   written / clamped / closing  effects.clamp_normal_force, effects.normal_damping_while
 #   gM       contact.gamma_N 2000: eq. 4's gamma_N times the disc mass M, not M_eff = M/2
 #   slipP    effects.slip_velocity as_printed: eq. 6's rotation term R (w_i - w_j)
