@@ -24,6 +24,10 @@ import sys
 
 import numpy as np
 
+import matplotlib
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+
 FACTORS = ("gM", "start2", "capE", "levR", "bedFree", "bedInf", "R20")
 DAMPING = ("written", "clamped", "closing")
 FIGURES = ("fig03_smooth_energy", "fig04_smooth_snapshot_90s", "fig05_smooth_area_fraction_90s",
@@ -68,6 +72,32 @@ def main_effects(seed_rows):
     return out
 
 
+def ranked_figure(seed_rows, ranked, path):
+    """Claims passed per seed for every reading, best first: the median as a bar, the seeds as
+    dots, coloured by the damping form."""
+    colours = {"written": "tab:grey", "clamped": "tab:red", "closing": "tab:blue"}
+    fig, ax = plt.subplots(figsize=(7, 0.28 * len(ranked) + 1.2))
+    for y, name in enumerate(ranked):
+        passed = [int(r["passed"]) for r in seed_rows if r["reading"] == name]
+        if not passed:
+            continue
+        c = colours.get(name.split("+")[0], "k")
+        ax.barh(y, np.median(passed), color=c, alpha=0.35, height=0.7)
+        jitter = (np.arange(len(passed)) - (len(passed) - 1) / 2) * 0.06
+        ax.plot(passed, y + jitter, "o", ms=2.5, color=c)
+    ax.set_yticks(range(len(ranked)))
+    ax.set_yticklabels(ranked, fontsize=7)
+    ax.invert_yaxis()
+    ax.set_xlim(0, 12)
+    ax.set_xlabel("claims a seed passes (of 12): median (bar) and each seed (dots)")
+    for name, c in colours.items():
+        ax.plot([], [], "s", color=c, alpha=0.6, label=name)
+    ax.legend(title="damping", fontsize=7, loc="lower right")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
 def main(argv):
     ap = argparse.ArgumentParser()
     ap.add_argument("out")
@@ -97,9 +127,11 @@ def main(argv):
          + "." + ran + " The method and what the numbers mean: "
          "[paper-reproduction.md](paper-reproduction.md#which-reading-reproduces-the-paper).",
          "", f"{len(ranked)} readings, {len(seeds)} seed rows (a seed is one run of each of the three cases).", "",
-         "## Ranked table", "", table, "## Each claim's best reading", "",
+         "## Ranked table", "", table, "![claims per seed](../figures/readings/ranked.png)", "",
+         "## Each claim's best reading", "",
          "| claim | best fraction of seeds | reached by | readings that reproduce it (>= 75 % of seeds) |",
          "|---|---|---|---|"]
+    ranked_figure(seeds, ranked, os.path.join(figdir, "ranked.png"))
     ids = list(dict.fromkeys(r["claim"] for r in claims))
     never = []
     for k in ids:
