@@ -107,7 +107,8 @@ struct HertzNormal {
   [[gnu::always_inline]] double elastic_force(double overlap) const { return hertz_elastic_force(k_N, overlap); }
   double elastic_energy(double overlap) const { return hertz_elastic_energy(k_N, overlap); }
   [[gnu::always_inline]] double force(double m_eff, double overlap, double overlap_rate) const {
-    return no_less_than(least_force, damped_hertz_normal_force(k_N, gamma_N, m_eff, overlap, damped_overlap_rate(opening_share, overlap_rate)));
+    const double rate = damped_overlap_rate(opening_share, overlap_rate);
+    return no_less_than(least_force, damped_hertz_normal_force(k_N, gamma_N, m_eff, overlap, rate));
   }
   double damping_impulse(double u0, double m_eff, double inv_mu, double h, double spring_impulse, double) const {
     return exact_damping_impulse(gamma_N * m_eff, u0, inv_mu, h, spring_impulse, clamp, opening_share);
@@ -129,7 +130,8 @@ struct LinearNormal {
   [[gnu::always_inline]] double elastic_force(double overlap) const { return k_N * overlap; }
   double elastic_energy(double overlap) const { return 0.5 * k_N * overlap * overlap; }
   [[gnu::always_inline]] double force(double m_eff, double overlap, double overlap_rate) const {
-    return no_less_than(least_force, linear_normal_force(k_N, gamma_N, m_eff, overlap, damped_overlap_rate(opening_share, overlap_rate)));
+    const double rate = damped_overlap_rate(opening_share, overlap_rate);
+    return no_less_than(least_force, linear_normal_force(k_N, gamma_N, m_eff, overlap, rate));
   }
   double damping_impulse(double u0, double m_eff, double inv_mu, double h, double spring_impulse, double) const {
     return exact_damping_impulse(gamma_N * m_eff, u0, inv_mu, h, spring_impulse, clamp, opening_share);
@@ -151,7 +153,8 @@ struct TsujiHertzNormal {
   [[gnu::always_inline]] double elastic_force(double overlap) const { return hertz_elastic_force(k_N, overlap); }
   double elastic_energy(double overlap) const { return hertz_elastic_energy(k_N, overlap); }
   [[gnu::always_inline]] double force(double m_eff, double overlap, double overlap_rate) const {
-    return no_less_than(least_force, tsuji_hertz_normal_force(k_N, alpha, m_eff, overlap, damped_overlap_rate(opening_share, overlap_rate)));
+    const double rate = damped_overlap_rate(opening_share, overlap_rate);
+    return no_less_than(least_force, tsuji_hertz_normal_force(k_N, alpha, m_eff, overlap, rate));
   }
   // At the overlap the conservative pass left (the split method holds positions during it).
   double damping_impulse(double u0, double m_eff, double inv_mu, double h, double spring_impulse,
@@ -362,7 +365,8 @@ struct ContactLaw {
       const double slip = along_t - (c.lever_i * c.omega_i + c.lever_j * c.omega_j);
       // The slip the force opposes; as printed, it is not the contact point's, so the force can
       // do positive work: the energy ledger takes the work on the real slip either way.
-      const double read_slip = along_t - (c.lever_i * c.omega_i + reading.partner_spin_sign * (c.lever_j * c.omega_j));
+      const double read_slip =
+          along_t - (c.lever_i * c.omega_i + reading.partner_spin_sign * (c.lever_j * c.omega_j));
       const double cap_force = reading.cap_on_elastic > 0 ? normal.elastic_force(c.overlap) : fn;
       double fs;
       if constexpr (Friction::has_history) {

@@ -22,8 +22,6 @@ struct NormalLawList {
 
 using RegisteredNormalLaws = NormalLawList<HertzNormal, LinearNormal, TsujiHertzNormal>;
 
-// The law a scene's resolved constants and effects give (the loader has resolved k_N, gamma_N
-// and alpha from restitution and contact_time where the scene gave those).
 // effects.normal_damping_while: the share of the damping that acts while a contact opens.
 inline double opening_share_of(const Scene& s) { return s.effects.damping_phase == DampingPhase::closing ? 0.0 : 1.0; }
 template <class Normal>
@@ -31,6 +29,9 @@ Normal with_opening_share(Normal law, const Scene& s) {
   law.opening_share = opening_share_of(s);
   return law;
 }
+
+// The law a scene's resolved constants and effects give (the loader has resolved k_N, gamma_N
+// and alpha from restitution and contact_time where the scene gave those).
 inline HertzNormal normal_law_of(const Scene& s, HertzNormal) {
   return with_opening_share(
       HertzNormal{s.contact.k_N, s.effects.normal_damping ? s.contact.gamma_N : 0.0, s.effects.clamp_normal_force}, s);

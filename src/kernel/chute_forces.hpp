@@ -308,7 +308,8 @@ class ChuteForces {
     for (std::size_t q = 0; q < list_.bed_pairs().size(); ++q)
       if (pair_contact<BedPartner>(d, list_.bed_pairs()[q], f)) {
         if constexpr (Law::has_history) f.c.stretch = bed_stretch[q];
-        add(f.i, static_cast<std::int32_t>(f.j), PartnerKind::bed, f.c, contact_lever(d.radius[f.i], f.c.overlap));  // contact point to centre
+        // contact point to centre
+        add(f.i, static_cast<std::int32_t>(f.j), PartnerKind::bed, f.c, contact_lever(d.radius[f.i], f.c.overlap));
       }
     for_each_wall_contact(d, [&](std::size_t i, std::size_t, const ContactKinematics& c) {
       add(i, -1, PartnerKind::wall, c, contact_lever(d.radius[i], c.overlap));

@@ -1966,7 +1966,8 @@ void resolve_effects(Resolution& r) {
     fail(*rotation, "frictional discs must rotate (effects.friction = " + to_string(e.friction) + ", " +
                         r.at("effects.friction").location() + "); valid: true, or leave it out");
   }
-  if (const Entry& phase = r.at("effects.normal_damping_while"); e.damping_phase != DampingPhase::always && !e.normal_damping)
+  if (const Entry& phase = r.at("effects.normal_damping_while");
+      e.damping_phase != DampingPhase::always && !e.normal_damping)
     fail(phase, "has no damping to restrict: effects.normal_damping is false (" + r.at("effects.normal_damping").location() +
                     "); valid: always, or effects.normal_damping: true");
   // A reading other than the default of a tangential law the scene does not have is an error
