@@ -98,6 +98,26 @@ def ranked_figure(seed_rows, ranked, path):
     plt.close(fig)
 
 
+def claims_figure(claim_rows, ranked, path):
+    """The fraction of seeds that pass each claim, reading by reading (best first)."""
+    ids = list(dict.fromkeys(r["claim"] for r in claim_rows))
+    frac = {(r["reading"], r["claim"]): float(r["fraction"]) for r in claim_rows}
+    M = np.array([[frac.get((name, k), np.nan) for k in ids] for name in ranked])
+    fig, ax = plt.subplots(figsize=(7.5, 0.28 * len(ranked) + 1.6))
+    im = ax.imshow(M, aspect="auto", cmap="Greens", vmin=0, vmax=1)
+    for (y, x), v in np.ndenumerate(M):
+        if np.isfinite(v) and v >= 0.75:
+            ax.text(x, y, "R", ha="center", va="center", fontsize=6, color="white")
+    ax.set_xticks(range(len(ids)))
+    ax.set_xticklabels(ids, rotation=45, ha="right", fontsize=7)
+    ax.set_yticks(range(len(ranked)))
+    ax.set_yticklabels(ranked, fontsize=7)
+    fig.colorbar(im, ax=ax, label="fraction of seeds passing (R: reproduced, >= 0.75)")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
 def main(argv):
     ap = argparse.ArgumentParser()
     ap.add_argument("out")
@@ -128,10 +148,12 @@ def main(argv):
          "[paper-reproduction.md](paper-reproduction.md#which-reading-reproduces-the-paper).",
          "", f"{len(ranked)} readings, {len(seeds)} seed rows (a seed is one run of each of the three cases).", "",
          "## Ranked table", "", table, "![claims per seed](../figures/readings/ranked.png)", "",
+         "![claims by reading](../figures/readings/claims.png)", "",
          "## Each claim's best reading", "",
          "| claim | best fraction of seeds | reached by | readings that reproduce it (>= 75 % of seeds) |",
          "|---|---|---|---|"]
     ranked_figure(seeds, ranked, os.path.join(figdir, "ranked.png"))
+    claims_figure(claims, ranked, os.path.join(figdir, "claims.png"))
     ids = list(dict.fromkeys(r["claim"] for r in claims))
     never = []
     for k in ids:
