@@ -228,9 +228,9 @@ def energy_residual(run):
 
     E is /observables/energy/total (T + T_r + E_el + U + E_dissipated, constant in exact
     arithmetic) and E(0) its first sample. The residual is RELATIVE TO THE ENERGY IN PLAY AT
-    THE SAME SAMPLE, E_play(t) = dissipated_normal + dissipated_tangential +
+    THE SAME SAMPLE, E_play(t) = |dissipated_normal| + |dissipated_tangential| +
     kinetic_translational + kinetic_rotational + elastic (the potential energy U is not in
-    it): the definition of the simulator's own guard (guards.max_energy_residual, checked at
+    it; the dissipated energies are negative only where a reading lets friction do work): the definition of the simulator's own guard (guards.max_energy_residual, checked at
     every energy sample by the `record` lambda of advance_to_end in src/run/), so that a run
     that trips the guard has a residual above its limit here too. Samples with E_play <= 0
     (nothing moving or dissipated yet) are NaN, as the guard skips them. A run without energy
@@ -243,7 +243,8 @@ def energy_residual(run):
         return np.zeros(0), np.zeros(0)
     n = min([len(E)] + [len(p) for p in parts])
     t, E = np.asarray(t[:n], dtype=float), np.asarray(E[:n], dtype=float)
-    in_play = np.sum([np.asarray(p[:n], dtype=float) for p in parts], axis=0)
+    # the dissipated energies by size, as the guard counts them (negative when friction did work)
+    in_play = np.sum([np.abs(np.asarray(p[:n], dtype=float)) for p in parts], axis=0)
     with np.errstate(all="ignore"):
         res = np.abs(E - E[0]) / np.where(in_play > 0, in_play, np.nan)
     return t, res

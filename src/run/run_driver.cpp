@@ -166,10 +166,12 @@ RunStatus advance_to_end(Engine& engine, RunWriter& writer, const Scene& s, cons
       writer.append_energy(e);
       steady_stop = observers.on_energy(e) || steady_stop;
       // docs/model.md's balance: an unstable step creates energy. Against the energy in play, so a
-      // run without dissipation (an elastic box) is judged by its kinetic energy instead.
+      // run without dissipation (an elastic box) is judged by its kinetic energy instead. The
+      // dissipated energies count by size: a reading whose friction does work (eq. 6 as printed)
+      // books it as negative dissipation, which must not cancel the energy it made.
       if (std::isnan(loop.initial_total)) loop.initial_total = e.total();
-      const double in_play = e.dissipated_normal + e.dissipated_tangential + e.kinetic_translational +
-                             e.kinetic_rotational + e.elastic;
+      const double in_play = std::abs(e.dissipated_normal) + std::abs(e.dissipated_tangential) +
+                             e.kinetic_translational + e.kinetic_rotational + e.elastic;
       const double residual = std::abs(e.total() - loop.initial_total);
       if (residual > loop.energy_limit * in_play && in_play > 0)
         handle({step, Guard::energy_balance, {}, residual / in_play, loop.energy_limit});

@@ -1068,8 +1068,8 @@ const std::vector<KeyDescriptor>& schema() {
        .default_yaml = "0.1",
        .unit = "of the energy in play",
        .real = above(0),
-       .rule = "checked at every energy sample: |E(t) - E(0)| against the dissipated plus kinetic plus elastic "
-               "energy; an unstable step creates energy (needs output.energy_interval > 0)",
+       .rule = "checked at every energy sample: |E(t) - E(0)| against the dissipated (by size) plus kinetic plus "
+               "elastic energy; an unstable step creates energy (needs output.energy_interval > 0)",
        .access = field<&S::guards, &S::Guards::max_energy_residual>()},
       {.path = "guards.on_trip",
        .kind = ValueKind::choice,
