@@ -35,6 +35,11 @@ TIMES = (10.0, 30.0, 40.0)
 
 
 def per_disc(run, t):
+    """T per disc at t; a series whose last sample falls within one sample of t is read there
+    (a step that does not divide 0.01 s ends the series just short of the end time)."""
+    tt, _ = run.E("kinetic_translational")
+    if len(tt) > 1 and 0 < t - tt[-1] <= tt[-1] - tt[-2] + 1e-9:
+        t = tt[-1]
     return run.energy_at("kinetic_translational", t) / run.N
 
 
@@ -126,6 +131,7 @@ def main(argv):
         ax.set_title({"gear": "gear-3/16 near its limit 5.95e-5 s", "verlet": "velocity-verlet near its limit 7.2e-4 s"}[kind])
         ax.legend(fontsize=7)
     axes[0].set_ylabel("T per disc (J)")
+    axes[0].set_ylim(bottom=0.1)
     fig.tight_layout()
     fig.savefig(os.path.join(heat, "heating.png"), dpi=110)
     plt.close(fig)
