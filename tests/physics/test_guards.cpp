@@ -156,3 +156,28 @@ TEST_CASE("guards: the energy-balance guard stops Verlet's gas at the paper's dt
   INFO(fine.output);
   CHECK(fine.code == 0);
 }
+
+TEST_CASE("guards: friction that does work (eq. 6 as printed) is booked, not taken for an unstable step", "[guards]") {
+  // As printed, eq. 6's friction does positive work: the ledger books it as negative dissipation.
+  // Counted with its sign, that dissipation cancels the energy it made in the energy in play, and
+  // the guard would stop this run at 6.9 s over a balance that closes to 1e-6 of the energy.
+  const fs::path dir = fresh_dir("printed");
+  const fs::path out = dir / "printed.h5";
+  const auto run = shell(std::string(CHUTE_BINARY) + " run " + CHUTE_SOURCE_DIR +
+                         "/configs/reproduce/rough-20.yaml --set seed=4 --set integration.end_time=8 -q "
+                         "--set effects.clamp_normal_force=true --set effects.slip_velocity=as_printed "
+                         "--set output.trajectory_interval=0 --set clusters.interval=0 --set profiles.interval=0 -o " +
+                         out.string());
+  INFO(run.output);
+  CHECK(run.code == 0);
+  CHECK(run.output.find("energy balance") == std::string::npos);
+  // The friction did work, and the balance closed all the same.
+  const auto ledger = shell("/usr/bin/python3 -c \"import h5py; e = h5py.File('" + out.string() +
+                            "')['observables/energy']; d = e['dissipated_tangential/value'][-1]; "
+                            "E = e['total/value'][()]; r = e['kinetic_rotational/value'][-1]; "
+                            "print('negative' if d < -1e3 else 'not', abs(E[-1] - E[0]) / r)\"");
+  INFO(ledger.output);
+  REQUIRE(ledger.code == 0);
+  CHECK(ledger.output.rfind("negative", 0) == 0);
+  CHECK(std::stod(ledger.output.substr(ledger.output.find(' ') + 1)) < 1e-4);
+}
