@@ -45,12 +45,13 @@ double engine_restitution(const Scene& s) {
   Discs d = testing::discs_of(2, 10.0, 1.0);
   d.x = {100.0, 120.05};  // touching after 0.05 s
   d.y = {50.0, 50.0};
-  d.vx = {0.5, -0.5};
+  const double approach_speed = 1.0;
+  d.vx = {0.5 * approach_speed, -0.5 * approach_speed};
   Engine engine(s, testing::bedless_chute(400.0), d);
   engine.advance(std::lround(0.3 / s.integration.dt));  // t_c ~ 0.07 s; the pair is apart by then
   const Discs& q = engine.discs();
   REQUIRE(q.x[1] - q.x[0] > 20.0);
-  return (q.vx[1] - q.vx[0]) / 1.0;
+  return (q.vx[1] - q.vx[0]) / approach_speed;
 }
 
 }  // namespace
