@@ -13,6 +13,8 @@ Definitions, per run:
                   zero for an exact integration, so what the integrator made (positive) or
                   lost (negative); per disc and per second of the run as it ran.
   T per disc      translational kinetic energy / N at 10, 30 and 40 s (NaN after a stop).
+  dissipated / created  the dissipated energy (normal + tangential) at the end over the created
+                  energy: near 1 when the integrator's excess is burnt by the damping as it is made.
   needed          the clamped reading's T per disc at 40 s minus the literal's, over 40 s: the
                   least power per disc an integrator must add to lift the literal packing onto
                   the clamped flow's energy curve (it also has to outpace the glue's extra
@@ -84,12 +86,15 @@ def main(argv):
         runs = methods[name]
         kind, dt = method_key(name)
         made = [created(r) for r in runs]
+        burnt = [(r.E("dissipated_normal")[1][-1] + r.E("dissipated_tangential")[1][-1]) / c
+                 for (c, _), r in zip(made, runs) if np.isfinite(c) and c > 0]
         power = [c / (r.N * te) for (c, te), r in zip(made, runs) if np.isfinite(c) and te > 0]
         stopped = [r.end_time for r in runs if r.status not in ("completed", "steady_state")]
         kinks = [r.kink_time for r in runs if r.kink_detected]
         rows.append(dict(method=name, kind=kind, dt=dt, seeds=len(runs),
                          T=[median_at(runs, t) for t in TIMES],
                          power=float(np.median(power)) if power else np.nan,
+                         burnt=float(np.median(burnt)) if burnt else np.nan,
                          residual=float(np.nanmax([cd.max_energy_residual(r) for r in runs])),
                          stopped=stopped, kinks=kinks,
                          status=", ".join(sorted({r.status for r in runs}))))
@@ -98,15 +103,15 @@ def main(argv):
 
     fmt = lambda x: "—" if not np.isfinite(x) else f"{x:.3g}"
     lines = [f"Numerical heating of the literal law, smooth bed 20°, N = 400 (`{os.path.abspath(heat)}`).", "",
-             "| method | dt (s) | γ_N dt | seeds | T per disc at 10 / 30 / 40 s (J, median) | energy created per disc per s (W, median) | largest residual | stopped early | paper-like kinks | status |",
-             "|---|---|---|---|---|---|---|---|---|---|"]
+             "| method | dt (s) | γ_N dt | seeds | T per disc at 10 / 30 / 40 s (J, median) | energy created per disc per s (W, median) | dissipated / created at the end | largest residual | stopped early | paper-like kinks | status |",
+             "|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
         st = ", ".join(f"{t:.1f} s" for t in r["stopped"]) or "—"
         lines.append(f"| {r['kind']} | {r['dt']:.3g} | {1000 * r['dt']:.3g} | {r['seeds']} | "
-                     f"{' / '.join(fmt(x) for x in r['T'])} | {fmt(r['power'])} | {fmt(r['residual'])} | {st} | "
+                     f"{' / '.join(fmt(x) for x in r['T'])} | {fmt(r['power'])} | {fmt(r['burnt'])} | {fmt(r['residual'])} | {st} | "
                      f"{len(r['kinks'])}/{r['seeds']} | {r['status']} |")
     for name, T in ref_rows:
-        lines.append(f"| {name} | 1e-3 | 1 | 8 | {' / '.join(fmt(x) for x in T)} | 0 (exact relaxation) | — | — | — | — |")
+        lines.append(f"| {name} | 1e-3 | 1 | 8 | {' / '.join(fmt(x) for x in T)} | 0 (exact relaxation) | — | — | — | — | — |")
     lines += ["", f"Needed: the clamped reading's T per disc at 40 s over the literal's, per 40 s: "
               f"**{fmt(need)} W per disc**, a lower bound (the definitions are in the docstring of "
               "`scripts/analysis/numerical_heating.py`)."]

@@ -247,7 +247,7 @@ def regime_times(run):
     high-energy one (110 s, or 10 s after an earlier kink), as the paper's figs 4 and 8."""
     k = run.kink_time
     if np.isfinite(k):
-        return min(90.0, k - 5.0), min(110.0, k + 10.0) if k < 100 else 110.0
+        return min(90.0, k - 5.0), min(110.0, k + 10.0)
     return 90.0, 110.0
 
 
@@ -352,12 +352,15 @@ def score_readings(out):
             got = by_seed[s]
             failed += sum(not r.ok for r in got.values())
             per_seed[s] = seed_claims(got.get("smooth-20"), got.get("rough-20"), got.get("steady-10"))
+            ratios = [rot_ratio(r) for r in got.values()]
             seed_rows.append(dict(reading=name, seed=s, passed=sum(per_seed[s].values()),
+                                  rotation_ratio=f"{np.nanmax(ratios):.3g}" if np.isfinite(ratios).any() else "nan",
                                   **{k: int(per_seed[s][k]) for k in ids}))
         frac_of = {k: np.mean([per_seed[s][k] for s in seeds]) for k in ids}
         reproduced = [k for k in ids if frac_of[k] >= REPRODUCED_FRACTION]
         partly = [k for k in ids if PARTLY_FRACTION <= frac_of[k] < REPRODUCED_FRACTION]
         counts = np.array([sum(per_seed[s].values()) for s in seeds])
+        rot = [float(r["rotation_ratio"]) for r in seed_rows if r["reading"] == name]
         kinks = [by_seed[s]["smooth-20"].kink_time for s in seeds if "smooth-20" in by_seed[s]
                  and by_seed[s]["smooth-20"].kink_detected]
         for k in ids:
@@ -367,6 +370,7 @@ def score_readings(out):
                           seed_median=float(np.median(counts)), seed_min=int(counts.min()), seed_max=int(counts.max()),
                           reproduced=reproduced, partly_ids=partly, failed=failed,
                           runs=sum(len(v) for v in by_seed.values()),
+                          rotation=float(np.nanmedian(rot)) if np.isfinite(rot).any() else np.nan,
                           kink=f"{len(kinks)}/{len(seeds)}" + (f" at {np.median(kinks):.0f} s" if kinks else "")))
     table.sort(key=lambda r: (-r["k"], -r["partly"], -r["seed_median"], r["reading"]))
     with open(os.path.join(out, "readings.csv"), "w", newline="") as f:
@@ -374,7 +378,7 @@ def score_readings(out):
         wr.writeheader()
         wr.writerows(claim_rows)
     with open(os.path.join(out, "readings_seeds.csv"), "w", newline="") as f:
-        wr = csv.DictWriter(f, fieldnames=["reading", "seed", "passed"] + ids)
+        wr = csv.DictWriter(f, fieldnames=["reading", "seed", "passed", "rotation_ratio"] + ids)
         wr.writeheader()
         wr.writerows(seed_rows)
     with open(os.path.join(out, "readings.md"), "w") as f:
@@ -387,13 +391,15 @@ def score_readings(out):
 
 def readings_markdown(table, out):
     lines = ["| rank | reading | claims reproduced (of 12) | partly | claims per seed, median [min, max] | "
-             "smooth-20 kinks | reproduced | runs that did not complete |",
-             "|---|---|---|---|---|---|---|---|"]
+             "smooth-20 kinks | T_rot / T_trans | reproduced | runs that did not complete |",
+             "|---|---|---|---|---|---|---|---|---|"]
     for i, r in enumerate(table, 1):
         lines.append(f"| {i} | `{r['reading']}` | {r['k']} | {r['partly']} | {r['seed_median']:g} "
-                     f"[{r['seed_min']}, {r['seed_max']}] (n={r['seeds']}) | {r['kink']} | "
+                     f"[{r['seed_min']}, {r['seed_max']}] (n={r['seeds']}) | {r['kink']} | {r['rotation']:.3g} | "
                      f"{', '.join(r['reproduced']) or '—'} | {r['failed']} of {r['runs']} |")
-    legend = ["", "Claims (a reading reproduces a claim when at least "
+    legend = ["", "T_rot / T_trans: per seed the largest over its three runs of the run's median over t >= 1 s "
+              "(claim `rotation`), median over the seeds.", "",
+              "Claims (a reading reproduces a claim when at least "
               f"{REPRODUCED_FRACTION:.0%} of its seeds pass it, partly at {PARTLY_FRACTION:.0%}; "
               "t_low = 90 s, or 5 s before a kink that comes earlier; t_high = 110 s, or 10 s after such a kink):", "",
               "| claim | the paper | passed by a seed when |", "|---|---|---|"]

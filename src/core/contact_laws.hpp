@@ -46,6 +46,12 @@ inline TsujiHertzNormal normal_law_of(const Scene& s, TsujiHertzNormal) {
       s);
 }
 
+// The mass a fixed bed disc or the wall counts with in eq. 7 (bed.effective_mass), unless it
+// counts as infinitely heavy (infinite_mass, M_eff = M_i).
+inline double bed_disc_mass_of(const Scene& s) {
+  return s.bed.effective_mass == BedEffectiveMass::half_flow_mass ? 0.5 * s.particles.mass : s.particles.mass;
+}
+
 // effects.slip_velocity and effects.coulomb_cap as the tangential part's numbers.
 inline TangentialReading tangential_reading_of(const Scene& s) {
   return {s.effects.slip == SlipReading::as_printed ? -1.0 : 1.0,

@@ -70,7 +70,7 @@ Engine::Engine(const Scene& s, Chute chute, Discs discs)
   setup.gravity_y = gravity_y_;
   setup.length = chute_.length;
   setup.cell_size = 2.0 * max_radius;
-  setup.bed_mass = s.bed.effective_mass == BedEffectiveMass::half_flow_mass ? 0.5 * s.particles.mass : s.particles.mass;
+  setup.bed_mass = bed_disc_mass_of(s);
   setup.bed_infinite_mass = s.bed.effective_mass == BedEffectiveMass::infinite_mass;
   setup.flat_wall = s.bed.type == BedType::flat;
   setup.bed_friction = s.bed.friction;

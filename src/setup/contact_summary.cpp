@@ -57,10 +57,8 @@ std::string format_contact_law(const Scene& s) {
   };
   std::vector<Pair> pairs = {{"flow pair", 0.5 * M}};
   if (s.bed.type != BedType::none) {
-    const double bed_m_eff = s.bed.effective_mass == BedEffectiveMass::infinite_mass    ? M
-                             : s.bed.effective_mass == BedEffectiveMass::half_flow_mass ? effective_mass(M, 0.5 * M)
-                                                                                        : effective_mass(M, M);
-    pairs.push_back({"on the bed", bed_m_eff});
+    const bool infinite = s.bed.effective_mass == BedEffectiveMass::infinite_mass;
+    pairs.push_back({"on the bed", infinite ? M : effective_mass(M, bed_disc_mass_of(s))});
   }
   // The linear law's collision is the same at every speed: one suffices.
   std::vector<double> speeds = {1.0};

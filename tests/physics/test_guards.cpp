@@ -159,8 +159,8 @@ TEST_CASE("guards: the energy-balance guard stops Verlet's gas at the paper's dt
 
 TEST_CASE("guards: friction that does work (eq. 6 as printed) is booked, not taken for an unstable step", "[guards]") {
   // As printed, eq. 6's friction does positive work: the ledger books it as negative dissipation.
-  // Counted with its sign, that dissipation cancels the energy it made in the energy in play, and
-  // the guard would stop this run at 6.9 s over a balance that closes to 1e-6 of the energy.
+  // Counted with its sign, that dissipation would cancel the energy it made in the energy in play,
+  // and the guard would stop this run (before 8 s) over a balance that closes.
   const fs::path dir = fresh_dir("printed");
   const fs::path out = dir / "printed.h5";
   const auto run = shell(std::string(CHUTE_BINARY) + " run " + CHUTE_SOURCE_DIR +
