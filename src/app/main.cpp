@@ -266,7 +266,7 @@ int main(int argc, char** argv) {
       ->allow_extra_args(false);
   CLI::Option* overwrite_option = run->add_flag("--overwrite", overwrite, "Replace an existing output file");
   run->add_flag("-q,--quiet", quiet, "Print nothing on success (no progress line, no summary); warnings and errors still go to stderr");
-  run->add_option("--threads", threads, "OpenMP threads for the pair forces (Gear, Verlet); any count gives byte-identical output")
+  run->add_option("--threads", threads, "OpenMP threads for Gear and Verlet runs of 10000 discs or more (the pass over the discs, the pair forces, the neighbour-list builds); any count gives byte-identical output")
       ->check(CLI::Range(1, 256));
   run->add_option("--resume", resume,
                   "Continue the interrupted run in this output file from its last checkpoint (the scene is the "

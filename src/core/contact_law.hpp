@@ -79,18 +79,48 @@ inline constexpr double kNoClamp = -std::numeric_limits<double>::infinity();
   return overlap_rate < 0 ? opening_share * overlap_rate : overlap_rate;
 }
 
+// The share of the window [t - h, t + h] around a force evaluation that a pair spends in
+// contact, its overlap taken as linear in time at the rate the force sees: xi(t) = overlap,
+// signed (< 0 apart). A linear damping's impulse over the window is gamma M_eff times the change
+// of max(xi, 0) across it, exactly, which is the damping force at the evaluation times this share
+// times 2h. Sampling the force instead (share 1 while touching, 0 apart) errs by up to
+// gamma M_eff |dxi/dt| h at the touch and at the release, depending on where in the step they
+// fall: a restitution error of first order in dt (docs/model.md#contact-onset). h = dt/2: the
+// window of a force sample in velocity Verlet's kicks.
+[[gnu::always_inline]] inline double onset_damping_share(double signed_overlap, double overlap_rate, double h) {
+  const double spread = h * std::abs(overlap_rate);
+  const double lo = signed_overlap - spread, hi = signed_overlap + spread;
+  const double in_contact = (hi > 0 ? hi : 0.0) - (lo > 0 ? lo : 0.0);
+  const double width = hi - lo;
+  // Divides unconditionally (by 1 when the window is empty), so that the pair loop vectorises.
+  const double share = in_contact / (width > 0 ? width : 1.0);
+  return width > 0 ? share : (signed_overlap > 0 ? 1.0 : 0.0);
+}
+
 // A damping term -c u on a normal relative velocity u, alone over a time h and solved exactly:
 // u(h) = u0 exp(-c inv_mu h) for a pair of reduced inverse mass inv_mu; the impulse along n that
 // does this. Clamped, the total normal impulse over h stays >= 0: the damping takes back at
 // most the spring's `spring_impulse`. u > 0 opens the contact; the decay never changes u's
 // sign, so damping that acts on opening rates with a share (damped_overlap_rate) is solved
 // exactly by the same exponential at c times that share.
-inline double exact_damping_impulse(double rate, double u0, double inv_mu, double h, double spring_impulse,
-                                    bool clamp, double opening_share) {
-  const double c = u0 > 0 ? opening_share * rate : rate;
-  const double u1 = u0 * std::exp(-c * inv_mu * h);
+// The decay over h is exp(-c inv_mu h), one factor for closing and one for opening rates
+// (damping_decay); a pair's factors depend on its type and overlap only, not on u0, so the split
+// method computes them once per step and pair type (kernel/split_damping.hpp).
+struct DampingDecay {
+  double closing = 1, opening = 1;
+};
+inline DampingDecay damping_decay(double rate, double inv_mu, double h, double opening_share) {
+  return {std::exp(-rate * inv_mu * h), std::exp(-(opening_share * rate) * inv_mu * h)};
+}
+inline double damping_impulse_with(const DampingDecay& decay, double u0, double inv_mu, double spring_impulse,
+                                   bool clamp) {
+  const double u1 = u0 * (u0 > 0 ? decay.opening : decay.closing);
   const double p = (u1 - u0) / inv_mu;
   return clamp ? std::max(p, -spring_impulse) : p;
+}
+inline double exact_damping_impulse(double rate, double u0, double inv_mu, double h, double spring_impulse,
+                                    bool clamp, double opening_share) {
+  return damping_impulse_with(damping_decay(rate, inv_mu, h, opening_share), u0, inv_mu, spring_impulse, clamp);
 }
 
 // The paper's normal law (contact.normal_law: hertz): eq. 4, elastic when gamma_N = 0 (scene:
@@ -110,6 +140,7 @@ struct HertzNormal {
     const double rate = damped_overlap_rate(opening_share, overlap_rate);
     return no_less_than(least_force, damped_hertz_normal_force(k_N, gamma_N, m_eff, overlap, rate));
   }
+  double damping_rate(double m_eff, double) const { return gamma_N * m_eff; }  // the coefficient of dxi/dt
   double damping_impulse(double u0, double m_eff, double inv_mu, double h, double spring_impulse, double) const {
     return exact_damping_impulse(gamma_N * m_eff, u0, inv_mu, h, spring_impulse, clamp, opening_share);
   }
@@ -133,6 +164,7 @@ struct LinearNormal {
     const double rate = damped_overlap_rate(opening_share, overlap_rate);
     return no_less_than(least_force, linear_normal_force(k_N, gamma_N, m_eff, overlap, rate));
   }
+  double damping_rate(double m_eff, double) const { return gamma_N * m_eff; }  // the coefficient of dxi/dt
   double damping_impulse(double u0, double m_eff, double inv_mu, double h, double spring_impulse, double) const {
     return exact_damping_impulse(gamma_N * m_eff, u0, inv_mu, h, spring_impulse, clamp, opening_share);
   }
@@ -157,10 +189,12 @@ struct TsujiHertzNormal {
     return no_less_than(least_force, tsuji_hertz_normal_force(k_N, alpha, m_eff, overlap, rate));
   }
   // At the overlap the conservative pass left (the split method holds positions during it).
+  double damping_rate(double m_eff, double overlap) const {
+    return alpha * std::sqrt(m_eff * k_N) * std::sqrt(std::sqrt(overlap));
+  }
   double damping_impulse(double u0, double m_eff, double inv_mu, double h, double spring_impulse,
                          double overlap) const {
-    const double rate = alpha * std::sqrt(m_eff * k_N) * std::sqrt(std::sqrt(overlap));
-    return exact_damping_impulse(rate, u0, inv_mu, h, spring_impulse, clamp, opening_share);
+    return exact_damping_impulse(damping_rate(m_eff, overlap), u0, inv_mu, h, spring_impulse, clamp, opening_share);
   }
 };
 
@@ -228,8 +262,12 @@ struct HaffWernerFriction {
   // part: the slip w of inverse mass inv_k (rotation included) decays at gamma_S M_eff inv_k;
   // the impulse is capped by Coulomb's mu |normal impulse over h|.
   double slip_impulse(double w0, double m_eff, double inv_k, double h, double normal_impulse) const {
-    const double w1 = w0 * std::exp(-gamma_S * m_eff * inv_k * h);
-    const double q = (w1 - w0) / inv_k;
+    return slip_impulse_with(slip_decay(m_eff, inv_k, h), w0, inv_k, normal_impulse);
+  }
+  // The decay factor over h, which depends on the pair and not on w0 (split_damping.hpp keeps it).
+  double slip_decay(double m_eff, double inv_k, double h) const { return std::exp(-gamma_S * m_eff * inv_k * h); }
+  double slip_impulse_with(double decay, double w0, double inv_k, double normal_impulse) const {
+    const double q = (w0 * decay - w0) / inv_k;
     const double cap = mu * std::abs(normal_impulse);
     return std::clamp(q, -cap, cap);
   }
@@ -299,6 +337,12 @@ struct ContactKinematics {
   double stretch = 0;          // the tangential spring's stretch before this step (laws with history)
   double rolling_radius = 0;   // R_eff (laws with rolling resistance)
   double rolling_inertia = 0;  // I_eff (laws with rolling resistance)
+  // integration.contact_onset resolved (onset_damping_share): the share of the step around the
+  // force evaluation the pair spends in contact, which the normal damping is scaled by; and 1
+  // when the pair touches at the evaluation, 0 when it touches only within the step (then it
+  // has no tangential force). Both 1 as sampled: x 1 is x to the bit.
+  double damping_share = 1;
+  double touching_share = 1;
 };
 
 struct ContactResponse {
@@ -354,7 +398,7 @@ struct ContactLaw {
   [[gnu::always_inline]] ContactResponse respond(const ContactKinematics& c) const {
     ContactResponse out;
     const double overlap_rate = -(c.dvx * c.nx + c.dvy * c.ny);
-    const double fn = normal.force(c.m_eff, c.overlap, overlap_rate);
+    const double fn = normal.force(c.m_eff, c.overlap, overlap_rate * c.damping_share);
     // Exact for clamped and unclamped: loss = (F_N - elastic force) xi_dot.
     out.power_normal = (fn - normal.elastic_force(c.overlap)) * overlap_rate;
     out.fx = fn * c.nx;
@@ -378,6 +422,8 @@ struct ContactLaw {
         fs = friction.force(c.m_eff, read_slip, cap_force);
         out.power_tangential = -fs * slip;
       }
+      fs *= c.touching_share;
+      out.power_tangential *= c.touching_share;
       out.fx += fs * tx;
       out.fy += fs * ty;
       // Torque of F_S t applied at -l_i n from i (and -F_S t at +l_j n from j): n x t = +1.
@@ -385,7 +431,7 @@ struct ContactLaw {
       out.torque_j = -c.lever_j * fs;
       if constexpr (has_rolling) {
         const double spin = c.omega_i - c.omega_j;
-        const double tr = rolling.torque(spin, fn, c.rolling_radius, c.rolling_inertia);
+        const double tr = c.touching_share * rolling.torque(spin, fn, c.rolling_radius, c.rolling_inertia);
         out.torque_i += tr;
         out.torque_j -= tr;
         out.power_tangential -= tr * spin;

@@ -70,6 +70,19 @@ struct PreparedStream {
   std::size_t bytes_per_disc;
 };
 
+// The fewest discs for which --threads runs the pass, the pair loop and the neighbour-list
+// builds on several threads: below it a step is too short for threads to gain what their
+// synchronisation costs (400 discs: 2 threads ran at a third of one's speed).
+inline constexpr std::size_t kThreadedFromDiscs = 10000;
+
+// Arrays an integrator's pass over the discs fills with the velocities the pair loop is to read
+// instead of the discs' own (ChuteForces::predicted_velocity_arrays); null when there are none.
+struct VelocityArrays {
+  double* vx = nullptr;
+  double* vy = nullptr;
+  double* omega = nullptr;
+};
+
 // One of the interleaved arrays, read-only: element i is at
 // first_group[(i / kLanes) * group_stride + i % kLanes].
 struct InterleavedView {

@@ -30,6 +30,10 @@ enum class FrictionLaw { none, haff_werner, cundall_strack };
 // Rolling resistance (effects.rolling_resistance): a torque against the relative rolling rate.
 enum class RollingLaw { none, constant_torque, viscous };
 enum class IntegratorKind { gear_3_16, gear_3_20, velocity_verlet, verlet_exact_damping };
+// When a contact opens or closes inside a step (integration.contact_onset): the forces as sampled
+// at the step's state (sampled), or the damping scaled by the part of the step spent in contact
+// and velocity Verlet's forces at velocities predicted to their time (resolved; docs/model.md).
+enum class ContactOnset { sampled, resolved };
 enum class InitialKind { lattice, file };
 enum class GuardAction { stop, warn };
 // How the flowing discs' radii are drawn (scene key particles.radius). `single`: the plain
@@ -125,6 +129,7 @@ struct Scene {
     IntegratorKind integrator = IntegratorKind::gear_3_16;
     double dt = 0.001;  // s
     long steps = 0;     // number of steps (from `steps` or `end_time / dt`)
+    ContactOnset contact_onset = ContactOnset::sampled;
   } integration;
 
   // Struct defaults as for Effects: the YAML loader's defaults are 0 (off unless asked).
@@ -210,6 +215,7 @@ std::string to_string(CoulombCap);
 std::string to_string(LeverArm);
 std::string to_string(RollingLaw);
 std::string to_string(IntegratorKind);
+std::string to_string(ContactOnset);
 std::string to_string(InitialKind);
 std::string to_string(GuardAction);
 std::string to_string(RadiusLaw);

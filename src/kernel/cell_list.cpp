@@ -52,4 +52,13 @@ void CellList::build(const Discs& flow, const BedDiscs& bed, double length, doub
   }
 }
 
+std::vector<std::size_t> CellList::cell_ranges(std::size_t parts) const {
+  std::vector<std::size_t> first(parts + 1, cells_.size());
+  first[0] = 0;
+  std::size_t part = 1;
+  for (std::size_t k = 0; k < cells_.size() && part < parts; ++k)
+    while (part < parts && cells_[k].begin >= entries_.size() * part / parts) first[part++] = k;
+  return first;
+}
+
 }  // namespace chute

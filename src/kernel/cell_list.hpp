@@ -20,7 +20,16 @@ class CellList {
   // Calls visit(a, b) once for every unordered pair of entities in the same or adjacent cells
   // (candidates: the caller tests the distance), except pairs of two bed discs.
   template <class Visit>
-  void for_each_candidate_pair(Visit&& visit) const;
+  void for_each_candidate_pair(Visit&& visit) const {
+    for_each_candidate_pair_from(0, cells_.size(), visit);
+  }
+  // The same for the pairs visited from cells [first_cell, last_cell) of the (row, column)
+  // order, in the order for_each_candidate_pair visits them: consecutive ranges visit every
+  // pair once, and their visits in turn are the whole visit (NeighbourList::build's threads).
+  template <class Visit>
+  void for_each_candidate_pair_from(std::size_t first_cell, std::size_t last_cell, Visit&& visit) const;
+  // The first cell of each of `parts` ranges with about as many entries each, and the end.
+  std::vector<std::size_t> cell_ranges(std::size_t parts) const;
 
   std::size_t occupied_cells() const { return cells_.size(); }
   std::int32_t columns() const { return columns_; }
@@ -54,7 +63,7 @@ inline const CellList::Cell* CellList::find(std::int64_t row, std::int32_t colum
 }
 
 template <class Visit>
-void CellList::for_each_candidate_pair(Visit&& visit) const {
+void CellList::for_each_candidate_pair_from(std::size_t first_cell, std::size_t last_cell, Visit&& visit) const {
   auto cross = [&](const Cell& a, const Cell& b) {
     for (std::uint32_t p = a.begin; p < a.end; ++p)
       for (std::uint32_t q = b.begin; q < b.end; ++q) {
@@ -68,7 +77,7 @@ void CellList::for_each_candidate_pair(Visit&& visit) const {
   // The cells are visited in (row, column) order, so the neighbours in the row above are found
   // by a cursor that only moves forward; a binary search is left for the wrapped columns.
   std::size_t above = 0;  // first cell at or after (row + 1, column - 1)
-  for (std::size_t k = 0; k < cells_.size(); ++k) {
+  for (std::size_t k = first_cell; k < last_cell; ++k) {
     const Cell& c = cells_[k];
     for (std::uint32_t p = c.begin; p < c.end; ++p)
       for (std::uint32_t q = p + 1; q < c.end; ++q) {

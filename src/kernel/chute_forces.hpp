@@ -33,7 +33,12 @@ struct ForceSetup {
   bool flat_wall = false;               // frictional wall on y = 0
   bool bed_friction = true;             // false: bed and wall contacts carry no tangential force
   double lever_overlap_share = 0.5;     // the levers r - share xi (lever_arm): 0.5 contact point, 0 radius
+  // integration.contact_onset resolved: h of onset_damping_share (dt/2; 0: sampled), and whether
+  // the integrator hands the pair loop velocities predicted to the force's time (velocity Verlet).
+  double onset_half_window = 0;
+  bool predicted_velocities = false;
 };
+
 
 // The law of the bed's contacts: the flow's, or with a frictionless bed the flow's normal part
 // alone (a viscous friction with gamma_S = mu = 0 gives a zero force and no loss). A law with
@@ -88,6 +93,7 @@ class ChuteForces {
   void set_chunking(std::size_t chunk, std::uint32_t max_lag) {
     chunk_ = chunk < 1 ? 1 : chunk;
     list_ = NeighbourList(setup_.cell_size, kSkinFraction * setup_.cell_size, 1.0, max_lag);
+    list_.set_threads(threads_, threaded_from_);
     if constexpr (Law::has_history) near_stretch_.clear(), far_stretch_.clear(), bed_stretch_.clear();
   }
   std::size_t far_pairs() const { return list_.far_pairs().size(); }  // at the last build
@@ -169,9 +175,28 @@ class ChuteForces {
   const ForceSetup& setup() const { return setup_; }
   std::size_t occupied_cells() const { return list_.occupied_cells(); }  // at the last neighbour-list build
 
-  // Threads for the pair forces (1: none). Any count gives the same bits: see threaded_pairs().
-  void set_threads(int threads) { threads_ = threads < 1 ? 1 : threads; }
+  // Threads for the pass over the discs, the pair forces and the neighbour-list builds (1: none).
+  // Any count gives the same bits: see threaded_pairs() and NeighbourList::build().
+  // Below threaded_from discs (kThreadedFromDiscs) a step runs on one thread; tests lower it to
+  // run the threaded loops on small systems.
+  void set_threads(int threads, std::size_t threaded_from = kThreadedFromDiscs) {
+    threads_ = threads < 1 ? 1 : threads;
+    threaded_from_ = threaded_from;
+    list_.set_threads(threads_, threaded_from);
+  }
+  bool threaded(const Discs& d) const { return threads_ > 1 && d.size() >= threaded_from_; }
   int threads() const { return threads_; }
+
+  // Velocity Verlet with integration.contact_onset resolved: the arrays its pass fills with
+  // v(t + dt/2) + (dt/2) F(t)/M, the velocity at the force's own time to O(dt^2) (Groot and
+  // Warren's lambda = 1), and while read_predicted_velocities(true) the pair loop reads them in
+  // place of the half-step velocities, with which a damping force lags by dt/2 (first order).
+  VelocityArrays predicted_velocity_arrays(std::size_t n) {
+    if (!setup_.predicted_velocities) return {};
+    for (auto* v : {&force_vx_, &force_vy_, &force_omega_}) v->resize(n);
+    return {force_vx_.data(), force_vy_.data(), force_omega_.data()};
+  }
+  void read_predicted_velocities(bool on) { read_predicted_ = on && setup_.predicted_velocities; }
 
   void operator()(Discs& d) {
     evaluate(d, [](std::size_t) {});
@@ -194,10 +219,10 @@ class ChuteForces {
   void evaluate(Discs& d, Prepare&& prepare, std::span<const PreparedStream> prepare_streams = {}) {
     const std::vector<CandidatePair>& near = list_.pairs();  // the same object after a rebuild
     std::size_t done_blocks = 0;
-    PairBlock& b = blocks_.empty() ? blocks_.emplace_back() : blocks_.front();
+    PairBlock& b = serial_block_;
     bed_progress_ = {};
     auto follow = [&](std::size_t prepared) {  // discs [0, prepared) are ready
-      if (threads_ > 1) return;  // the threaded loop runs after the pass
+      if (threaded(d)) return;  // the threaded loop runs after the pass
       bed_pairs_before(d, prepared, b);
       const std::size_t blocks = (near.size() + PairBlock::kSize - 1) / PairBlock::kSize;
       for (; done_blocks < blocks; ++done_blocks) {
@@ -215,8 +240,7 @@ class ChuteForces {
       bed_progress_ = {};
       follow(d.size());
     }
-    if (threads_ > 1) {
-      bed_pairs_before(d, d.size(), b);
+    if (threaded(d)) {
       threaded_pairs(d);
     } else {
       follow(d.size());
@@ -456,13 +480,18 @@ class ChuteForces {
                      PairBlock& b) {
     double* stretch = nullptr;  // the block's springs (laws with history)
     if constexpr (Law::has_history) stretch = stretches_of(pairs).data() + first;
+    const bool resolved = setup_.onset_half_window > 0;
     if (uniform_)
-      respond_block<Partner, true>(d, pairs, first, last, b, stretch);
+      resolved ? respond_block<Partner, true, true>(d, pairs, first, last, b, stretch)
+               : respond_block<Partner, true, false>(d, pairs, first, last, b, stretch);
     else
-      respond_block<Partner, false>(d, pairs, first, last, b, stretch);
+      resolved ? respond_block<Partner, false, true>(d, pairs, first, last, b, stretch)
+               : respond_block<Partner, false, false>(d, pairs, first, last, b, stretch);
   }
 
-  template <class Partner, bool Uniform>
+  // Resolved (integration.contact_onset): pairs apart but within a step's reach of touching get
+  // their damping's share (onset_damping_share), and the velocities may be the predicted ones.
+  template <class Partner, bool Uniform, bool Resolved>
   void respond_block(const Discs& d, const std::vector<CandidatePair>& pairs, std::size_t first, std::size_t last,
                      PairBlock& b, double* __restrict stretch) const {
     const CandidatePair* __restrict pair = pairs.data() + first;
@@ -471,9 +500,11 @@ class ChuteForces {
     const double* __restrict xi = d.x.data();
     const double* __restrict yi = d.y.data();
     const double* __restrict ri = d.radius.data();
-    const double* __restrict vxi = d.vx.data();
-    const double* __restrict vyi = d.vy.data();
-    const double* __restrict wi = Law::uses_rotation ? d.omega.data() : nullptr;
+    const bool predicted = Resolved && read_predicted_;
+    const double* __restrict vxi = predicted ? force_vx_.data() : d.vx.data();
+    const double* __restrict vyi = predicted ? force_vy_.data() : d.vy.data();
+    const double* __restrict wi = Law::uses_rotation ? (predicted ? force_omega_.data() : d.omega.data()) : nullptr;
+    const double onset_h = setup_.onset_half_window;
     const double* __restrict mi = d.mass.data();
     const double* __restrict xj = Partner::moves ? d.x.data() : bed_.x.data();
     const double* __restrict yj = Partner::moves ? d.y.data() : bed_.y.data();
@@ -511,9 +542,11 @@ class ChuteForces {
       const double dist2 = dx * dx + dy * dy;
       // Coincident centres have no normal: left to the overlap guard, like a pair apart.
       const bool touching = (dist2 < reach * reach) & (dist2 != 0);
-      const double dist = std::sqrt(touching ? dist2 : reach * reach);
+      // Resolved: the true distance of a pair apart too, for how far it is from touching.
+      const double dist = std::sqrt(Resolved ? (dist2 != 0 ? dist2 : reach * reach) : (touching ? dist2 : reach * reach));
       const double inv_dist = 1.0 / dist;
-      const double overlap = reach - dist;  // 0 when not touching
+      const double signed_overlap = reach - dist;
+      const double overlap = Resolved ? (touching ? signed_overlap : 0.0) : signed_overlap;  // 0 when not touching
       double vxj = 0, vyj = 0, wj = 0, m_eff;
       if constexpr (Partner::moves) {
         vxj = vxi[j], vyj = vyi[j];
@@ -526,6 +559,16 @@ class ChuteForces {
                           Law::uses_rotation ? wi[i] : 0.0, wj,
                           lever_arm(radius_i(i), overlap, lever_share), lever_arm(radius_j(j), overlap, lever_share),
                           m_eff};
+      // What has a force: a touching pair, and resolved also one that touches within the step,
+      // whose overlap reaches above 0 in the window (a test on doubles: a select between two
+      // masks keeps GCC 12 from vectorising the loop).
+      bool acts = touching;
+      if constexpr (Resolved) {
+        const double rate = -(c.dvx * c.nx + c.dvy * c.ny);
+        c.damping_share = onset_damping_share(signed_overlap, rate, onset_h);
+        c.touching_share = touching ? 1.0 : 0.0;
+        acts = (dist2 != 0) & (signed_overlap + onset_h * std::abs(rate) > 0);
+      }
       if constexpr (Law::has_history) c.stretch = stretch[k];
       if constexpr (Law::has_rolling) {
         auto inertia_of = [&](std::size_t q) { return Uniform ? uniform_inertia : inertia[q]; };
@@ -534,12 +577,12 @@ class ChuteForces {
       }
       const ContactResponse r = law.respond(c);
       if constexpr (Law::has_history) stretch[k] = touching ? r.stretch : 0.0;  // an open contact has no spring
-      out_fx[k] = touching ? r.fx : 0.0;
-      out_fy[k] = touching ? r.fy : 0.0;
-      out_torque_i[k] = touching ? r.torque_i : 0.0;
-      out_torque_j[k] = touching ? r.torque_j : 0.0;
-      out_power_normal[k] = touching ? r.power_normal : 0.0;
-      out_power_tangential[k] = touching ? r.power_tangential : 0.0;
+      out_fx[k] = acts ? r.fx : 0.0;
+      out_fy[k] = acts ? r.fy : 0.0;
+      out_torque_i[k] = acts ? r.torque_i : 0.0;
+      out_torque_j[k] = acts ? r.torque_j : 0.0;
+      out_power_normal[k] = acts ? r.power_normal : 0.0;
+      out_power_tangential[k] = acts ? r.power_tangential : 0.0;
       out_overlap[k] = touching ? overlap : 0.0;
       out_min_radius[k] = std::min(radius_i(i), radius_j(j));
     }
@@ -594,9 +637,19 @@ class ChuteForces {
     b.max_at = static_cast<std::size_t>(at[lane]);
   }
 
+  // A block's tallies (block_tally), kept apart from its responses for the blocks the threads
+  // compute and apply at once (threaded_pairs).
+  struct BlockTally {
+    double power_normal_sum = 0, power_tangential_sum = 0, max_overlap_ratio = 0;
+    std::size_t max_at = 0, count = 0;
+  };
+  static BlockTally tally_of(const PairBlock& b) {
+    return {b.power_normal_sum, b.power_tangential_sum, b.max_overlap_ratio, b.max_at, b.count};
+  }
+
   // A block's tallies into the step's, in block order.
   template <class Partner>
-  void add_block_tally(const Discs& d, const std::vector<CandidatePair>& pairs, std::size_t first, const PairBlock& b) {
+  void add_block_tally(const Discs& d, const std::vector<CandidatePair>& pairs, std::size_t first, const BlockTally& b) {
     tally_.power_normal += b.power_normal_sum;
     tally_.power_tangential += b.power_tangential_sum;
     if (b.max_at < b.count && b.max_overlap_ratio > tally_.max_overlap_ratio) {
@@ -646,47 +699,122 @@ class ChuteForces {
       }
     }
     if (b.count > 0) close_run();
-    if constexpr (Tally) add_block_tally<Partner>(d, pairs, first, b);
+    if constexpr (Tally) add_block_tally<Partner>(d, pairs, first, tally_of(b));
   }
 
-  // Threads: every near block's responses in parallel, then each thread adds them to its own
-  // range of discs, scanning the blocks that reach it in list order; the tallies are added in
-  // block order after. Every disc thus receives the same responses in the same order as in the
-  // serial loop, so every thread count gives identical bits. The responses of a whole step are
-  // held at once: 64 B per candidate pair. Far and bed pairs (few) follow serially.
+  // Threads: each thread owns a range of discs and adds to them, in list order, what the
+  // serial loop adds: bed pairs, near pairs, far pairs. A near block whose discs all lie in one
+  // thread's range, at least a lag from its ends, is computed and added at once by that thread,
+  // while its discs are in cache. The blocks within a lag of a boundary between two ranges reach
+  // discs of both: they and the far pairs are computed first, in parallel, kept, and then added
+  // by each thread to its own discs, scanning them in list order. So every disc receives the
+  // same responses in the same order as in the serial loop, and every thread count gives
+  // identical bits; the tallies are added in block order after, and the bed pairs' loss rates
+  // kept per pair are summed in the serial loop's lanes (bed_pairs_before).
   void threaded_pairs(Discs& d) {
     const std::vector<CandidatePair>& near = list_.pairs();
+    const std::vector<CandidatePair>& far = list_.far_pairs();
+    const std::vector<CandidatePair>& bed = list_.bed_pairs();
+    constexpr std::size_t kSize = PairBlock::kSize;
     const std::size_t n = d.size();
-    const std::size_t blocks = (near.size() + PairBlock::kSize - 1) / PairBlock::kSize;
-    if (blocks_.size() < std::max<std::size_t>(blocks, 1)) blocks_.resize(std::max<std::size_t>(blocks, 1));
+    const std::size_t near_blocks = (near.size() + kSize - 1) / kSize;
+    const std::size_t far_blocks = (far.size() + kSize - 1) / kSize;
     const std::size_t lag = list_.lag();
-    if constexpr (Law::has_history) stretches_of(near);  // sized before the threads share it
+    if constexpr (Law::has_history) stretches_of(near), stretches_of(far), stretches_of(bed);  // sized before sharing
+    near_tally_.resize(near_blocks);
+    bed_power_normal_.resize(bed.size());
+    bed_power_tangential_.resize(bed.size());
+    auto first_pair_at = [](const std::vector<CandidatePair>& pairs, std::size_t disc) {
+      return static_cast<std::size_t>(
+          std::lower_bound(pairs.begin(), pairs.end(), disc,
+                           [](const CandidatePair& p, std::size_t v) { return p.i < v; }) - pairs.begin());
+    };
+    std::size_t kept = 0;  // near blocks within a lag of a boundary, then the far blocks
 #pragma omp parallel num_threads(threads_)
     {
-#pragma omp for schedule(static)
-      for (long k = 0; k < static_cast<long>(blocks); ++k) {
-        const std::size_t first = static_cast<std::size_t>(k) * PairBlock::kSize;
-        respond_pairs<FlowPartner>(d, near, first, std::min(near.size(), first + PairBlock::kSize),
-                                   blocks_[static_cast<std::size_t>(k)]);
-      }
       const auto team = static_cast<std::size_t>(omp_get_num_threads());
       const auto me = static_cast<std::size_t>(omp_get_thread_num());
       const std::size_t own_from = n * me / team, own_to = n * (me + 1) / team;
+#pragma omp single
+      {
+        // slot_of_[k]: block k's place among the kept blocks (kept_blocks_), or kComputedInPlace.
+        slot_of_.assign(near_blocks, kComputedInPlace);
+        kept_blocks_.clear();
+        for (std::size_t k = 0; k < near_blocks; ++k) {
+          const std::size_t lo = near[k * kSize].i, hi = near[std::min(near.size(), (k + 1) * kSize) - 1].i;
+          for (std::size_t t = 1; t < team; ++t) {
+            const std::size_t boundary = n * t / team;
+            if (hi + lag >= boundary && lo < boundary + lag) {
+              slot_of_[k] = kept_blocks_.size();
+              kept_blocks_.push_back(k);
+              break;
+            }
+          }
+        }
+        kept = kept_blocks_.size();
+        if (blocks_.size() < kept + far_blocks) blocks_.resize(kept + far_blocks);
+        if (thread_blocks_.size() < team) thread_blocks_.resize(team);
+        bed_maxima_.assign(team, BedProgress{});
+      }
+      const std::size_t kept_near = kept;
+#pragma omp for schedule(static)
+      for (long q = 0; q < static_cast<long>(kept_near + far_blocks); ++q) {
+        const auto slot = static_cast<std::size_t>(q);
+        if (slot < kept_near) {
+          const std::size_t k = kept_blocks_[slot], first = k * kSize;
+          respond_pairs<FlowPartner>(d, near, first, std::min(near.size(), first + kSize), blocks_[slot]);
+          near_tally_[k] = tally_of(blocks_[slot]);
+        } else {
+          const std::size_t first = (slot - kept_near) * kSize;
+          respond_pairs<FlowPartner>(d, far, first, std::min(far.size(), first + kSize), blocks_[slot]);
+        }
+      }
+      PairBlock& mine = thread_blocks_[me];
+      // Bed pairs first: each reaches its flow disc alone.
+      BedProgress& bed_max = bed_maxima_[me];
+      for (std::size_t first = first_pair_at(bed, own_from), end = first_pair_at(bed, own_to); first < end;) {
+        const std::size_t last = bed_block_end(bed, first, end);
+        respond_pairs<BedPartner>(d, bed, first, last, mine);
+        std::copy(mine.power_normal, mine.power_normal + mine.count, bed_power_normal_.data() + first);
+        std::copy(mine.power_tangential, mine.power_tangential + mine.count, bed_power_tangential_.data() + first);
+        if (mine.max_at < mine.count && mine.max_overlap_ratio > bed_max.max_overlap_ratio) {
+          bed_max.max_overlap_ratio = mine.max_overlap_ratio;
+          bed_max.overlap_i = bed[first + mine.max_at].i, bed_max.overlap_j = n + bed[first + mine.max_at].j;
+        }
+        apply_block<BedPartner, false, false>(d, bed, first, mine);
+        first = last;
+      }
       // Pairs reaching disc own_from have i >= own_from - lag; those of own_to and beyond
       // start at the first pair with i >= own_to.
-      auto first_pair_at = [&](std::size_t disc) {
-        return static_cast<std::size_t>(
-            std::lower_bound(near.begin(), near.end(), disc,
-                             [](const CandidatePair& p, std::size_t v) { return p.i < v; }) - near.begin());
-      };
-      const std::size_t from_block = first_pair_at(own_from > lag ? own_from - lag : 0) / PairBlock::kSize;
-      const std::size_t to_block = (first_pair_at(own_to) + PairBlock::kSize - 1) / PairBlock::kSize;
-      for (std::size_t k = from_block; k < std::min(blocks, to_block); ++k)
-        apply_block<FlowPartner, true>(d, near, k * PairBlock::kSize, blocks_[k], own_from, own_to);
+      const std::size_t from_block = first_pair_at(near, own_from > lag ? own_from - lag : 0) / kSize;
+      const std::size_t to_block = std::min(near_blocks, (first_pair_at(near, own_to) + kSize - 1) / kSize);
+      for (std::size_t k = from_block; k < to_block; ++k) {
+        const std::size_t first = k * kSize;
+        if (slot_of_[k] != kComputedInPlace) {
+          apply_block<FlowPartner, true>(d, near, first, blocks_[slot_of_[k]], own_from, own_to);
+        } else {  // all its discs are this thread's
+          respond_pairs<FlowPartner>(d, near, first, std::min(near.size(), first + kSize), mine);
+          near_tally_[k] = tally_of(mine);
+          apply_block<FlowPartner, false, false>(d, near, first, mine);
+        }
+      }
+      for (std::size_t f = 0; f < far_blocks; ++f)
+        apply_block<FlowPartner, true>(d, far, f * kSize, blocks_[kept_near + f], own_from, own_to);
     }
-    for (std::size_t k = 0; k < blocks; ++k) add_block_tally<FlowPartner>(d, near, k * PairBlock::kSize, blocks_[k]);
-    far_pairs(d, blocks_.front());
+    for (std::size_t k = 0; k < near_blocks; ++k) add_block_tally<FlowPartner>(d, near, k * kSize, near_tally_[k]);
+    for (std::size_t f = 0; f < far_blocks; ++f)
+      add_block_tally<FlowPartner>(d, far, f * kSize, tally_of(blocks_[kept + f]));
+    BedProgress& g = bed_progress_;
+    for (std::size_t q = 0; q < bed.size(); ++q) {
+      g.normal[q % 8] += bed_power_normal_[q];
+      g.tangential[q % 8] += bed_power_tangential_[q];
+    }
+    for (const BedProgress& m : bed_maxima_)  // in list order; the first of equal ratios stays
+      if (m.max_overlap_ratio > g.max_overlap_ratio)
+        g.max_overlap_ratio = m.max_overlap_ratio, g.overlap_i = m.overlap_i, g.overlap_j = m.overlap_j;
+    g.next = bed.size();
   }
+  static constexpr std::size_t kComputedInPlace = static_cast<std::size_t>(-1);
 
   // The far pairs (few), serially, after the near ones.
   void far_pairs(Discs& d, PairBlock& b) {
@@ -713,7 +841,7 @@ class ChuteForces {
     std::size_t end = g.next;
     while (end < bed.size() && bed[end].i < prepared) ++end;
     while (g.next < end) {
-      const std::size_t first = g.next, last = std::min(end, first + PairBlock::kSize);
+      const std::size_t first = g.next, last = bed_block_end(bed, first, end);
       respond_pairs<BedPartner>(d, bed, first, last, b);
       for (std::size_t q = first; q < last; ++q) {
         g.normal[q % 8] += b.power_normal[q - first];
@@ -726,6 +854,19 @@ class ChuteForces {
       apply_block<BedPartner, false, false>(d, bed, first, b);
       g.next = last;
     }
+  }
+  // Where a block of bed pairs starting at `first` ends: kSize pairs on, or before, but never
+  // between two pairs of one disc. apply_block sums a disc's run within a block before adding it,
+  // so a disc's bed pairs must fall in one block wherever the blocks start (the pass's chunks,
+  // the threads' ranges), or the sum would depend on them.
+  static std::size_t bed_block_end(const std::vector<CandidatePair>& bed, std::size_t first, std::size_t end) {
+    std::size_t last = std::min(end, first + PairBlock::kSize);
+    if (last < end) {
+      std::size_t boundary = last;
+      while (boundary > first && bed[boundary].i == bed[boundary - 1].i) --boundary;
+      if (boundary > first) last = boundary;  // else one disc fills the block: cut it anyway
+    }
+    return last;
   }
   void add_bed_tally() {
     const BedProgress& g = bed_progress_;
@@ -901,7 +1042,7 @@ class ChuteForces {
     // prefetches (a group's lines at a time); else one flat loop, which is faster than groups
     // while the discs fit in cache (Verlet at 4000 discs).
     constexpr bool kLaned = std::is_invocable_v<Prepare&, DiscLane>;
-    const bool stream_ahead = n >= kPrefetchFrom && threads_ == 1;
+    const bool stream_ahead = n >= kPrefetchFrom;
     StreamsAhead ahead;
     if (stream_ahead) {
       for (const double* a : std::initializer_list<const double*>{p.x, p.y, p.vx, p.vy, p.fx, p.fy, x0, y0})
@@ -960,7 +1101,7 @@ class ChuteForces {
       return to;
     };
     PassGuards all{0, 0, 0, !has_origin};
-    if (threads_ > 1) {  // chunks in parallel; the threads run the pair loop after the pass
+    if (threaded(d)) {  // chunks in parallel; the threads run the pair loop after the pass
 #pragma omp parallel num_threads(threads_)
       {
         PassGuards mine;
@@ -1021,13 +1162,23 @@ class ChuteForces {
   ForceSetup setup_;
   NeighbourList list_;
   ForceTally tally_;
-  std::vector<PairBlock> blocks_;
+  PairBlock serial_block_;
+  // Threads (threaded_pairs): the kept blocks, each thread's own block, the near blocks'
+  // tallies, the bed pairs' loss rates and each thread's largest bed overlap.
+  std::vector<PairBlock> blocks_, thread_blocks_;
+  std::vector<std::size_t> slot_of_, kept_blocks_;
+  std::vector<BlockTally> near_tally_;
+  std::vector<double> bed_power_normal_, bed_power_tangential_;
+  std::vector<BedProgress> bed_maxima_;
   BedProgress bed_progress_;
   std::vector<double> near_stretch_, far_stretch_, bed_stretch_, wall_stretch_;  // laws with history
   bool uniform_allowed_ = true, uniform_ = false;
   double uniform_radius_ = 0, uniform_mass_ = 0, uniform_inertia_ = 0;
   std::size_t chunk_ = 2048;  // one per block in flight (threads: a batch)
   int threads_ = 1;
+  std::size_t threaded_from_ = kThreadedFromDiscs;
+  std::vector<double> force_vx_, force_vy_, force_omega_;  // predicted_velocity_arrays
+  bool read_predicted_ = false;
 };
 
 }  // namespace chute

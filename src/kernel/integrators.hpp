@@ -309,14 +309,40 @@ class VelocityVerlet : public RunWithMaterials<VelocityVerlet<Rotation>> {
       x[i] += dt * vx[i];
       y[i] += dt * vy[i];
     };
+    VelocityArrays predicted;
+    if constexpr (requires { force.predicted_velocity_arrays(d.size()); }) predicted = force.predicted_velocity_arrays(d.size());
+    // Predicting (integration.contact_onset resolved): after the drift the forces of the step
+    // before are still in fx, fy, torque, so one more half kick's worth gives the velocity at the
+    // new force's time without touching the state.
+    auto steps_with = [&](auto predicting) {
+      auto predict = [=](std::size_t i) {
+        if constexpr (decltype(predicting)::value) {
+          const double k = half / mass(i);
+          predicted.vx[i] = vx[i] + k * p.fx[i];
+          predicted.vy[i] = vy[i] + k * p.fy[i];
+          if constexpr (Rotation) predicted.omega[i] = p.omega[i] + half * p.torque[i] / inertia(i);
+        }
+      };
+      long done = 0;
+      while (done < steps) {
+        if (done == 0)
+          evaluate_after(d, force, length, [&](std::size_t i) { kick(i), drift(i), predict(i); });
+        else
+          evaluate_after(d, force, length, [&](std::size_t i) { kick(i), kick(i), drift(i), predict(i); });
+        ++done;
+        if (after_step()) break;
+      }
+      return done;
+    };
     long done = 0;
-    while (done < steps) {
-      if (done == 0)
-        evaluate_after(d, force, length, [&](std::size_t i) { kick(i), drift(i); });
-      else
-        evaluate_after(d, force, length, [&](std::size_t i) { kick(i), kick(i), drift(i); });
-      ++done;
-      if (after_step()) break;
+    if (predicted.vx != nullptr) {
+      if constexpr (requires { force.read_predicted_velocities(true); }) {
+        force.read_predicted_velocities(true);
+        done = steps_with(std::true_type{});
+        force.read_predicted_velocities(false);
+      }
+    } else {
+      done = steps_with(std::false_type{});
     }
     if (done > 0) verlet_kick<Rotation>(d, dt);
     return done;

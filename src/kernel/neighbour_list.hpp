@@ -61,6 +61,12 @@ class NeighbourList {
   void rebuild_at(const Discs& d, const std::vector<double>& x0, const std::vector<double>& y0, const BedDiscs& bed,
                   double length);
   long builds() const { return builds_; }
+  // Threads for the builds (1: none; none below threaded_from discs); any count builds the
+  // same list (build()).
+  void set_threads(int threads, std::size_t threaded_from = kThreadedFromDiscs) {
+    threads_ = threads < 1 ? 1 : threads;
+    threaded_from_ = threaded_from;
+  }
   std::size_t occupied_cells() const { return occupied_cells_; }  // at the last build
   double skin() const { return skin_; }
 
@@ -73,6 +79,8 @@ class NeighbourList {
   std::vector<CandidatePair> pairs_, far_pairs_, bed_pairs_;
   std::vector<double> x0_, y0_;
   long builds_ = 0;
+  int threads_ = 1;
+  std::size_t threaded_from_ = kThreadedFromDiscs;
   std::size_t occupied_cells_ = 0;
 };
 

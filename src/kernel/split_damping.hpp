@@ -20,6 +20,12 @@ struct ContactRecord {
   std::uint32_t i;
   std::uint32_t j;  // flow disc, or kImmovable (a bed disc or the wall)
   double nx, ny, overlap, lever_i, lever_j, m_eff;
+  // What the two relaxations that use this record share (SplitDampingForces::note_decays): the
+  // inverse masses and moments of inertia, the spring's impulse and the decay factors over h.
+  double inv_mi = 0, inv_mj = 0, inv_ii = 0, inv_ij = 0;
+  double spring_impulse = 0;
+  DampingDecay normal_decay{};
+  double slip_decay = 1;
 };
 inline constexpr std::uint32_t kImmovable = static_cast<std::uint32_t>(-1);
 
@@ -48,6 +54,7 @@ class SplitDampingForces : public ChuteForces<Law> {
       contacts_.push_back({static_cast<std::uint32_t>(i), j < n ? static_cast<std::uint32_t>(j) : kImmovable, c.nx,
                            c.ny, c.overlap, c.lever_i, c.lever_j, c.m_eff});
     });
+    decays_for_ = -1;
   }
 
   // Applies, contact by contact, the exact solution over a time h of the law's dissipative
@@ -56,8 +63,9 @@ class SplitDampingForces : public ChuteForces<Law> {
   // whatever gamma h is. Sweeps run forward or backward so that two half steps compose
   // symmetrically.
   void relax(Discs& d, double h, bool forward) {
+    if (h != decays_for_) note_decays(d, h);
     const std::size_t count = contacts_.size();
-    for (std::size_t k = 0; k < count; ++k) relax_one(d, contacts_[forward ? k : count - 1 - k], h);
+    for (std::size_t k = 0; k < count; ++k) relax_one(d, contacts_[forward ? k : count - 1 - k]);
   }
 
   RelaxationLosses take_losses() {
@@ -67,26 +75,72 @@ class SplitDampingForces : public ChuteForces<Law> {
   }
 
  private:
-  void relax_one(Discs& d, const ContactRecord& c, double h) {
+  // The decay factors of every recorded contact over h. They depend on the pair's masses,
+  // levers and overlap, not on its velocities, so the two relaxations of a record share them,
+  // and pairs of one type (equal discs: every flow pair, every bed pair) share one exp(): a
+  // contact whose inputs have the same bits as the previous one's takes its factors. The same
+  // expressions as the laws' own damping_impulse and slip_impulse, so the same bits.
+  void note_decays(const Discs& d, double h) {
+    double last_rate = -1, last_inv_mu = -1, last_slip_m = -1, last_inv_k = -1;
+    bool last_free = true;
+    DampingDecay normal{};
+    double slip = 1;
+    for (ContactRecord& c : contacts_) {
+      const bool free_j = c.j != kImmovable;
+      const Law& law = free_j ? this->law() : this->bed_law();
+      const double inv_mi = 1.0 / d.mass[c.i], inv_mj = free_j ? 1.0 / d.mass[c.j] : 0.0;
+      const double inv_mu = inv_mi + inv_mj;
+      c.inv_mi = inv_mi, c.inv_mj = inv_mj;
+      c.spring_impulse = law.normal.elastic_force(c.overlap) * h;
+      if constexpr (Law::uses_rotation) c.inv_ii = 1.0 / d.inertia[c.i], c.inv_ij = free_j ? 1.0 / d.inertia[c.j] : 0.0;
+      if (law.normal.damps()) {
+        const double rate = law.normal.damping_rate(c.m_eff, c.overlap);
+        if (rate != last_rate || inv_mu != last_inv_mu) {
+          normal = damping_decay(rate, inv_mu, h, law.normal.opening_share);
+          last_rate = rate, last_inv_mu = inv_mu;
+        }
+        c.normal_decay = normal;
+      }
+      if constexpr (Law::uses_rotation) {
+        if (!law.friction.active()) continue;
+        const double read_inv_k = read_inverse_mass(c, law);
+        if (c.m_eff != last_slip_m || read_inv_k != last_inv_k || free_j != last_free) {
+          slip = law.friction.slip_decay(c.m_eff, read_inv_k, h);
+          last_slip_m = c.m_eff, last_inv_k = read_inv_k, last_free = free_j;
+        }
+        c.slip_decay = slip;
+      }
+    }
+    decays_for_ = h;
+  }
+
+  // What an impulse q along t does to the slip as the law reads eq. 6 (ContactLaw::respond): the
+  // partner's rotation enters with the reading's sign.
+  static double read_inverse_mass(const ContactRecord& c, const Law& law) {
+    return c.inv_mi + c.inv_mj + c.lever_i * c.lever_i * c.inv_ii +
+           law.reading.partner_spin_sign * (c.lever_j * c.lever_j * c.inv_ij);
+  }
+
+  void relax_one(Discs& d, const ContactRecord& c) {
     const std::size_t i = c.i, j = c.j;
     const bool free_j = j != kImmovable;
     const Law& law = free_j ? this->law() : this->bed_law();
-    const double inv_mi = 1.0 / d.mass[i], inv_mj = free_j ? 1.0 / d.mass[j] : 0.0;
+    const double inv_mi = c.inv_mi, inv_mj = c.inv_mj;
     const double vxj = free_j ? d.vx[j] : 0.0, vyj = free_j ? d.vy[j] : 0.0;
     // Normal: impulse p on i along n (and -p on j).
     const double u0 = (d.vx[i] - vxj) * c.nx + (d.vy[i] - vyj) * c.ny;
     const double inv_mu = inv_mi + inv_mj;
-    const double spring_impulse = law.normal.elastic_force(c.overlap) * h;
+    const double spring_impulse = c.spring_impulse;
     double p = 0;
     if (law.normal.damps()) {
-      p = law.normal.damping_impulse(u0, c.m_eff, inv_mu, h, spring_impulse, c.overlap);
+      p = damping_impulse_with(c.normal_decay, u0, inv_mu, spring_impulse, law.normal.clamp);
       apply_impulse(d, i, j, free_j, p * c.nx, p * c.ny, inv_mi, inv_mj);
       losses_.normal -= p * (u0 + (u0 + p * inv_mu)) * 0.5;  // kinetic energy removed, >= 0
     }
     if constexpr (Law::uses_rotation) {
       if (!law.friction.active()) return;
       const double tx = -c.ny, ty = c.nx;
-      const double inv_ii = 1.0 / d.inertia[i], inv_ij = free_j ? 1.0 / d.inertia[j] : 0.0;
+      const double inv_ii = c.inv_ii, inv_ij = c.inv_ij;
       const double wj = free_j ? d.omega[j] : 0.0;
       const double vxj2 = free_j ? d.vx[j] : 0.0, vyj2 = free_j ? d.vy[j] : 0.0;
       // The contact point's slip w0 and what an impulse q along t does to it (w0 + q inv_k), and
@@ -97,10 +151,9 @@ class SplitDampingForces : public ChuteForces<Law> {
       const double w0 = along_t - (c.lever_i * d.omega[i] + c.lever_j * wj);
       const double inv_k = inv_mi + inv_mj + c.lever_i * c.lever_i * inv_ii + c.lever_j * c.lever_j * inv_ij;
       const double read_w0 = along_t - (c.lever_i * d.omega[i] + spin_sign * (c.lever_j * wj));
-      const double read_inv_k =
-          inv_mi + inv_mj + c.lever_i * c.lever_i * inv_ii + spin_sign * (c.lever_j * c.lever_j * inv_ij);
+      const double read_inv_k = read_inverse_mass(c, law);
       const double cap_impulse = law.reading.cap_on_elastic > 0 ? spring_impulse : spring_impulse + p;
-      const double q = law.friction.slip_impulse(read_w0, c.m_eff, read_inv_k, h, cap_impulse);
+      const double q = law.friction.slip_impulse_with(c.slip_decay, read_w0, read_inv_k, cap_impulse);
       apply_impulse(d, i, j, free_j, q * tx, q * ty, inv_mi, inv_mj);
       d.omega[i] -= c.lever_i * q * inv_ii;
       if (free_j) d.omega[j] -= c.lever_j * q * inv_ij;
@@ -116,6 +169,7 @@ class SplitDampingForces : public ChuteForces<Law> {
   }
 
   std::vector<ContactRecord> contacts_;
+  double decays_for_ = -1;  // the h of the records' decay factors (-1: not yet computed)
   RelaxationLosses losses_;
 };
 

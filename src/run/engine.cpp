@@ -45,6 +45,7 @@ std::string describe_effects(const Scene& s) {
   if (s.effects.coulomb_cap != CoulombCap::total_normal_force) e += ", coulomb_cap=" + to_string(s.effects.coulomb_cap);
   if (s.effects.lever_arm != LeverArm::contact_point) e += ", lever_arm=" + to_string(s.effects.lever_arm);
   if (!s.bed.friction) e += ", bed_friction=off";
+  if (s.integration.contact_onset != ContactOnset::sampled) e += ", contact_onset=" + to_string(s.integration.contact_onset);
   e += s.effects.gravity ? ", gravity=on" : ", gravity=off";
   e += ", bed=" + to_string(s.bed.type);
   if (s.bed.type != BedType::none)
@@ -75,6 +76,9 @@ Engine::Engine(const Scene& s, Chute chute, Discs discs)
   setup.flat_wall = s.bed.type == BedType::flat;
   setup.bed_friction = s.bed.friction;
   setup.lever_overlap_share = s.effects.lever_arm == LeverArm::radius ? 0.0 : 0.5;
+  const bool resolved = s.integration.contact_onset == ContactOnset::resolved;
+  setup.onset_half_window = resolved ? 0.5 * s.integration.dt : 0.0;
+  setup.predicted_velocities = resolved && s.integration.integrator == IntegratorKind::velocity_verlet;
   if (chute_.length < 2.0 * setup.cell_size)
     throw SceneError("chute.length_R", 0,
                      "chute.length_R: the chute (L = " + std::to_string(chute_.length) +
@@ -134,9 +138,9 @@ void Engine::advance(long steps) {
   step_ += kernel_->advance(discs_, ledger_, dt_, steps, step_, limits_, trip_);
 }
 
-void Engine::set_threads(int threads) {
+void Engine::set_threads(int threads, std::size_t threaded_from) {
   threads_ = std::max(1, threads);
-  kernel_->set_threads(threads_);
+  kernel_->set_threads(threads_, threaded_from);
 }
 
 std::string Engine::kernel_name() const {

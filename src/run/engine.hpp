@@ -68,7 +68,9 @@ class Engine {
   void clear_trip() { trip_ = {}; }
   GuardLimits& guard_limits() { return limits_; }
   // Threads for the pair forces of the Gear and Verlet kernels; results are identical for any count.
-  void set_threads(int threads);
+  // threaded_from: the fewest discs for which the threads are used (ChuteForces::set_threads);
+  // tests lower it.
+  void set_threads(int threads, std::size_t threaded_from = kThreadedFromDiscs);
   int threads() const { return threads_; }
 
   // What a checkpoint needs besides discs() and neighbour_origin_*(): the integrator's arrays

@@ -100,7 +100,7 @@ class Kernel final : public KernelBase {
     forces_.set_contact_history(triples, n);
   }
   bool has_history() const override { return Law::has_history; }
-  void set_threads(int threads) override { forces_.set_threads(threads); }
+  void set_threads(int threads, std::size_t threaded_from) override { forces_.set_threads(threads, threaded_from); }
   double max_overlap_ratio() const override { return forces_.tally().max_overlap_ratio; }
   long neighbour_builds() const override { return forces_.neighbour_builds(); }
   std::size_t occupied_cells() const override { return forces_.occupied_cells(); }

@@ -33,7 +33,7 @@ class KernelBase {
   virtual std::vector<double> contact_history(std::size_t n) const = 0;
   virtual void set_contact_history(const std::vector<double>& triples, std::size_t n) = 0;
   virtual bool has_history() const = 0;
-  virtual void set_threads(int threads) = 0;
+  virtual void set_threads(int threads, std::size_t threaded_from) = 0;
   virtual double max_overlap_ratio() const = 0;
   virtual long neighbour_builds() const = 0;
   virtual std::size_t occupied_cells() const = 0;

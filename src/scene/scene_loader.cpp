@@ -106,6 +106,10 @@ constexpr std::array<NamedValue<IntegratorKind>, 4> kIntegratorNames{{
     {IntegratorKind::velocity_verlet, "velocity-verlet"},
     {IntegratorKind::verlet_exact_damping, "verlet-exact-damping"},
 }};
+constexpr std::array<NamedValue<ContactOnset>, 2> kContactOnsetNames{{
+    {ContactOnset::sampled, "sampled"},
+    {ContactOnset::resolved, "resolved"},
+}};
 constexpr std::array<NamedValue<InitialKind>, 2> kInitialKindNames{{
     {InitialKind::lattice, "lattice"},
     {InitialKind::file, "file"},
@@ -140,6 +144,7 @@ constexpr std::span<const NamedValue<CoulombCap>> names_of(CoulombCap) { return 
 constexpr std::span<const NamedValue<LeverArm>> names_of(LeverArm) { return kLeverArmNames; }
 constexpr std::span<const NamedValue<RollingLaw>> names_of(RollingLaw) { return kRollingLawNames; }
 constexpr std::span<const NamedValue<IntegratorKind>> names_of(IntegratorKind) { return kIntegratorNames; }
+constexpr std::span<const NamedValue<ContactOnset>> names_of(ContactOnset) { return kContactOnsetNames; }
 constexpr std::span<const NamedValue<InitialKind>> names_of(InitialKind) { return kInitialKindNames; }
 constexpr std::span<const NamedValue<GuardAction>> names_of(GuardAction) { return kGuardActionNames; }
 constexpr std::span<const NamedValue<RadiusLaw>> names_of(RadiusLaw) { return kRadiusLawNames; }
@@ -186,6 +191,7 @@ std::string to_string(LeverArm value) { return name_of(value); }
 std::string to_string(RollingLaw value) { return name_of(value); }
 std::string to_string(GuardAction value) { return name_of(value); }
 std::string to_string(IntegratorKind value) { return name_of(value); }
+std::string to_string(ContactOnset value) { return name_of(value); }
 std::string to_string(InitialKind value) { return name_of(value); }
 std::string to_string(RadiusLaw value) { return name_of(value); }
 std::string to_string(FractionBasis value) { return name_of(value); }
@@ -892,6 +898,15 @@ const std::vector<KeyDescriptor>& schema() {
        .rule = "converted to steps = llround(end_time / dt); give exactly one of "
                "integration.steps and integration.end_time",
        .access = end_time_access()},
+      {.path = "integration.contact_onset",
+       .kind = ValueKind::choice,
+       .default_yaml = "sampled",
+       .choices = choice_names<ContactOnset>(),
+       .rule = "sampled: the forces at each step's state; resolved: the normal damping scaled by the share of "
+               "the step around each force evaluation spent in contact, so that a touch or a release inside a "
+               "step costs no first-order error, and velocity-verlet's forces at velocities predicted to their "
+               "time (docs/model.md#contact-onset); not with verlet-exact-damping",
+       .access = field<&S::integration, &S::Integration::contact_onset>()},
 
       {.path = "output.energy_interval",
        .kind = ValueKind::integer,
@@ -2029,6 +2044,12 @@ void resolve_effects(Resolution& r) {
                         (law == RollingLaw::viscous ? " >= 0 (N m s)" : " >= 0"));
   }
   const Entry& integrator = r.at("integration.integrator");
+  if (r.scene.integration.integrator == IntegratorKind::verlet_exact_damping &&
+      r.scene.integration.contact_onset == ContactOnset::resolved)
+    fail(r.at("integration.contact_onset"),
+         "resolved is for the integrators that sample the forces (the split method relaxes the damping of the "
+         "contacts it finds at each step, " + integrator.location() + "); valid: sampled, or integration.integrator: "
+         "velocity-verlet, gear-3/16 or gear-3/20");
   if (r.scene.integration.integrator == IntegratorKind::verlet_exact_damping && (spring || e.rolling != RollingLaw::none))
     fail(integrator, "relaxes only the paper's viscous friction; with effects.friction cundall_strack or "
                      "effects.rolling_resistance use velocity-verlet, gear-3/16 or gear-3/20");

@@ -21,6 +21,12 @@ struct StabilityLimit {
   double gamma_dt;        // explicit methods
   double dt_over_impact;  // split method
 };
+// Velocity Verlet with integration.contact_onset resolved: its forces read a predicted velocity,
+// explicit in the damping, which halves the stable gamma dt (docs/model.md#contact-onset; the
+// work-precision report's bisection, velocity-verlet+resolved: stable at 3.7e-4 s, not at 3.8e-4 s).
+// Not measured clamped: the unclamped value. Gear's limits do not move with the onset (5.95e-5 s
+// stable, 6.08e-5 s not, either way).
+constexpr double kResolvedVerletGammaDt = 0.37;
 constexpr StabilityLimit kLimits[] = {
     {IntegratorKind::gear_3_16, false, 0.0595, 0},
     {IntegratorKind::gear_3_16, true, 0.0798, 0},
@@ -83,12 +89,18 @@ std::vector<std::string> integration_warnings(const Scene& s, double first_impac
   const double dt = s.integration.dt;
   for (const StabilityLimit& limit : kLimits) {
     if (limit.integrator != s.integration.integrator || limit.clamp != s.effects.clamp_normal_force) continue;
+    const bool predicted = s.integration.contact_onset == ContactOnset::resolved &&
+                           s.integration.integrator == IntegratorKind::velocity_verlet;
+    const double gamma_dt_limit = predicted ? kResolvedVerletGammaDt : limit.gamma_dt;
     // Measured for a damping gamma_N M_eff dxi/dt (hertz; the linear law damps alike).
     const bool rate_damping = normal_family_of(s) != NormalFamily::hertz_tsuji;
-    if (limit.gamma_dt > 0 && s.effects.normal_damping && rate_damping && s.contact.gamma_N * dt > limit.gamma_dt)
-      out.push_back(format("warning: gamma_N dt = %.3g is beyond the measured stability limit %.3g of this "
-                           "integrator (largest stable dt %.3g s here); see docs/reports/accuracy.md",
-                           s.contact.gamma_N * dt, limit.gamma_dt, limit.gamma_dt / s.contact.gamma_N));
+    if (gamma_dt_limit > 0 && s.effects.normal_damping && rate_damping && s.contact.gamma_N * dt > gamma_dt_limit)
+      out.push_back(format(predicted ? "warning: gamma_N dt = %.3g is beyond the measured stability limit %.3g of "
+                                       "velocity-verlet with integration.contact_onset resolved (largest stable dt "
+                                       "%.3g s here); see docs/reports/accuracy.md"
+                                     : "warning: gamma_N dt = %.3g is beyond the measured stability limit %.3g of this "
+                                       "integrator (largest stable dt %.3g s here); see docs/reports/accuracy.md",
+                           s.contact.gamma_N * dt, gamma_dt_limit, gamma_dt_limit / s.contact.gamma_N));
     if (limit.dt_over_impact > 0 && first_impact_hertz_time > 0 &&
         dt / first_impact_hertz_time > limit.dt_over_impact)
       out.push_back(format("warning: dt = %.3g s is %.3g of the first impact's Hertz time, beyond the measured "

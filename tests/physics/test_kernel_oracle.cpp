@@ -31,6 +31,7 @@ struct GeneralNormal {
   NormalFamily family = NormalFamily::hertz;
   double k_N = 0, damping = 0;  // damping: gamma_N, or alpha for hertz_tsuji
   bool clamp = false;
+  double opening_share = 1.0;
   bool damps() const { return damping != 0; }
   std::string name() const { return "general"; }
   double elastic_force(double overlap) const {
@@ -48,10 +49,6 @@ struct GeneralNormal {
                          ? tsuji_hertz_normal_force(k_N, damping, m_eff, overlap, overlap_rate)
                          : elastic_force(overlap) + damping * m_eff * overlap_rate;
     return clamp ? (f > 0 ? f : 0.0) : f;
-  }
-  double damping_impulse(double u0, double m_eff, double inv_mu, double h, double spring_impulse, double overlap) const {
-    double p = (u0 * std::exp(-damping_rate(m_eff, overlap) * inv_mu * h) - u0) / inv_mu;
-    return clamp ? std::max(p, -spring_impulse) : p;
   }
 };
 
@@ -74,8 +71,9 @@ struct GeneralFriction {
     return {0.0, 0.0, 0.0};
   }
   double spring_energy(double stretch) const { return 0.5 * k_T * stretch * stretch; }
-  double slip_impulse(double w0, double m_eff, double inv_k, double h, double normal_impulse) const {
-    const double q = (w0 * std::exp(-gamma_S * m_eff * inv_k * h) - w0) / inv_k;
+  double slip_decay(double m_eff, double inv_k, double h) const { return std::exp(-gamma_S * m_eff * inv_k * h); }
+  double slip_impulse_with(double decay, double w0, double inv_k, double normal_impulse) const {
+    const double q = (w0 * decay - w0) / inv_k;
     return std::clamp(q, -mu * std::abs(normal_impulse), mu * std::abs(normal_impulse));
   }
 };
@@ -328,7 +326,7 @@ void compare_chunkings(double dt, Args... args) {
   // about 40 discs back across every range boundary, and the boundaries fall at all places
   // relative to the blocks of 256 pairs.
   const Discs threaded = run_with<Law, Integrator>(law, s, steps, true, [](ForcesFor<Law, Integrator<Law::uses_rotation>>& f) {
-    if (f.neighbour_builds() == 0) f.set_chunking(400, 40), f.set_threads(8);
+    if (f.neighbour_builds() == 0) f.set_chunking(400, 40), f.set_threads(8, 0);
   }, args...);
   const Discs plain = run_with<Law, Integrator>(law, s, steps, true, [](ForcesFor<Law, Integrator<Law::uses_rotation>>&) {}, args...);
   CHECK(far > 0);
@@ -347,29 +345,32 @@ void compare_chunkings(double dt, Args... args) {
 TEST_CASE("one force evaluation's forces and tallies do not depend on the chunks", "[oracle]") {
   // The start: the lowest row pressed into the bed, every pair moving, so that the bed pairs'
   // blocks are cut at many chunk ends and every lane of their loss rates holds several values.
-  // With the rows apart (pitch 2.5 R), the bed pairs alone make the tallies.
+  // With the rows apart (pitch 2.5 R), the bed pairs alone make the tallies. On the long chute
+  // the bed pairs fill many blocks of 256, so that the blocks' own ends fall among the bed pairs
+  // of one disc unless they keep them together (bed_block_end).
   using Law = ContactLaw<HertzNormal, HaffWernerFriction>;
   const double pitch = GENERATE(1.97, 2.5);
+  const auto [count, length_R] = GENERATE(std::pair<long, double>{400, 50}, std::pair<long, double>{4000, 500});
   Scene s = oracle_scene({true, false, Tangential::haff_werner});
-  s.particles.count = 400;
-  s.chute.length_R = 50;
+  s.particles.count = count;
+  s.chute.length_R = length_R;
   s.initial.spacing_R = pitch;
   const Chute chute = build_chute(s);
   const Law law{{s.contact.k_N, s.contact.gamma_N, false}, {s.contact.gamma_S, s.contact.mu}};
   auto evaluate = [&](std::size_t chunk, int threads) {
     ChuteForces<Law> forces(law, chute.bed, setup_of(s, chute));
     forces.set_chunking(chunk, 40);
-    forces.set_threads(threads);
+    forces.set_threads(threads, 0);
     Discs d = moving_start(s, chute.length);
     scramble(d);
     forces(d);  // builds the neighbour list, then computes every pair after the pass
     forces(d);  // at the same positions: the pairs now follow the pass chunk by chunk
     return std::make_pair(d, forces.tally());
   };
-  const auto [whole, whole_tally] = evaluate(400, 1);
-  for (auto [chunk, threads] : {std::pair<std::size_t, int>{8, 1}, {3, 1}, {8, 3}}) {
+  const auto [whole, whole_tally] = evaluate(static_cast<std::size_t>(count), 1);
+  for (auto [chunk, threads] : {std::pair<std::size_t, int>{8, 1}, {3, 1}, {8, 3}, {2048, 1}, {2048, 2}}) {
     const auto [cut, cut_tally] = evaluate(chunk, threads);
-    INFO("pitch " << pitch << ", chunk " << chunk << ", threads " << threads);
+    INFO("discs " << count << ", pitch " << pitch << ", chunk " << chunk << ", threads " << threads);
     for (auto member : {&Discs::fx, &Discs::fy, &Discs::torque}) CHECK(same_bits(cut.*member, whole.*member));
     CHECK(std::memcmp(&cut_tally.power_normal, &whole_tally.power_normal, sizeof(double)) == 0);
     CHECK(std::memcmp(&cut_tally.power_tangential, &whole_tally.power_tangential, sizeof(double)) == 0);
@@ -386,16 +387,23 @@ TEST_CASE("the pair loop's chunks and threads change no bit and far pairs no phy
 }
 
 TEST_CASE("pair-force threads: 1 and 2 threads give byte-identical states and energies", "[threads]") {
-  // Discs thrown into each other over the rough bed, so contacts span many cells from the start.
-  for (IntegratorKind kind : {IntegratorKind::gear_3_16, IntegratorKind::velocity_verlet}) {
+  // Discs thrown into each other over the rough bed, so contacts span many cells from the start;
+  // with the resolved contact onset too (pairs about to touch, velocity Verlet's predicted
+  // velocities read by both threads).
+  for (auto [kind, onset] : {std::pair{IntegratorKind::gear_3_16, ContactOnset::sampled},
+                             std::pair{IntegratorKind::velocity_verlet, ContactOnset::sampled},
+                             std::pair{IntegratorKind::gear_3_16, ContactOnset::resolved},
+                             std::pair{IntegratorKind::velocity_verlet, ContactOnset::resolved}}) {
+    INFO(to_string(kind) << ", contact_onset " << to_string(onset));
     Scene s = oracle_scene({true, false, Tangential::haff_werner});
     s.particles.count = 400;
     s.chute.length_R = 50;
     s.integration.integrator = kind;
+    s.integration.contact_onset = onset;
     s.integration.dt = kind == IntegratorKind::gear_3_16 ? 5e-5 : 2e-4;
     const Chute chute = build_chute(s);
     Engine one(s, chute, moving_start(s, chute.length)), two(s, chute, moving_start(s, chute.length));
-    two.set_threads(2);
+    two.set_threads(2, 0);  // the threaded loops on 400 discs
     REQUIRE(two.threads() == 2);
     const long steps = 1500;
     for (long done = 0; done < steps; done += 300) {

@@ -226,6 +226,13 @@ TEST_CASE("cli: check warns beyond the measured stability limit and above the ac
   const Result far = shell(kBinary + " check " + scene +
                            " --set integration.integrator=verlet-exact-damping --set integration.dt=0.1");
   CHECK(far.output.find("beyond the measured stability limit") != std::string::npos);
+  // velocity Verlet at 5e-4 s (gamma_N dt = 0.5): within its limit sampled, beyond it resolved.
+  const std::string verlet = kBinary + " check " + scene + " --set integration.integrator=velocity-verlet" +
+                             " --set integration.dt=5e-4";
+  CHECK(shell(verlet).output.find("beyond the measured stability limit") == std::string::npos);
+  const Result resolved = shell(verlet + " --set integration.contact_onset=resolved");
+  CHECK(resolved.output.find("beyond the measured stability limit 0.37 of velocity-verlet with "
+                             "integration.contact_onset resolved") != std::string::npos);
 }
 
 TEST_CASE("cli: -o empty is a usage error - an output that is one of the run's inputs is refused", "[cli]") {

@@ -203,3 +203,30 @@ TEST_CASE("wrap_once gives wrap_periodic's bits for every x within one length of
     CHECK_FALSE(wrap_once(far, image, length));
   }
 }
+
+TEST_CASE("neighbour list: threads build the same lists, pair for pair, as one", "[cell_list][threads]") {
+  // Enough discs for the threaded build (kThreadedFromDiscs), cut into ranges of cells at every count.
+  std::mt19937_64 rng(7);
+  const Config c = random_config(rng, 3 * kThreadedFromDiscs, 3000.0, 20.0, 0.5, 1.0, 1500);
+  auto lists = [&](int threads) {
+    NeighbourList list(c.cutoff, 0.2, 1.0, 20000);  // random indices: most pairs near, some far
+    list.set_threads(threads);  // 30 000 discs: beyond kThreadedFromDiscs
+    list.rebuild(c.flow, c.bed, c.length);
+    return list;
+  };
+  auto same = [](const std::vector<CandidatePair>& a, const std::vector<CandidatePair>& b) {
+    return a.size() == b.size() && std::memcmp(a.data(), b.data(), a.size() * sizeof(CandidatePair)) == 0;
+  };
+  const NeighbourList one = lists(1);
+  REQUIRE(one.pairs().size() > c.flow.size());
+  REQUIRE(!one.far_pairs().empty());
+  REQUIRE(!one.bed_pairs().empty());
+  for (int threads : {2, 3, 8}) {
+    const NeighbourList many = lists(threads);
+    INFO(threads << " threads");
+    CHECK(same(many.pairs(), one.pairs()));
+    CHECK(same(many.far_pairs(), one.far_pairs()));
+    CHECK(same(many.bed_pairs(), one.bed_pairs()));
+    CHECK(many.lag() == one.lag());
+  }
+}

@@ -833,7 +833,7 @@ TEST_CASE("to_string names every enumerator", "[scene_loader]") {
 
 TEST_CASE("describe_schema lists every key once", "[scene_loader]") {
   const std::string schema = chute::describe_schema();
-  CHECK(std::count(schema.begin(), schema.end(), '\n') == 73);  // 73 keys
+  CHECK(std::count(schema.begin(), schema.end(), '\n') == 74);  // 74 keys
   CHECK_THAT(schema, Contains("chute.angle_deg"));
   CHECK_THAT(schema, Contains("-90 < angle_deg < 90"));
   CHECK_THAT(schema, Contains("integration.end_time"));
