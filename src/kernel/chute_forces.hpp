@@ -480,13 +480,21 @@ class ChuteForces {
                      PairBlock& b) {
     double* stretch = nullptr;  // the block's springs (laws with history)
     if constexpr (Law::has_history) stretch = stretches_of(pairs).data() + first;
-    const bool resolved = setup_.onset_half_window > 0;
-    if (uniform_)
-      resolved ? respond_block<Partner, true, true>(d, pairs, first, last, b, stretch)
-               : respond_block<Partner, true, false>(d, pairs, first, last, b, stretch);
+    if (setup_.onset_half_window > 0)
+      respond_resolved<Partner>(d, pairs, first, last, b, stretch);
+    else if (uniform_)
+      respond_block<Partner, true, false>(d, pairs, first, last, b, stretch);
     else
-      resolved ? respond_block<Partner, false, true>(d, pairs, first, last, b, stretch)
-               : respond_block<Partner, false, false>(d, pairs, first, last, b, stretch);
+      respond_block<Partner, false, false>(d, pairs, first, last, b, stretch);
+  }
+  // The resolved onset's loops out of line, so that the sampled ones are compiled as alone.
+  template <class Partner>
+  [[gnu::noinline]] void respond_resolved(const Discs& d, const std::vector<CandidatePair>& pairs, std::size_t first,
+                                          std::size_t last, PairBlock& b, double* stretch) const {
+    if (uniform_)
+      respond_block<Partner, true, true>(d, pairs, first, last, b, stretch);
+    else
+      respond_block<Partner, false, true>(d, pairs, first, last, b, stretch);
   }
 
   // Resolved (integration.contact_onset): pairs apart but within a step's reach of touching get
@@ -800,19 +808,32 @@ class ChuteForces {
       }
       for (std::size_t f = 0; f < far_blocks; ++f)
         apply_block<FlowPartner, true>(d, far, f * kSize, blocks_[kept_near + f], own_from, own_to);
+      // The tallies, each sum in its fixed order, the flow blocks' and the bed lanes' side by side.
+#pragma omp barrier
+#pragma omp sections
+      {
+#pragma omp section
+        {
+          for (std::size_t k = 0; k < near_blocks; ++k)
+            add_block_tally<FlowPartner>(d, near, k * kSize, near_tally_[k]);
+          for (std::size_t f = 0; f < far_blocks; ++f)
+            add_block_tally<FlowPartner>(d, far, f * kSize, tally_of(blocks_[kept_near + f]));
+        }
+#pragma omp section
+        {
+          BedProgress& g = bed_progress_;
+          for (std::size_t q = 0; q < bed.size(); ++q) g.normal[q % 8] += bed_power_normal_[q];
+          for (const BedProgress& m : bed_maxima_)  // in list order; the first of equal ratios stays
+            if (m.max_overlap_ratio > g.max_overlap_ratio)
+              g.max_overlap_ratio = m.max_overlap_ratio, g.overlap_i = m.overlap_i, g.overlap_j = m.overlap_j;
+          g.next = bed.size();
+        }
+#pragma omp section
+        {
+          for (std::size_t q = 0; q < bed.size(); ++q) bed_progress_.tangential[q % 8] += bed_power_tangential_[q];
+        }
+      }
     }
-    for (std::size_t k = 0; k < near_blocks; ++k) add_block_tally<FlowPartner>(d, near, k * kSize, near_tally_[k]);
-    for (std::size_t f = 0; f < far_blocks; ++f)
-      add_block_tally<FlowPartner>(d, far, f * kSize, tally_of(blocks_[kept + f]));
-    BedProgress& g = bed_progress_;
-    for (std::size_t q = 0; q < bed.size(); ++q) {
-      g.normal[q % 8] += bed_power_normal_[q];
-      g.tangential[q % 8] += bed_power_tangential_[q];
-    }
-    for (const BedProgress& m : bed_maxima_)  // in list order; the first of equal ratios stays
-      if (m.max_overlap_ratio > g.max_overlap_ratio)
-        g.max_overlap_ratio = m.max_overlap_ratio, g.overlap_i = m.overlap_i, g.overlap_j = m.overlap_j;
-    g.next = bed.size();
   }
   static constexpr std::size_t kComputedInPlace = static_cast<std::size_t>(-1);
 
