@@ -10,7 +10,7 @@ disc and step).
 The timer is not in chute-sim itself: it would sit in the hot loop of every run.
 
 usage: bench/phase_timing.py BENCH_OUT [--work DIR] [--reps R]
-  BENCH_OUT: an output folder of scripts/experiments/benchmark.sh (its settle.h5; --quick is enough)
+  BENCH_OUT: an output folder of scripts/benchmark.sh (its settle.h5; --quick is enough)
 """
 import argparse
 import os
@@ -79,7 +79,7 @@ def main():
     a = ap.parse_args()
     settle = os.path.join(a.bench_out, "settle.h5")
     if not os.path.exists(settle):
-        sys.exit(f"phase_timing.py: {settle} missing: run scripts/experiments/benchmark.sh --quick --out {a.bench_out} first")
+        sys.exit(f"phase_timing.py: {settle} missing: run scripts/benchmark.sh --quick --out {a.bench_out} first")
     work = a.work or tempfile.mkdtemp(prefix="chute-phase-")
     print(f"building a timed copy of HEAD in {work} ...", flush=True)
     chute = build(work)

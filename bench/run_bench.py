@@ -1,5 +1,5 @@
 #!/usr/bin/python3
-"""chute-sim vs LAMMPS on the paper's smooth-bed chute. Entry point: scripts/experiments/benchmark.sh.
+"""chute-sim vs LAMMPS on the paper's smooth-bed chute. Entry point: scripts/benchmark.sh.
 
 What it does (every number it prints is measured in this run):
   1. settle: chute-sim runs the paper's scene (configs/paper-smooth-20.yaml: 400 discs, smooth
@@ -38,6 +38,10 @@ import time
 
 import h5py
 import numpy as np
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import onset_scan  # noqa: E402
+from accuracy_cost import AccuracyCost  # noqa: E402
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 SCENE = os.path.join(ROOT, "configs", "paper-smooth-20.yaml")
@@ -96,6 +100,7 @@ class Bench:
         self.rows = []  # every timed run
         self.chute = a.chute_sim
         self.lmp = a.lmp
+        self.lmp_native = a.lmp_native  # LAMMPS built for this machine (bench/lammps/build_native.sh), or None
         self.mpirun = shutil.which("mpirun")
         self.starts = {}  # N -> (start h5, length_R)
         self.lammps_in = {}  # N -> (data, pair)
@@ -143,14 +148,17 @@ class Bench:
         return row, out_h5
 
     # ---------------------------------------------------------------- LAMMPS
-    def run_lammps(self, n, dt, steps, ranks, tag, skin=None, thermo=0, inputs=None):
+    def run_lammps(self, n, dt, steps, ranks, tag, skin=None, thermo=0, inputs=None, binary=None, threads=1,
+                   angle=20, gravity=9.81):
+        """binary: the LAMMPS to run (default: Debian's); threads > 1: OpenMP threads (-sf omp)."""
         data, pair = inputs if inputs else self.lammps_in[n]
         logf = os.path.join(self.out, "runs", f"{tag}.lmp.log")
-        angle = 20
-        cmd = [self.lmp, "-in", DECK, "-log", "none", "-screen", "none", "-nocite",
+        cmd = [binary or self.lmp, "-in", DECK, "-log", "none", "-screen", "none", "-nocite",
                "-var", "data", data, "-var", "pair", pair, "-var", "dt", repr(dt), "-var", "steps", str(steps),
-               "-var", "angle", str(angle), "-var", "g", "9.81", "-var", "skin", repr(skin if skin else self.skin),
+               "-var", "angle", str(angle), "-var", "g", str(gravity), "-var", "skin", repr(skin if skin else self.skin),
                "-var", "thermo", str(thermo)]
+        if threads > 1:
+            cmd += ["-sf", "omp", "-pk", "omp", str(threads)]
         cmd[cmd.index("-log") + 1] = logf
         if ranks > 1:
             # yield_when_idle: a waiting rank gives its core away instead of spinning, which is what
@@ -158,7 +166,15 @@ class Bench:
             cmd = [self.mpirun, "-np", str(ranks), "--oversubscribe", "--bind-to", "none",
                    "--mca", "mpi_yield_when_idle", "1"] + \
                   (["--allow-run-as-root"] if os.geteuid() == 0 else []) + cmd
-        rc, wall, cpu, rss = run_child(cmd, logf + ".out")
+        env_threads = os.environ.get("OMP_NUM_THREADS")
+        os.environ["OMP_NUM_THREADS"] = str(threads)
+        try:
+            rc, wall, cpu, rss = run_child(cmd, logf + ".out")
+        finally:
+            if env_threads is None:
+                os.environ.pop("OMP_NUM_THREADS", None)
+            else:
+                os.environ["OMP_NUM_THREADS"] = env_threads
         text = open(logf).read() if os.path.exists(logf) else ""
         m = re.search(r"Loop time of ([0-9.eE+-]+) on (\d+) procs for (\d+) steps with (\d+) atoms", text)
         if rc != 0 or not m:
@@ -171,7 +187,8 @@ class Bench:
             if mm:
                 phases[name] = float(mm.group(1))
         builds = re.search(r"Neighbor list builds = (\d+)", text)
-        row = dict(code="lammps", variant="nve/sphere", ranks=ranks, N=n, dt=dt, steps=steps, tag=tag,
+        row = dict(code="lammps" if binary in (None, self.lmp) else "lammps-native", variant="nve/sphere",
+                   ranks=ranks, threads=threads, N=n, dt=dt, steps=steps, tag=tag,
                    loop_s=loop, wall_s=wall, cpu_s=cpu, rss_bytes=rss, pss=n * steps / loop if loop > 0 else float("nan"),
                    energy_interval=thermo, trajectory_interval=0, extra=f"skin={skin if skin else self.skin}",
                    neigh_builds=int(builds.group(1)) if builds else -1,
@@ -267,19 +284,24 @@ class Bench:
             steps = max(100, int(self.a.work / n))
             thermo = max(1, steps // 20)
             for dt, chute_integrator in ((DT_VERLET, "velocity-verlet"), (DT_GEAR, "gear-3/16")):
-                runs = [("lammps", 1), ("chute", 1), ("lammps", 2)]
+                # (code, MPI ranks, OpenMP threads); the native build on 2 cores both ways
+                runs = [("lammps", 1, 1), ("chute", 1, 1), ("lammps", 2, 1)]
+                if self.lmp_native:
+                    runs += [("native", 1, 1), ("native", 2, 1), ("native", 1, 2)]
                 for rep in range(self.a.reps):
-                    order = runs[rep % 3:] + runs[:rep % 3]
-                    for code, ranks in order:
-                        tag = f"N{n}-dt{dt:g}-{code}{ranks}-r{rep}"
-                        if code == "lammps":
+                    order = runs[rep % len(runs):] + runs[:rep % len(runs)]
+                    for code, ranks, threads in order:
+                        tag = f"N{n}-dt{dt:g}-{code}{ranks}x{threads}-r{rep}"
+                        if code in ("lammps", "native"):
                             if ranks > 1 and not self.mpirun:
                                 continue
-                            # 2 ranks: a quarter of the steps (same start; the rate is what counts),
+                            # 2 cores: a quarter of the steps (same start; the rate is what counts),
                             # so that a contended 2-rank run cannot eat the time budget
-                            row, logf = self.run_lammps(n, dt, steps if ranks == 1 else max(100, steps // 4),
-                                                        ranks, tag, thermo=thermo)
-                            if ranks == 1 and rep == 0:
+                            row, logf = self.run_lammps(n, dt, steps if ranks * threads == 1 else max(100, steps // 4),
+                                                        ranks, tag, thermo=thermo,
+                                                        binary=self.lmp_native if code == "native" else None,
+                                                        threads=threads)
+                            if code == "lammps" and ranks == 1 and rep == 0:
                                 self.energy_files[(n, dt, "lammps")] = self.lammps_ke(logf)
                         else:
                             row, h5 = self.run_chute(n, chute_integrator, dt, steps, tag, energy_interval=thermo)
@@ -466,8 +488,20 @@ class Bench:
                 self.history_rows.append(row)
                 log(f"  {tag}: {row['pss']:.3g} particle-steps/s ({row['loop_s']:.1f} s)")
 
+    def measure_two_cores(self):
+        """bench/two_cores.cpp: the two-thread speed-up of a compute-bound and a bandwidth-bound loop."""
+        exe = os.path.join(self.out, "two_cores")
+        subprocess.run(["g++", "-O3", "-march=native", "-fopenmp", os.path.join(ROOT, "bench", "two_cores.cpp"),
+                        "-o", exe], check=True)
+        text = subprocess.run([exe], check=True, capture_output=True, text=True).stdout
+        self.notes.append("two_cores: " + text.strip().replace("\n", "; "))
+        up = re.findall(r"speed-up ([0-9.]+)", text)
+        self.two_core_limit = {"compute": float(up[0]), "bandwidth": float(up[1])}
+        log(f"  two cores: {text.strip()}")
+
     def threads(self):
         # --threads 1 vs 2 on the largest compared size, alternating; outputs must not differ.
+        self.measure_two_cores()
         n = max(self.a.sizes)
         self.thread_rows = {}
         for integ, dt in (("velocity-verlet", DT_VERLET), ("gear-3/16", DT_GEAR)):
@@ -475,14 +509,18 @@ class Bench:
             for rep in range(self.a.reps):
                 for t in ((1, 2) if rep % 2 == 0 else (2, 1)):
                     row, h5 = self.run_chute(n, integ, dt, steps, f"threads-{integ.replace('/', '')}-t{t}-r{rep}",
-                                             energy_interval=max(1, steps // 10), keep=True, threads=t)
+                                             energy_interval=max(1, steps // 10), trajectory_interval=steps,
+                                             keep=True, threads=t)
                     row["group"] = "threads"
                     row["threads"] = t
                     self.rows.append(row)
                     self.thread_rows.setdefault((integ, t), []).append((row, h5))
             a, b = self.thread_rows[(integ, 1)][0][1], self.thread_rows[(integ, 2)][0][1]
-            same = subprocess.run(["h5diff", a, b, "/observables/energy/total/value"], capture_output=True).returncode == 0
-            self.notes.append(f"threads, {integ}: energy series of --threads 1 and 2 {'identical' if same else 'DIFFER'}")
+            # every energy series and the final frame's particles (trajectory_interval = steps)
+            same = all(subprocess.run(["h5diff", a, b, g, g], capture_output=True).returncode == 0
+                       for g in ("/observables/energy", "/particles"))
+            self.notes.append(f"threads, {integ}: /observables/energy and /particles of --threads 1 and 2 "
+                              f"{'identical (h5diff)' if same else 'DIFFER'}")
             for (i, t), rs in self.thread_rows.items():
                 if i == integ:
                     for _, h in rs:
@@ -640,6 +678,37 @@ def history_section(b):
     return L
 
 
+def later_sections(b):
+    """Sections 8 and 9, when they ran."""
+    L = []
+    if getattr(b, "accuracy", None):
+        L += b.accuracy.section()
+    if getattr(b, "onset", None):
+        L += ["## 9. Contact onset: restitution error against dt and the touch's phase (bench/onset_scan.py)\n",
+              onset_scan.table(*b.onset), ""]
+    return L
+
+
+def threads_section(b):
+    a = b.a
+    limit = b.two_core_limit
+    L = [f"## 5b. Threads (chute-sim --threads, N = {max(a.sizes)}, median of {a.reps} alternating repetitions)\n",
+         "What two threads can give on this machine (bench/two_cores.cpp, built and run here, best of 7): "
+         f"a compute-bound loop (square roots and divisions in registers) {limit['compute']:.2f}x, a "
+         f"bandwidth-bound loop (a triad over 3 x 128 MiB) {limit['bandwidth']:.2f}x.\n",
+         "| integrator | 1 thread | 2 threads | speed-up | machine's compute-bound limit | share of it | target |",
+         "|---|---|---|---|---|---|---|"]
+    for integ in ("velocity-verlet", "gear-3/16"):
+        one = median([r["pss"] for r, _ in b.thread_rows.get((integ, 1), [])] or [float("nan")])
+        two = median([r["pss"] for r, _ in b.thread_rows.get((integ, 2), [])] or [float("nan")])
+        up = two / one
+        target = min(1.8, 0.9 * limit["compute"])
+        L.append(f"| {integ} | {fmt(one)} | {fmt(two)} | {up:.2f} | {limit['compute']:.2f} | "
+                 f"{up / limit['compute'] * 100:.0f}% | >= {target:.2f}: {'yes' if up >= target else 'NO'} |")
+    L.append("")
+    return L
+
+
 def write_partial_report(b, meta):
     """--only: the header and the sections that ran."""
     a = b.a
@@ -657,6 +726,10 @@ def write_partial_report(b, meta):
         L += effects_section(b)
     if "history" in a.only:
         L += history_section(b)
+    if "threads" in a.only:
+        L += threads_section(b)
+    L += later_sections(b)
+    L += [f"- note: {note}" for note in b.notes]
     text = "\n".join(L) + "\n"
     with open(os.path.join(b.out, "report.md"), "w") as f:
         f.write(text)
@@ -696,24 +769,45 @@ def write_report(b, meta):
         return median(sel), sel
 
     L.append("## 1. Throughput per N (particle-steps per second), single thread unless said\n")
-    L.append("| N | steps | dt / s | LAMMPS 1 rank | LAMMPS 2 ranks | chute-sim | chute-sim integrator | "
-             "chute-sim / LAMMPS-1 | chute-sim / LAMMPS-2 | target | met |")
-    L.append("|---|---|---|---|---|---|---|---|---|---|---|")
+    native = bool(b.lmp_native)
+    L.append("| N | steps | dt / s | LAMMPS 1 rank | LAMMPS 2 ranks | " +
+             ("native LAMMPS 1 rank | native LAMMPS 2 cores (best of 2 ranks, 2 threads) | " if native else "") +
+             "chute-sim | chute-sim integrator | chute-sim / LAMMPS-1 | chute-sim / LAMMPS-2 | " +
+             ("chute-sim / native-1 | chute-sim / native-2 | " if native else "") + "target | met |")
+    L.append("|---|---|---|---|---|" + ("---|---|---|---|" if native else "") + "---|---|---|---|---|---|")
     csv_ratio = []
+    b.native_ratios = {}
     for n in a.sizes:
         for dt, integ, target in ((DT_VERLET, "velocity-verlet", 4.0), (DT_GEAR, "gear-3/16", 3.0)):
             l1, l1s = med(group="compare", N=n, dt=dt, code="lammps", ranks=1)
             l2, _ = med(group="compare", N=n, dt=dt, code="lammps", ranks=2)
             c, cs = med(group="compare", N=n, dt=dt, code="chute-sim")
             steps = next(r["steps"] for r in rows if r.get("group") == "compare" and r["N"] == n and r["dt"] == dt
-                         and r["ranks"] == 1)
+                         and r["ranks"] == 1 and r["code"] == "lammps")
             # ratio: median of the per-repetition ratios (runs adjacent in time)
             pr = [x / y for x, y in zip(cs, l1s)]
             ratio = median(pr)
-            L.append(f"| {n} | {steps} | {dt:g} | {fmt(l1)} | {fmt(l2)} | {fmt(c)} | {integ} | {ratio:.2f} "
-                     f"(per rep: {', '.join(f'{x:.2f}' for x in pr)}) | {c / l2:.2f} | >= {target:g}x | "
-                     f"{'yes' if ratio >= target else 'NO'} |")
+            met = ratio >= target
+            native_cells = ""
+            if native:
+                n1, n1s = med(group="compare", N=n, dt=dt, code="lammps-native", ranks=1, threads=1)
+                n2r, _ = med(group="compare", N=n, dt=dt, code="lammps-native", ranks=2, threads=1)
+                n2t, _ = med(group="compare", N=n, dt=dt, code="lammps-native", ranks=1, threads=2)
+                n2, how = (n2r, "ranks") if not n2t > n2r else (n2t, "threads")
+                npr = [x / y for x, y in zip(cs, n1s)]
+                nratio = median(npr)
+                b.native_ratios[(n, integ)] = (nratio, target, n1, n2, how, l1)
+                met = met and nratio >= target
+                native_cells = (f"{fmt(n1)} | {fmt(n2)} (2 {how}; ranks {fmt(n2r)}, threads {fmt(n2t)}) | ")
+            L.append(f"| {n} | {steps} | {dt:g} | {fmt(l1)} | {fmt(l2)} | {native_cells}{fmt(c)} | {integ} | {ratio:.2f} "
+                     f"(per rep: {', '.join(f'{x:.2f}' for x in pr)}) | {c / l2:.2f} | " +
+                     (f"{nratio:.2f} (per rep: {', '.join(f'{x:.2f}' for x in npr)}) | {c / n2:.2f} | " if native else "") +
+                     f">= {target:g}x | {'yes' if met else 'NO'} |")
             csv_ratio.append((n, dt, integ, l1, l2, c, ratio))
+    if native:
+        L.append("\nnative LAMMPS: " + b.native_description + ". Same deck, start, skin and steps as Debian's "
+                 "binary; its native / packaged speed at 1 rank: " + ", ".join(
+                     f"N = {n} {i}: {v[2] / v[5]:.2f}" for (n, i), v in b.native_ratios.items()) + ".")
     L.append("\nLAMMPS 2-rank runs: `mpirun -np 2 --mca mpi_yield_when_idle 1`, a quarter of the steps from the "
              "same start; on this shared machine they are the noisiest numbers here.")
     L.append("\nLAMMPS time by section (its own timer, 1 rank, rep 0): " + "; ".join(
@@ -810,15 +904,7 @@ def write_report(b, meta):
 
     L += effects_section(b)
     L += history_section(b)
-    L.append(f"## 5b. Threads (chute-sim --threads, N = {max(a.sizes)}: the per-disc pass, the pair responses "
-             f"and the accumulation by disc ranges in parallel; far and bed pairs serial)\n")
-    L.append("| integrator | 1 thread | 2 threads | speed-up |")
-    L.append("|---|---|---|---|")
-    for integ in ("velocity-verlet", "gear-3/16"):
-        one = median([r["pss"] for r, _ in b.thread_rows.get((integ, 1), [])] or [float("nan")])
-        two = median([r["pss"] for r, _ in b.thread_rows.get((integ, 2), [])] or [float("nan")])
-        L.append(f"| {integ} | {fmt(one)} | {fmt(two)} | {two / one:.2f} |")
-    L.append("")
+    L += threads_section(b)
 
     L.append("## 6. Where chute-sim's time goes (perf, self time by symbol, grouped)\n")
     if b.profiles:
@@ -835,6 +921,7 @@ def write_report(b, meta):
                  "own.\n")
     else:
         L.append("no profile: " + "; ".join(b.notes) + "\n")
+    L += later_sections(b)
     for note in b.notes:
         L.append(f"- note: {note}")
     text = "\n".join(L) + "\n"
@@ -858,14 +945,20 @@ def main():
     ap.add_argument("--chute-sim", default=os.environ.get("CHUTE_BIN") or os.path.join(ROOT, "build", "chute-sim"),
                     help="the chute-sim binary (default: $CHUTE_BIN, else build/chute-sim)")
     ap.add_argument("--lmp", default=shutil.which("lmp") or "lmp")
+    ap.add_argument("--lmp-native", default=os.environ.get("LMP_NATIVE", ""),
+                    help="a LAMMPS built for this machine (bench/lammps/build_native.sh prints its path; "
+                         "default: $LMP_NATIVE; none: the native columns are left out)")
     ap.add_argument("--only", default="", help="comma-separated parts to run alone: effects (section 5), history "
-                    "(5c: Cundall-Strack vs LAMMPS linear_history); default: everything")
+                    "(5c: Cundall-Strack vs LAMMPS linear_history), threads (5b), accuracy (8: the cost of a given "
+                    "accuracy against LAMMPS), onset (9: the contact-onset scan); default: everything")
+    ap.add_argument("--figures", default="", help="where the plots go (default: --out); scripts/benchmark.sh "
+                    "gives docs/figures/benchmark")
     ap.add_argument("--k-t", type=float, default=20.0, help="contact.k_T / N/m of the Cundall-Strack runs (20)")
     ap.add_argument("--mu-r", type=float, default=0.1, help="contact.mu_R of the rolling-resistance runs (0.1)")
     a = ap.parse_args()
     a.only = [x for x in a.only.split(",") if x]
-    if set(a.only) - {"effects", "history"}:
-        ap.error("--only takes effects and/or history")
+    if set(a.only) - {"effects", "history", "accuracy", "onset", "threads"}:
+        ap.error("--only takes effects, history, accuracy, onset and/or threads")
     a.history_n = 4000
     a.settle = 10.0
     a.sizes = [400, 4000, 40000]
@@ -892,7 +985,7 @@ def main():
     a.profile_energy_interval = 0
     t0 = time.time()
     meta = dict(date=datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:%M UTC"),
-                command=" ".join(["scripts/experiments/benchmark.sh"] + sys.argv[1:]),
+                command=" ".join(["scripts/benchmark.sh"] + sys.argv[1:]),
                 machine=f"{platform.node()}, {os.cpu_count()} cores, {platform.processor() or platform.machine()}, "
                         f"{cpu_model()}, shared with other jobs (see load average)",
                 chute_version=subprocess.run([a.chute_sim, "--version"], capture_output=True, text=True).stdout.strip(),
@@ -900,10 +993,26 @@ def main():
     for d in ("runs", "starts"):
         os.makedirs(os.path.join(a.out, d), exist_ok=True)
     b = Bench(a)
+    b.native_description = native_description(a.lmp_native) if a.lmp_native else ""
     settle_h5 = b.settle()
+    figures = a.figures or a.out
     if a.only:
         nbed, length = b.make_start(settle_h5, 4000)
         log(f"start N=4000: {nbed} bed discs, L = {length:.6g} m")
+        if "threads" in a.only:
+            nbed, length = b.make_start(settle_h5, max(a.sizes))
+            log("threads ...")
+            b.threads()
+        if "accuracy" in a.only:
+            b.tune_skin()
+            log("the cost of a given accuracy ...")
+            b.accuracy = AccuracyCost(b, a.quick)
+            b.accuracy.run()
+            b.accuracy.figure(os.path.join(figures, "accuracy-cost.png"))
+        if "onset" in a.only:
+            log("contact-onset scan ...")
+            b.onset = onset_scan.scan(a.chute_sim, a.out, a.quick)
+            onset_scan.figure(*b.onset, os.path.join(figures, "onset-scan.png"))
         if "history" in a.only:
             b.tune_skin()
             log("Cundall-Strack vs LAMMPS linear_history ...")
@@ -931,6 +1040,13 @@ def main():
     b.threads()
     log("profile ...")
     b.profile()
+    log("the cost of a given accuracy ...")
+    b.accuracy = AccuracyCost(b, a.quick)
+    b.accuracy.run()
+    b.accuracy.figure(os.path.join(figures, "accuracy-cost.png"))
+    log("contact-onset scan ...")
+    b.onset = onset_scan.scan(a.chute_sim, a.out, a.quick)
+    onset_scan.figure(*b.onset, os.path.join(figures, "onset-scan.png"))
     text = write_report(b, meta)
     print(text)
     log(f"benchmark done in {time.time() - t0:.0f} s; report: {os.path.join(a.out, 'report.md')}")
@@ -944,6 +1060,20 @@ def cpu_model():
     except OSError:
         pass
     return "unknown CPU"
+
+
+def native_description(lmp):
+    """How the native LAMMPS was built, from its CMake cache beside it (bench/lammps/build_native.sh)."""
+    cache = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(lmp))), "build", "CMakeCache.txt")
+    flags = ""
+    if os.path.exists(cache):
+        for line in open(cache):
+            if line.startswith("CMAKE_CXX_FLAGS_RELEASE:"):
+                flags = line.split("=", 1)[1].strip()
+    out = subprocess.run([lmp, "-h"], capture_output=True, text=True).stdout
+    packages = re.search(r"Installed packages:\s*\n\s*\n?(.*?)\n\s*\n", out, re.S)
+    return (f"{lmp} ({lammps_version(lmp)}), built from Debian's source package with CMake, CXX flags `{flags}`, "
+            f"packages {packages.group(1).split() if packages else '?'}, MPI and OpenMP")
 
 
 def lammps_version(lmp):

@@ -36,6 +36,8 @@ import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import chute_data as cd  # noqa: E402  (the shared reader, and the energy residual's one definition)
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)))), "bench"))
+import onset_scan  # noqa: E402  (the contact-onset scan, also section 10 of the benchmark)
 
 warnings.filterwarnings("ignore", message="Mean of empty slice")
 
@@ -162,13 +164,16 @@ def collision_errors(cfg, jobs, tmp):
 # 2. chute statistics
 
 def chute_run(cfg, tmp, integrator, dt, seed, clamp=False, end=None, frames=True):
+    """integrator: a method's name, with "+resolved" for integration.contact_onset: resolved."""
     end = end if end is not None else cfg["chute_end"]
+    integrator, _, onset = integrator.partition("+")
     out = os.path.join(tmp, f"chute-{integrator.replace('/', '_')}-{dt}-{seed}-{clamp}.h5")
     energy_every = max(1, int(round(0.01 / dt)))
     frame_every = max(1, int(round(0.1 / dt))) if frames else 0
     args = ["run", PAPER, "--overwrite", "-o", out,
             "--set", f"integration.integrator={integrator}", "--set", f"integration.dt={dt}",
             "--set", f"integration.end_time={end}", "--set", f"seed={seed}",
+            "--set", f"integration.contact_onset={onset or 'sampled'}",
             "--set", f"effects.clamp_normal_force={'true' if clamp else 'false'}",
             "--set", f"output.energy_interval={energy_every}", "--set", f"output.trajectory_interval={frame_every}",
             "--set", "output.flush_interval=100000"]
@@ -314,6 +319,8 @@ def bisect_limits(cfg, jobs, tmp, log):
         ("gear-3/16", False): (5e-5, 1e-4), ("gear-3/20", False): (5e-5, 1e-4),
         ("gear-3/16", True): (5e-5, 1e-3),
         ("velocity-verlet", False): (5e-4, 1e-3), ("velocity-verlet", True): (5e-4, 4e-3),
+        # integration.contact_onset resolved: the damping sees a predicted velocity (docs/model.md#contact-onset)
+        ("velocity-verlet+resolved", False): (1e-4, 5e-4),
         ("verlet-exact-damping", False): (4e-3, 0.1), ("verlet-exact-damping", True): (4e-3, 0.1),
     }
 
@@ -554,10 +561,16 @@ def main():
         rows = summarise_chute(cfg, runs)
         log("stability limits by bisection")
         limits = bisect_limits(cfg, a.jobs, tmp, log)
+        log("contact-onset scan (bench/onset_scan.py)")
+        onset = onset_scan.scan(BINARY, a.out, quick=a.quick, jobs=a.jobs)
     elapsed = time.monotonic() - t0
     cfg["reused"] = sum(1 for r in runs.values() if r.get("cached"))
     cfg["total_runs"] = len(runs)
     write_outputs(a.out, cfg, collisions, rows, limits, elapsed)
+    with open(os.path.join(a.out, "report.md"), "a") as f:
+        f.write("\n## Contact onset: restitution error against dt and the touch's phase\n\n" +
+                onset_scan.table(*onset) + "\n")
+    onset_scan.figure(*onset, os.path.join(a.out, "onset-scan.png"))
     plots(a.out, collisions, rows, limits, cfg)
     log(f"done: {a.out}/report.md, results.csv, results.h5, stability.csv, *.png")
     print(open(os.path.join(a.out, "report.md")).read())
@@ -569,7 +582,7 @@ def check_outputs(out, cfg, rows, limits):
     pipeline rests on (the split method is stable at the paper's dt) holds."""
     problems = []
     for name in ["report.md", "results.csv", "results.h5", "stability.csv", "work-precision-restitution.png",
-                 "work-precision-chute.png", "profiles.png"]:
+                 "work-precision-chute.png", "profiles.png", "onset-scan.png", "onset.csv"]:
         if not os.path.getsize(os.path.join(out, name)) > 0:
             problems.append(f"{name} is empty")
     for (i, dt), r in rows.items():
@@ -578,8 +591,8 @@ def check_outputs(out, cfg, rows, limits):
     split = rows.get(("verlet-exact-damping", 1e-3))
     if split is None or split["stable_runs"] != split["runs"]:
         problems.append("verlet-exact-damping was not stable at the paper's dt = 1e-3 s")
-    if len(limits) != 7:
-        problems.append(f"stability limits for {len(limits)} of 7 (integrator, clamp) pairs")
+    if len(limits) != 8:
+        problems.append(f"stability limits for {len(limits)} of 8 (integrator, clamp) pairs")
     for p in problems:
         print("work-precision: FAIL:", p)
     return 1 if problems else 0
