@@ -18,6 +18,7 @@ e = 0.85 and t_c = 0.05 s on the same chute) and each code:
      accurate dt (packaged and native builds), one thread each, then on 2 cores (chute-sim
      --threads 2; LAMMPS 2 MPI ranks or 2 OpenMP threads, the faster).
 """
+import json
 import math
 import os
 import re
@@ -47,10 +48,12 @@ def bouncy_constants(e=0.85, t_c=0.05, m_eff=0.5):
 K_BOUNCY, G_BOUNCY = bouncy_constants()
 SCENES = {
     "paper": dict(title="the paper's smooth-bed chute (Hertz k_N = 100, gamma_N = 1000: e = 0)", sets=[],
+                  short="the paper's smooth-bed chute (e = 0)",
                   restitution=0.0),
     "bouncy": dict(title=f"a bouncing material on the same chute (linear law, e = 0.85, t_c = 0.05 s: "
                          f"k_N = {K_BOUNCY:.6g} N/m, gamma_N = {G_BOUNCY:.6g} 1/s)",
                    sets=["contact.normal_law=linear", f"contact.k_N={K_BOUNCY!r}", f"contact.gamma_N={G_BOUNCY!r}"],
+                   short="a bouncing material (linear law, e = 0.85, t_c = 0.05 s)",
                    restitution=0.85),
 }
 # (method, contact_onset): the dt ladder per scene; the reference last.
@@ -246,13 +249,17 @@ class AccuracyCost:
                         restitution = self.pair_restitution_chute(scene, method, onset, dt)
                     ke_err = float(np.mean(errs)) if all(math.isfinite(x) for x in errs) else math.inf
                     rows.append(dict(scene=scene, method=method, onset=onset, dt=dt, ke_error=ke_err,
-                                     ke_errors=errs, restitution_error=restitution, cost=statistics.median(costs),
-                                     accurate=abs(ke_err) <= KE_TOLERANCE and restitution <= RESTITUTION_TOLERANCE))
+                                     ke_errors=[float(x) for x in errs], restitution_error=float(restitution),
+                                     cost=float(statistics.median(costs)),
+                                     accurate=bool(abs(ke_err) <= KE_TOLERANCE and restitution <= RESTITUTION_TOLERANCE)))
                     log(f"  {scene} {method} {onset} dt={dt:g}: KE err {ke_err * 100:+.2f}% "
                         f"(per seed {', '.join(f'{x * 100:+.2f}' for x in errs)}), restitution err {restitution:.1e}, "
                         f"{statistics.median(costs):.3g} wall s per simulated s")
             self.results[scene] = rows
             self.two_core_and_native(scene, starts, rows)
+        with open(os.path.join(self.dir, "accuracy.json"), "w") as f:  # every row, for plots made later
+            json.dump({k: v for k, v in self.results.items() if ":" not in k}, f, indent=1,
+                      default=lambda v: v.item() if hasattr(v, "item") else str(v))  # numpy scalars
 
     def two_core_and_native(self, scene, starts, rows):
         """The winners' costs on 2 cores, and LAMMPS's winner dt with the native build."""
@@ -344,24 +351,32 @@ class AccuracyCost:
         import matplotlib
         matplotlib.use("Agg")
         import matplotlib.pyplot as plt
+        colours = {("velocity-verlet", "sampled"): "tab:green", ("velocity-verlet", "resolved"): "tab:red",
+                   ("gear-3/16", "sampled"): "tab:orange", ("gear-3/16", "resolved"): "tab:olive",
+                   ("verlet-exact-damping", "sampled"): "tab:brown", ("lammps", ""): "tab:blue"}
+        floor = 1e-5
         scenes = [s for s in SCENES if self.results.get(s)]
-        fig, axes = plt.subplots(1, len(scenes), figsize=(6.5 * len(scenes), 4.5), squeeze=False)
+        fig, axes = plt.subplots(1, len(scenes), figsize=(6.5 * len(scenes), 4.8), squeeze=False)
         for ax, scene in zip(axes[0], scenes):
             rows = self.results[scene]
-            for key in sorted({(r["method"], r["onset"]) for r in rows}):
+            for key, colour in colours.items():
                 sel = [r for r in rows if (r["method"], r["onset"]) == key and math.isfinite(r["ke_error"])]
                 if not sel:
                     continue
-                label = "LAMMPS velocity Verlet" if key[0] == "lammps" else f"{key[0]} {key[1]}"
-                ax.loglog([r["cost"] for r in sel], [max(abs(r["ke_error"]), 1e-5) for r in sel], "o-", label=label)
-                for r in sel:
-                    ax.annotate(f"{r['dt']:g}", (r["cost"], max(abs(r["ke_error"]), 1e-5)), fontsize=6)
-            ax.axhline(KE_TOLERANCE, color="grey", ls="--", label="2 % (restitution also within 1e-3)")
+                label = "LAMMPS velocity Verlet" if key[0] == "lammps" else f"chute-sim {key[0]} {key[1]}"
+                xs, ys = [r["cost"] for r in sel], [max(abs(r["ke_error"]), floor) for r in sel]
+                ax.loglog(xs, ys, "-", color=colour, label=label)
+                for r, x, y in zip(sel, xs, ys):
+                    ok = r["restitution_error"] <= RESTITUTION_TOLERANCE
+                    ax.plot(x, y, "o" if ok else "x", color=colour, ms=6)
+                    ax.annotate(f"{r['dt']:g}", (x, y), fontsize=6, xytext=(2, 3), textcoords="offset points")
+            ax.axhline(KE_TOLERANCE, color="grey", ls="--", label="|KE error| = 2 %")
             ax.set_xlabel("wall seconds per simulated second (1 thread)")
-            ax.set_ylabel("|mean KE error| vs own dt -> 0 reference")
-            ax.set_title(scene, fontsize=10)
+            ax.set_ylabel(f"|mean KE error| vs own small-dt reference\n(below {floor:g} drawn at {floor:g})")
+            ax.set_title(SCENES[scene]["short"], fontsize=9)
             ax.grid(True, which="both", alpha=0.3)
-            ax.legend(fontsize=7)
+            ax.legend(fontsize=7, title="o: restitution within 1e-3, x: not; runs a guard stopped left out",
+                      title_fontsize=6)
         fig.suptitle(f"Accuracy against cost, N = {self.n} (labels: dt / s; bench/run_bench.py section 8)")
         fig.tight_layout()
         os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)

@@ -39,7 +39,6 @@ struct ForceSetup {
   bool predicted_velocities = false;
 };
 
-
 // The law of the bed's contacts: the flow's, or with a frictionless bed the flow's normal part
 // alone (a viscous friction with gamma_S = mu = 0 gives a zero force and no loss). A law with
 // a tangential spring has no frictionless form here: its spring would still release energy.
@@ -717,8 +716,8 @@ class ChuteForces {
   // discs of both: they and the far pairs are computed first, in parallel, kept, and then added
   // by each thread to its own discs, scanning them in list order. So every disc receives the
   // same responses in the same order as in the serial loop, and every thread count gives
-  // identical bits; the tallies are added in block order after, and the bed pairs' loss rates
-  // kept per pair are summed in the serial loop's lanes (bed_pairs_before).
+  // identical bits. The tallies are summed at the end, the blocks' in block order and the bed
+  // pairs' loss rates, kept per pair, in the serial loop's lanes (bed_pairs_before).
   void threaded_pairs(Discs& d) {
     const std::vector<CandidatePair>& near = list_.pairs();
     const std::vector<CandidatePair>& far = list_.far_pairs();
