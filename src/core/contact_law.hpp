@@ -97,15 +97,14 @@ inline constexpr double kNoClamp = -std::numeric_limits<double>::infinity();
   return width > 0 ? share : (signed_overlap > 0 ? 1.0 : 0.0);
 }
 
-// A damping term -c u on a normal relative velocity u, alone over a time h and solved exactly:
-// u(h) = u0 exp(-c inv_mu h) for a pair of reduced inverse mass inv_mu; the impulse along n that
-// does this. Clamped, the total normal impulse over h stays >= 0: the damping takes back at
-// most the spring's `spring_impulse`. u > 0 opens the contact; the decay never changes u's
-// sign, so damping that acts on opening rates with a share (damped_overlap_rate) is solved
-// exactly by the same exponential at c times that share.
-// The decay over h is exp(-c inv_mu h), one factor for closing and one for opening rates
-// (damping_decay); a pair's factors depend on its type and overlap only, not on u0, so the split
-// method computes them once per step and pair type (kernel/split_damping.hpp).
+// A damping term -c u on a normal relative velocity u, alone over a time h and solved exactly
+// (the split method, kernel/split_damping.hpp): u(h) = u0 exp(-c inv_mu h) for a pair of
+// reduced inverse mass inv_mu, c the law's damping_rate; damping_impulse_with gives the impulse
+// along n that does this. Clamped, the total normal impulse over h stays >= 0: the damping takes
+// back at most the spring's `spring_impulse`. u > 0 opens the contact; the decay never changes
+// u's sign, so damping that acts on opening rates with a share (damped_overlap_rate) is solved
+// exactly by the same exponential at c times that share. The two factors depend on the pair's
+// type and overlap only, not on u0, so the split method computes them once per step.
 struct DampingDecay {
   double closing = 1, opening = 1;
 };
@@ -117,10 +116,6 @@ inline double damping_impulse_with(const DampingDecay& decay, double u0, double 
   const double u1 = u0 * (u0 > 0 ? decay.opening : decay.closing);
   const double p = (u1 - u0) / inv_mu;
   return clamp ? std::max(p, -spring_impulse) : p;
-}
-inline double exact_damping_impulse(double rate, double u0, double inv_mu, double h, double spring_impulse,
-                                    bool clamp, double opening_share) {
-  return damping_impulse_with(damping_decay(rate, inv_mu, h, opening_share), u0, inv_mu, spring_impulse, clamp);
 }
 
 // The paper's normal law (contact.normal_law: hertz): eq. 4, elastic when gamma_N = 0 (scene:
@@ -141,9 +136,6 @@ struct HertzNormal {
     return no_less_than(least_force, damped_hertz_normal_force(k_N, gamma_N, m_eff, overlap, rate));
   }
   double damping_rate(double m_eff, double) const { return gamma_N * m_eff; }  // the coefficient of dxi/dt
-  double damping_impulse(double u0, double m_eff, double inv_mu, double h, double spring_impulse, double) const {
-    return exact_damping_impulse(gamma_N * m_eff, u0, inv_mu, h, spring_impulse, clamp, opening_share);
-  }
 };
 
 // contact.normal_law: linear.
@@ -165,9 +157,6 @@ struct LinearNormal {
     return no_less_than(least_force, linear_normal_force(k_N, gamma_N, m_eff, overlap, rate));
   }
   double damping_rate(double m_eff, double) const { return gamma_N * m_eff; }  // the coefficient of dxi/dt
-  double damping_impulse(double u0, double m_eff, double inv_mu, double h, double spring_impulse, double) const {
-    return exact_damping_impulse(gamma_N * m_eff, u0, inv_mu, h, spring_impulse, clamp, opening_share);
-  }
 };
 
 // contact.normal_law: hertz_tsuji.
@@ -191,10 +180,6 @@ struct TsujiHertzNormal {
   // At the overlap the conservative pass left (the split method holds positions during it).
   double damping_rate(double m_eff, double overlap) const {
     return alpha * std::sqrt(m_eff * k_N) * std::sqrt(std::sqrt(overlap));
-  }
-  double damping_impulse(double u0, double m_eff, double inv_mu, double h, double spring_impulse,
-                         double overlap) const {
-    return exact_damping_impulse(damping_rate(m_eff, overlap), u0, inv_mu, h, spring_impulse, clamp, opening_share);
   }
 };
 
@@ -258,13 +243,10 @@ struct HaffWernerFriction {
   [[gnu::always_inline]] double force(double m_eff, double slip, double normal_force) const {
     return haff_werner_tangential_force(gamma_S, mu, m_eff, slip, normal_force);
   }
-  // The viscous term alone over a time h, solved exactly as damping_impulse does for the normal
-  // part: the slip w of inverse mass inv_k (rotation included) decays at gamma_S M_eff inv_k;
-  // the impulse is capped by Coulomb's mu |normal impulse over h|.
-  double slip_impulse(double w0, double m_eff, double inv_k, double h, double normal_impulse) const {
-    return slip_impulse_with(slip_decay(m_eff, inv_k, h), w0, inv_k, normal_impulse);
-  }
-  // The decay factor over h, which depends on the pair and not on w0 (split_damping.hpp keeps it).
+  // The viscous term alone over a time h, solved exactly as damping_impulse_with does for the
+  // normal part: the slip w of inverse mass inv_k (rotation included) decays by slip_decay, a
+  // factor of the pair and not of w0 (the split method keeps it for the step); the impulse is
+  // capped by Coulomb's mu |normal impulse over h|.
   double slip_decay(double m_eff, double inv_k, double h) const { return std::exp(-gamma_S * m_eff * inv_k * h); }
   double slip_impulse_with(double decay, double w0, double inv_k, double normal_impulse) const {
     const double q = (w0 * decay - w0) / inv_k;

@@ -58,7 +58,7 @@ class SplitDampingForces : public ChuteForces<Law> {
   }
 
   // Applies, contact by contact, the exact solution over a time h of the law's dissipative
-  // parts alone (Shardlow-style splitting: the law's damping_impulse and slip_impulse). Each
+  // parts alone (Shardlow-style splitting: damping_impulse_with and the law's slip_impulse_with). Each
   // update conserves the pair's momentum and angular momentum and never adds kinetic energy,
   // whatever gamma h is. Sweeps run forward or backward so that two half steps compose
   // symmetrically.
@@ -78,8 +78,8 @@ class SplitDampingForces : public ChuteForces<Law> {
   // The decay factors of every recorded contact over h. They depend on the pair's masses,
   // levers and overlap, not on its velocities, so the two relaxations of a record share them,
   // and pairs of one type (equal discs: every flow pair, every bed pair) share one exp(): a
-  // contact whose inputs have the same bits as the previous one's takes its factors. The same
-  // expressions as the laws' own damping_impulse and slip_impulse, so the same bits.
+  // contact whose inputs have the same bits as the previous one's takes its factors, which are
+  // then the bits it would compute itself.
   void note_decays(const Discs& d, double h) {
     double last_rate = -1, last_inv_mu = -1, last_slip_m = -1, last_inv_k = -1;
     bool last_free = true;

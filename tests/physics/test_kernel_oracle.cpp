@@ -346,8 +346,7 @@ TEST_CASE("one force evaluation's forces and tallies do not depend on the chunks
   // The start: the lowest row pressed into the bed, every pair moving, so that the bed pairs'
   // blocks are cut at many chunk ends and every lane of their loss rates holds several values.
   // With the rows apart (pitch 2.5 R), the bed pairs alone make the tallies. On the long chute
-  // the bed pairs fill many blocks of 256, so that the blocks' own ends fall among the bed pairs
-  // of one disc unless they keep them together (bed_block_end).
+  // the bed pairs fill several blocks of 256.
   using Law = ContactLaw<HertzNormal, HaffWernerFriction>;
   const double pitch = GENERATE(1.97, 2.5);
   const auto [count, length_R] = GENERATE(std::pair<long, double>{400, 50}, std::pair<long, double>{4000, 500});

@@ -75,8 +75,12 @@ TEST_CASE("damping only while closing: a head-on restitution of the closed form,
   CHECK(law.force(0.5, 0.1, -0.5) == hertz_elastic_force(100.0, 0.1));
   CHECK(law.force(0.5, 0.1, +0.5) == hertz_elastic_force(100.0, 0.1) + 250.0);
   // The split method's relaxation of the same: nothing while opening, the exact decay while closing.
-  CHECK(law.damping_impulse(+0.3, 0.5, 2.0, 1e-3, 1.0, 0.1) == 0.0);
-  CHECK(law.damping_impulse(-0.3, 0.5, 2.0, 1e-3, 1.0, 0.1) ==
+  auto relaxed = [&](double u0) {  // M_eff 0.5 kg, inverse reduced mass 2 /kg, over 1 ms, spring impulse 1 N s
+    return damping_impulse_with(damping_decay(law.damping_rate(0.5, 0.1), 2.0, 1e-3, law.opening_share), u0, 2.0, 1.0,
+                                law.clamp);
+  };
+  CHECK(relaxed(+0.3) == 0.0);
+  CHECK(relaxed(-0.3) ==
         Approx((-0.3 * std::exp(-1000.0 * 0.5 * 2.0 * 1e-3) + 0.3) / 2.0).epsilon(1e-14));
 }
 
