@@ -15,7 +15,9 @@ class CellList {
  public:
   // Entity e < n_flow is flow disc e; e >= n_flow is bed disc e - n_flow. `cell_size` must be
   // at least the largest contact distance r_i + r_j; the chute length at least 2 cell sizes.
-  void build(const Discs& flow, const BedDiscs& bed, double length, double cell_size);
+  // `threads`: how many share the build. The order is a total one (row, column, entity), so
+  // every count builds the same list.
+  void build(const Discs& flow, const BedDiscs& bed, double length, double cell_size, int threads = 1);
 
   // Calls visit(a, b) once for every unordered pair of entities in the same or adjacent cells
   // (candidates: the caller tests the distance), except pairs of two bed discs.
@@ -39,6 +41,11 @@ class CellList {
     std::int64_t row;
     std::int32_t column;
     std::uint32_t entity;
+    bool operator<(const Entry& o) const {  // a total order: each entity has one entry
+      if (row != o.row) return row < o.row;
+      if (column != o.column) return column < o.column;
+      return entity < o.entity;
+    }
   };
   struct Cell {
     std::int64_t row;
@@ -46,6 +53,8 @@ class CellList {
     std::uint32_t begin, end;  // range in entries_
   };
   const Cell* find(std::int64_t row, std::int32_t column) const;
+  void sort_entries(int threads);
+  void index_cells(int threads);
   std::int32_t wrap_column(std::int32_t c) const { return c < 0 ? c + columns_ : (c >= columns_ ? c - columns_ : c); }
 
   std::vector<Entry> entries_;

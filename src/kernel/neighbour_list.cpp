@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <utility>
 
 namespace chute {
 
@@ -16,7 +17,6 @@ bool NeighbourList::moved_too_far(const Discs& d, double length) const {
 void NeighbourList::build(const Discs& d, const BedDiscs& bed, double length) {
   const std::size_t n = d.size();
   const double cutoff = reach_ + skin_;
-  cells_.build(d, bed, length, cutoff);
   auto keep_if_within = [&](std::uint32_t a, std::uint32_t b, auto&& keep) {
     std::uint32_t i = std::min(a, b), j = std::max(a, b);  // a bed disc (index >= n) is always j
     double xj, yj, rj;
@@ -37,6 +37,7 @@ void NeighbourList::build(const Discs& d, const BedDiscs& bed, double length) {
   // range of cells and counts per disc on its own; a disc's pairs found by thread t go after
   // those of threads before it, which is where the serial visit, the ranges in turn, puts them.
   const std::size_t parts = threads_ > 1 && n >= threaded_from_ ? static_cast<std::size_t>(threads_) : 1;
+  cells_.build(d, bed, length, cutoff, static_cast<int>(parts));
   const std::vector<std::size_t> ranges = cells_.cell_ranges(parts);
   std::vector<std::vector<std::uint32_t>> count(parts, std::vector<std::uint32_t>(n + 1, 0));
   std::vector<std::size_t> far_count(parts, 0), bed_count(parts, 0);
@@ -53,14 +54,31 @@ void NeighbourList::build(const Discs& d, const BedDiscs& bed, double length) {
     });
     far_count[static_cast<std::size_t>(t)] = far, bed_count[static_cast<std::size_t>(t)] = bed_pairs;
   }
-  // count[t][i] becomes where thread t's first pair of disc i goes.
-  std::size_t total = 0;
-  for (std::size_t i = 0; i < n; ++i)
-    for (std::size_t t = 0; t < parts; ++t) {
-      const std::uint32_t c = count[t][i];
-      count[t][i] = static_cast<std::uint32_t>(total);
-      total += c;
-    }
+  // count[t][i] becomes where thread t's first pair of disc i goes: a prefix sum over (i, t), in
+  // shares of the discs, each share's own total first.
+  std::vector<std::size_t> share_start(parts + 1, 0);
+  auto share = [&](std::size_t s) { return std::pair{n * s / parts, n * (s + 1) / parts}; };
+#pragma omp parallel for num_threads(static_cast<int>(parts)) schedule(static, 1) if (parts > 1)
+  for (long s = 0; s < static_cast<long>(parts); ++s) {
+    const auto [from, to] = share(static_cast<std::size_t>(s));
+    std::size_t sum = 0;
+    for (std::size_t i = from; i < to; ++i)
+      for (std::size_t t = 0; t < parts; ++t) sum += count[t][i];
+    share_start[static_cast<std::size_t>(s) + 1] = sum;
+  }
+  for (std::size_t s = 0; s < parts; ++s) share_start[s + 1] += share_start[s];
+  const std::size_t total = share_start[parts];
+#pragma omp parallel for num_threads(static_cast<int>(parts)) schedule(static, 1) if (parts > 1)
+  for (long s = 0; s < static_cast<long>(parts); ++s) {
+    const auto [from, to] = share(static_cast<std::size_t>(s));
+    std::size_t next = share_start[static_cast<std::size_t>(s)];
+    for (std::size_t i = from; i < to; ++i)
+      for (std::size_t t = 0; t < parts; ++t) {
+        const std::uint32_t c = count[t][i];
+        count[t][i] = static_cast<std::uint32_t>(next);
+        next += c;
+      }
+  }
   std::vector<CandidatePair>().swap(pairs_);
   std::vector<CandidatePair>().swap(far_pairs_);
   std::vector<CandidatePair>().swap(bed_pairs_);

@@ -230,3 +230,30 @@ TEST_CASE("neighbour list: threads build the same lists, pair for pair, as one",
     CHECK(many.lag() == one.lag());
   }
 }
+
+TEST_CASE("cell list: threads build the same cells, visiting the same candidates in the same order", "[cell_list][threads]") {
+  std::mt19937_64 rng(11);
+  for (std::size_t n : {std::size_t{0}, std::size_t{1}, std::size_t{5}, std::size_t{20011}}) {
+    Config c = random_config(rng, n, 400.0, 60.0, 0.5, 1.0, n == 0 ? 0 : 300);
+    if (n > 4) {  // a disc launched far up, one below the bed, one not finite: rows of their own
+      c.flow.y[1] = 1e9;
+      c.flow.y[2] = -1e12;
+      c.flow.y[3] = std::nan("");
+    }
+    auto visits = [&](int threads) {
+      CellList cells;
+      cells.build(c.flow, c.bed, c.length, c.cutoff, threads);
+      std::vector<std::pair<std::uint32_t, std::uint32_t>> out;
+      cells.for_each_candidate_pair([&](std::uint32_t a, std::uint32_t b) { out.emplace_back(a, b); });
+      return std::pair{cells.occupied_cells(), out};
+    };
+    const auto one = visits(1);
+    if (n == 20011) REQUIRE(one.second.size() > n);  // a dense packing: more candidates than discs
+    for (int threads : {2, 3, 8}) {
+      INFO(n << " discs, " << threads << " threads");
+      const auto many = visits(threads);
+      CHECK(many.first == one.first);
+      CHECK(many.second == one.second);
+    }
+  }
+}
