@@ -185,6 +185,17 @@ class ChuteForces {
   }
   bool threaded(const Discs& d) const { return threads_ > 1 && d.size() >= threaded_from_; }
   int threads() const { return threads_; }
+  // Each thread's share of the discs in a threaded step. By default the shares follow how fast
+  // each thread went over the last steps (rebalance_threads), so that a core the machine slows
+  // down gets fewer discs; fixed shares (one weight per thread, tests) stay as given. Any
+  // shares give the same bits.
+  void set_thread_shares(std::vector<double> weights) {
+    double total = 0;
+    for (double w : weights) total += w;
+    for (double& w : weights) w /= total;
+    share_weight_ = std::move(weights);
+    fixed_shares_ = true;
+  }
 
   // Velocity Verlet with integration.contact_onset resolved: the arrays its pass fills with
   // v(t + dt/2) + (dt/2) F(t)/M, the velocity at the force's own time to O(dt^2) (Groot and
@@ -231,16 +242,22 @@ class ChuteForces {
         apply_block<FlowPartner>(d, near, first, b);
       }
     };
-    if (pass_over_discs<Law::uses_rotation>(d, prepare, follow, prepare_streams)) {
+    follow_in_threads_ = threaded(d);
+    if (follow_in_threads_) plan_threads(d, static_cast<std::size_t>(threads_));
+    const bool moved_far = pass_over_discs<Law::uses_rotation>(d, prepare, follow, prepare_streams);
+    follow_in_threads_ = false;
+    if (moved_far) {
       // Some disc moved too far: what the stale list gave is dropped, the pairs start over.
       rebuild_list(d);
       restart_forces(d);
       done_blocks = 0;
       bed_progress_ = {};
+      if (threaded(d)) plan_threads(d, static_cast<std::size_t>(threads_));
       follow(d.size());
     }
     if (threaded(d)) {
       threaded_pairs(d);
+      rebalance_threads(d.size());
     } else {
       follow(d.size());
       far_pairs(d, b);
@@ -710,24 +727,42 @@ class ChuteForces {
   }
 
   // Threads: each thread owns a range of discs and adds to them, in list order, what the
-  // serial loop adds: bed pairs, near pairs, far pairs. A near block whose discs all lie in one
-  // thread's range, at least a lag from its ends, is computed and added at once by that thread,
-  // while its discs are in cache. The blocks within a lag of a boundary between two ranges reach
-  // discs of both: they and the far pairs are computed first, in parallel, kept, and then added
-  // by each thread to its own discs, scanning them in list order. So every disc receives the
-  // same responses in the same order as in the serial loop, and every thread count gives
-  // identical bits. The tallies are summed at the end, the blocks' in block order and the bed
-  // pairs' loss rates, kept per pair, in the serial loop's lanes (bed_pairs_before).
-  void threaded_pairs(Discs& d) {
+  // serial loop adds: bed pairs, near pairs, far pairs. The near blocks within a lag of a
+  // boundary between two ranges reach discs of both (kept blocks): each thread first prepares
+  // the discs of its range that kept blocks reach (its zones) and adds their bed pairs; then the
+  // kept blocks are computed, in parallel, and each thread adds, to its own discs and in list
+  // order, the kept blocks at the start of its range, then the blocks whose discs are all its
+  // own, each as soon as its pass over the rest of its discs has prepared them (follow_own, as
+  // the serial loop follows the pass, while the discs are in cache), then the kept blocks at the
+  // end of its range. The far pairs are computed after every pass and added last. So every disc
+  // receives the same responses in the same order as in the serial loop, and any thread count
+  // and shares give identical bits. The tallies are summed at the end, the blocks' in block
+  // order and the bed pairs' loss rates, kept per pair, in the serial loop's lanes
+  // (bed_pairs_before). After a rebuild of the list (a disc moved too far in the pass) the same
+  // steps run after the pass (threaded_pairs).
+  struct ThreadPlan {
+    std::size_t own_from = 0, own_to = 0;      // its discs
+    std::size_t zone_to = 0, zone_from = 0;    // its zones: [own_from, zone_to) and [zone_from, own_to)
+    // The near blocks that reach its discs, [from_block, to_block): kept ones, then its own ones
+    // [early_from, early_to), then kept ones.
+    std::size_t from_block = 0, to_block = 0, early_from = 0, early_to = 0;
+    std::size_t next_early = 0;  // the first of its own blocks not yet added
+    // Its bed pairs [first_bed, bed_end), those of its first zone ending at bed_zone_to, those of
+    // its last starting at bed_zone_from; next_bed: the first between them not yet added.
+    std::size_t first_bed = 0, bed_zone_to = 0, bed_zone_from = 0, bed_end = 0, next_bed = 0;
+    bool zones_done = false, leading_done = false, trailing_done = false;
+  };
+
+  // The threads' ranges and blocks for this step, before the pass.
+  void plan_threads(const Discs& d, std::size_t team) {
     const std::vector<CandidatePair>& near = list_.pairs();
-    const std::vector<CandidatePair>& far = list_.far_pairs();
     const std::vector<CandidatePair>& bed = list_.bed_pairs();
     constexpr std::size_t kSize = PairBlock::kSize;
     const std::size_t n = d.size();
     const std::size_t near_blocks = (near.size() + kSize - 1) / kSize;
-    const std::size_t far_blocks = (far.size() + kSize - 1) / kSize;
+    const std::size_t far_blocks = (list_.far_pairs().size() + kSize - 1) / kSize;
     const std::size_t lag = list_.lag();
-    if constexpr (Law::has_history) stretches_of(near), stretches_of(far), stretches_of(bed);  // sized before sharing
+    if constexpr (Law::has_history) stretches_of(near), stretches_of(list_.far_pairs()), stretches_of(bed);  // sized before sharing
     near_tally_.resize(near_blocks);
     bed_power_normal_.resize(bed.size());
     bed_power_tangential_.resize(bed.size());
@@ -736,77 +771,157 @@ class ChuteForces {
           std::lower_bound(pairs.begin(), pairs.end(), disc,
                            [](const CandidatePair& p, std::size_t v) { return p.i < v; }) - pairs.begin());
     };
-    std::size_t kept = 0;  // near blocks within a lag of a boundary, then the far blocks
+    auto block_end = [&](std::size_t k) { return std::min(near.size(), (k + 1) * kSize); };
+    auto lowest = [&](std::size_t k) -> std::size_t { return near[k * kSize].i; };
+    auto highest = [&](std::size_t k) -> std::size_t { return near[block_end(k) - 1].i; };
+    // slot_of_[k]: block k's place among the kept blocks (kept_blocks_), or kComputedInPlace.
+    slot_of_.assign(near_blocks, kComputedInPlace);
+    kept_blocks_.clear();
+    for (std::size_t k = 0; k < near_blocks; ++k)
+      for (std::size_t t = 1; t < team; ++t) {
+        const std::size_t boundary = share_start(t, team, n);
+        if (highest(k) + lag >= boundary && lowest(k) < boundary + lag) {
+          slot_of_[k] = kept_blocks_.size();
+          kept_blocks_.push_back(k);
+          break;
+        }
+      }
+    kept_computed_ = false;
+    if (blocks_.size() < kept_blocks_.size() + far_blocks) blocks_.resize(kept_blocks_.size() + far_blocks);
+    if (thread_blocks_.size() < team) thread_blocks_.resize(team);
+    bed_maxima_.assign(team, BedProgress{});
+    plans_.assign(team, ThreadPlan{});
+    for (std::size_t me = 0; me < team; ++me) {
+      ThreadPlan& p = plans_[me];
+      p.own_from = share_start(me, team, n), p.own_to = share_start(me + 1, team, n);
+      // Pairs reaching disc own_from have i >= own_from - lag; those of own_to and beyond
+      // start at the first pair with i >= own_to. A thread's kept blocks come first and last.
+      p.from_block = first_pair_at(near, p.own_from > lag ? p.own_from - lag : 0) / kSize;
+      p.to_block = std::min(near_blocks, (first_pair_at(near, p.own_to) + kSize - 1) / kSize);
+      std::size_t k = p.from_block, reach = p.own_from;  // one past the highest disc the leading blocks reach
+      for (; k < p.to_block && slot_of_[k] != kComputedInPlace; ++k)
+        for (std::size_t q = k * kSize; q < block_end(k); ++q) reach = std::max<std::size_t>(reach, near[q].j + 1);
+      p.early_from = p.next_early = k;
+      while (k < p.to_block && slot_of_[k] == kComputedInPlace) ++k;
+      p.early_to = k;
+      p.zone_to = std::min(reach, p.own_to);
+      p.zone_from = k < p.to_block ? std::clamp<std::size_t>(lowest(k), p.zone_to, p.own_to) : p.own_to;
+      p.first_bed = first_pair_at(bed, p.own_from);
+      p.bed_zone_to = p.next_bed = first_pair_at(bed, p.zone_to);
+      p.bed_zone_from = first_pair_at(bed, p.zone_from);
+      p.bed_end = first_pair_at(bed, p.own_to);
+    }
+  }
+
+  // Bed pairs [first, end) of thread me's discs, in blocks that keep a disc's pairs together.
+  void thread_bed_pairs(Discs& d, std::size_t me, std::size_t first, std::size_t end) {
+    const std::vector<CandidatePair>& bed = list_.bed_pairs();
+    PairBlock& mine = thread_blocks_[me];
+    BedProgress& bed_max = bed_maxima_[me];
+    while (first < end) {
+      const std::size_t last = bed_block_end(bed, first, end);
+      respond_pairs<BedPartner>(d, bed, first, last, mine);
+      std::copy(mine.power_normal, mine.power_normal + mine.count, bed_power_normal_.data() + first);
+      std::copy(mine.power_tangential, mine.power_tangential + mine.count, bed_power_tangential_.data() + first);
+      // The zones' pairs go before those between them: among equal ratios the first pair stays.
+      const std::size_t at = first + mine.max_at;
+      if (mine.max_at < mine.count &&
+          (mine.max_overlap_ratio > bed_max.max_overlap_ratio ||
+           (mine.max_overlap_ratio == bed_max.max_overlap_ratio && at < bed_max.overlap_pair))) {
+        bed_max.max_overlap_ratio = mine.max_overlap_ratio;
+        bed_max.overlap_i = bed[at].i, bed_max.overlap_j = d.size() + bed[at].j;
+        bed_max.overlap_pair = at;
+      }
+      apply_block<BedPartner, false, false>(d, bed, first, mine);
+      first = last;
+    }
+  }
+
+  // Thread me's zones' bed pairs (their discs prepared).
+  void zone_bed_pairs(Discs& d, std::size_t me) {
+    ThreadPlan& p = plans_[me];
+    if (p.zones_done) return;
+    thread_bed_pairs(d, me, p.first_bed, p.bed_zone_to);
+    thread_bed_pairs(d, me, p.bed_zone_from, p.bed_end);
+    p.zones_done = true;
+  }
+
+  // Thread me's bed pairs between its zones and its own blocks that discs [zone_to, prepared)
+  // make ready, in list order (its pass calls it after each chunk, as the serial loop's follow).
+  void follow_own(Discs& d, std::size_t me, std::size_t prepared) {
+    const std::vector<CandidatePair>& near = list_.pairs();
+    const std::vector<CandidatePair>& bed = list_.bed_pairs();
+    constexpr std::size_t kSize = PairBlock::kSize;
+    ThreadPlan& p = plans_[me];
+    PairBlock& mine = thread_blocks_[me];
+    std::size_t ready = p.next_bed;
+    while (ready < p.bed_zone_from && bed[ready].i < prepared) ++ready;
+    thread_bed_pairs(d, me, p.next_bed, ready);
+    p.next_bed = ready;
+    const std::size_t lag = list_.lag();
+    for (; p.next_early < p.early_to; ++p.next_early) {
+      const std::size_t first = p.next_early * kSize, last = std::min(near.size(), first + kSize);
+      if (prepared < p.zone_from && static_cast<std::size_t>(near[last - 1].i) + lag >= prepared) break;
+      respond_pairs<FlowPartner>(d, near, first, last, mine);
+      near_tally_[p.next_early] = tally_of(mine);
+      apply_block<FlowPartner, false, false>(d, near, first, mine);
+    }
+  }
+
+  // Thread me's kept blocks [from_block, to_block), to its own discs.
+  void add_kept(Discs& d, std::size_t me, std::size_t from_block, std::size_t to_block) {
+    const std::vector<CandidatePair>& near = list_.pairs();
+    const ThreadPlan& p = plans_[me];
+    for (std::size_t k = from_block; k < to_block; ++k)
+      apply_block<FlowPartner, true>(d, near, k * PairBlock::kSize, blocks_[slot_of_[k]], p.own_from, p.own_to);
+  }
+
+  // The kept blocks' responses, shared among the threads of a parallel region.
+  void compute_kept_blocks(const Discs& d) {
+    const std::vector<CandidatePair>& near = list_.pairs();
+    constexpr std::size_t kSize = PairBlock::kSize;
+#pragma omp for schedule(static)
+    for (long q = 0; q < static_cast<long>(kept_blocks_.size()); ++q) {
+      const auto slot = static_cast<std::size_t>(q);
+      const std::size_t k = kept_blocks_[slot], first = k * kSize;
+      respond_pairs<FlowPartner>(d, near, first, std::min(near.size(), first + kSize), blocks_[slot]);
+      near_tally_[k] = tally_of(blocks_[slot]);
+    }
+  }
+
+  // After the pass: what it left of the steps above (everything after a rebuild), the far
+  // pairs, the tallies.
+  void threaded_pairs(Discs& d) {
+    const std::vector<CandidatePair>& near = list_.pairs();
+    const std::vector<CandidatePair>& far = list_.far_pairs();
+    const std::vector<CandidatePair>& bed = list_.bed_pairs();
+    constexpr std::size_t kSize = PairBlock::kSize;
+    const std::size_t near_blocks = (near.size() + kSize - 1) / kSize;
+    const std::size_t far_blocks = (far.size() + kSize - 1) / kSize;
 #pragma omp parallel num_threads(threads_)
     {
       const auto team = static_cast<std::size_t>(omp_get_num_threads());
       const auto me = static_cast<std::size_t>(omp_get_thread_num());
-      const std::size_t own_from = n * me / team, own_to = n * (me + 1) / team;
 #pragma omp single
-      {
-        // slot_of_[k]: block k's place among the kept blocks (kept_blocks_), or kComputedInPlace.
-        slot_of_.assign(near_blocks, kComputedInPlace);
-        kept_blocks_.clear();
-        for (std::size_t k = 0; k < near_blocks; ++k) {
-          const std::size_t lo = near[k * kSize].i, hi = near[std::min(near.size(), (k + 1) * kSize) - 1].i;
-          for (std::size_t t = 1; t < team; ++t) {
-            const std::size_t boundary = n * t / team;
-            if (hi + lag >= boundary && lo < boundary + lag) {
-              slot_of_[k] = kept_blocks_.size();
-              kept_blocks_.push_back(k);
-              break;
-            }
-          }
-        }
-        kept = kept_blocks_.size();
-        if (blocks_.size() < kept + far_blocks) blocks_.resize(kept + far_blocks);
-        if (thread_blocks_.size() < team) thread_blocks_.resize(team);
-        bed_maxima_.assign(team, BedProgress{});
-      }
-      const std::size_t kept_near = kept;
+      if (plans_.size() != team) plan_threads(d, team);  // fewer threads than asked for: planned anew
+      const std::size_t kept = kept_blocks_.size();
+      if (!kept_computed_) compute_kept_blocks(d);
 #pragma omp for schedule(static)
-      for (long q = 0; q < static_cast<long>(kept_near + far_blocks); ++q) {
-        const auto slot = static_cast<std::size_t>(q);
-        if (slot < kept_near) {
-          const std::size_t k = kept_blocks_[slot], first = k * kSize;
-          respond_pairs<FlowPartner>(d, near, first, std::min(near.size(), first + kSize), blocks_[slot]);
-          near_tally_[k] = tally_of(blocks_[slot]);
-        } else {
-          const std::size_t first = (slot - kept_near) * kSize;
-          respond_pairs<FlowPartner>(d, far, first, std::min(far.size(), first + kSize), blocks_[slot]);
-        }
+      for (long q = 0; q < static_cast<long>(far_blocks); ++q) {
+        const std::size_t first = static_cast<std::size_t>(q) * kSize;
+        respond_pairs<FlowPartner>(d, far, first, std::min(far.size(), first + kSize), blocks_[kept + static_cast<std::size_t>(q)]);
       }
-      PairBlock& mine = thread_blocks_[me];
-      // Bed pairs first: each reaches its flow disc alone.
-      BedProgress& bed_max = bed_maxima_[me];
-      for (std::size_t first = first_pair_at(bed, own_from), end = first_pair_at(bed, own_to); first < end;) {
-        const std::size_t last = bed_block_end(bed, first, end);
-        respond_pairs<BedPartner>(d, bed, first, last, mine);
-        std::copy(mine.power_normal, mine.power_normal + mine.count, bed_power_normal_.data() + first);
-        std::copy(mine.power_tangential, mine.power_tangential + mine.count, bed_power_tangential_.data() + first);
-        if (mine.max_at < mine.count && mine.max_overlap_ratio > bed_max.max_overlap_ratio) {
-          bed_max.max_overlap_ratio = mine.max_overlap_ratio;
-          bed_max.overlap_i = bed[first + mine.max_at].i, bed_max.overlap_j = n + bed[first + mine.max_at].j;
-        }
-        apply_block<BedPartner, false, false>(d, bed, first, mine);
-        first = last;
-      }
-      // Pairs reaching disc own_from have i >= own_from - lag; those of own_to and beyond
-      // start at the first pair with i >= own_to.
-      const std::size_t from_block = first_pair_at(near, own_from > lag ? own_from - lag : 0) / kSize;
-      const std::size_t to_block = std::min(near_blocks, (first_pair_at(near, own_to) + kSize - 1) / kSize);
-      for (std::size_t k = from_block; k < to_block; ++k) {
-        const std::size_t first = k * kSize;
-        if (slot_of_[k] != kComputedInPlace) {
-          apply_block<FlowPartner, true>(d, near, first, blocks_[slot_of_[k]], own_from, own_to);
-        } else {  // all its discs are this thread's
-          respond_pairs<FlowPartner>(d, near, first, std::min(near.size(), first + kSize), mine);
-          near_tally_[k] = tally_of(mine);
-          apply_block<FlowPartner, false, false>(d, near, first, mine);
-        }
-      }
+      const double owned_start = omp_get_wtime();
+      ThreadPlan& plan = plans_[me];
+      zone_bed_pairs(d, me);
+      if (!plan.leading_done) add_kept(d, me, plan.from_block, plan.early_from);
+      follow_own(d, me, plan.own_to);
+      if (!plan.trailing_done) add_kept(d, me, plan.early_to, plan.to_block);
       for (std::size_t f = 0; f < far_blocks; ++f)
-        apply_block<FlowPartner, true>(d, far, f * kSize, blocks_[kept_near + f], own_from, own_to);
+        apply_block<FlowPartner, true>(d, far, f * kSize, blocks_[kept + f], plan.own_from, plan.own_to);
+      busy_seconds_[me] += omp_get_wtime() - owned_start;
+#pragma omp single nowait
+      threads_in_step_ = team;
       // The tallies, each sum in its fixed order, the flow blocks' and the bed lanes' side by side.
 #pragma omp barrier
 #pragma omp sections
@@ -816,7 +931,7 @@ class ChuteForces {
           for (std::size_t k = 0; k < near_blocks; ++k)
             add_block_tally<FlowPartner>(d, near, k * kSize, near_tally_[k]);
           for (std::size_t f = 0; f < far_blocks; ++f)
-            add_block_tally<FlowPartner>(d, far, f * kSize, tally_of(blocks_[kept_near + f]));
+            add_block_tally<FlowPartner>(d, far, f * kSize, tally_of(blocks_[kept + f]));
         }
 #pragma omp section
         {
@@ -836,6 +951,41 @@ class ChuteForces {
   }
   static constexpr std::size_t kComputedInPlace = static_cast<std::size_t>(-1);
 
+  // Where thread t's share of discs [0, n) starts, of a team of `team` (share_start(team) = n).
+  std::size_t share_start(std::size_t t, std::size_t team, std::size_t n) const {
+    if (t == 0) return 0;
+    if (t >= team) return n;
+    if (share_weight_.size() != team) return n * t / team;
+    double before = 0;
+    for (std::size_t k = 0; k < t; ++k) before += share_weight_[k];
+    return std::min(n, static_cast<std::size_t>(before * static_cast<double>(n)));
+  }
+  // After a threaded step: each share moves a fifth of the way towards the one that would have
+  // made the threads' times equal, the discs a thread went over per second of its pass and its
+  // own pairs (the kept blocks, the tallies and the waits are not counted). A share stays
+  // between a quarter and twice an equal one, so that one slow step cannot starve a thread.
+  void rebalance_threads(std::size_t n) {
+    const std::size_t team = threads_in_step_;
+    if (fixed_shares_ || team < 2 || n == 0) return;
+    std::vector<double> rate(team);
+    double total = 0;
+    for (std::size_t t = 0; t < team; ++t) {
+      const double discs = static_cast<double>(share_start(t + 1, team, n) - share_start(t, team, n));
+      if (!(busy_seconds_[t] > 0) || discs == 0) return;
+      rate[t] = discs / busy_seconds_[t];
+      total += rate[t];
+    }
+    if (share_weight_.size() != team) share_weight_.assign(team, 1.0 / static_cast<double>(team));
+    const double equal = 1.0 / static_cast<double>(team);
+    double sum = 0;
+    for (std::size_t t = 0; t < team; ++t) {
+      const double w = 0.8 * share_weight_[t] + 0.2 * rate[t] / total;
+      share_weight_[t] = std::clamp(w, 0.25 * equal, 2.0 * equal);
+      sum += share_weight_[t];
+    }
+    for (double& w : share_weight_) w /= sum;
+  }
+
   // The far pairs (few), serially, after the near ones.
   void far_pairs(Discs& d, PairBlock& b) {
     for_each_block(list_.far_pairs().size(), [&](std::size_t first, std::size_t last) {
@@ -854,6 +1004,7 @@ class ChuteForces {
     double normal[8] = {}, tangential[8] = {};
     double max_overlap_ratio = 0;
     std::size_t overlap_i = 0, overlap_j = 0;
+    std::size_t overlap_pair = 0;  // threads (thread_bed_pairs): the pair with the largest ratio
   };
   void bed_pairs_before(Discs& d, std::size_t prepared, PairBlock& b) {
     const std::vector<CandidatePair>& bed = list_.bed_pairs();
@@ -1075,8 +1226,8 @@ class ChuteForces {
     }
     // One chunk of the pass, its guard quantities in local reductions (integer max and or, so
     // that chunks can merge in any order) merged into `into` at the end.
-    auto scan = [&](std::size_t from, PassGuards& into) {
-      const std::size_t to = std::min(n, from + chunk_);
+    auto scan = [&](std::size_t from, std::size_t end, PassGuards& into) {
+      const std::size_t to = std::min(end, from + chunk_);
       std::uint64_t max_speed_bits = 0;  // speeds^2 >= 0 order as their bit patterns do
       int non_finite = 0, below_bed = 0, moved_far = 0, unwrapped = 0;
       auto disc = [&](DiscLane s) __attribute__((always_inline)) {
@@ -1121,19 +1272,45 @@ class ChuteForces {
       return to;
     };
     PassGuards all{0, 0, 0, !has_origin};
-    if (threaded(d)) {  // chunks in parallel; the threads run the pair loop after the pass
+    if (threaded(d)) {  // each thread its share, its own pairs following; the others after the pass
+      busy_seconds_.assign(static_cast<std::size_t>(threads_), 0.0);
 #pragma omp parallel num_threads(threads_)
       {
+        double start = omp_get_wtime();
+        const auto team = static_cast<std::size_t>(omp_get_num_threads());
+        const auto me = static_cast<std::size_t>(omp_get_thread_num());
         PassGuards mine;
-#pragma omp for schedule(static)
-        for (long from = 0; from < static_cast<long>(n); from += static_cast<long>(chunk_))
-          scan(static_cast<std::size_t>(from), mine);
+        if (follow_in_threads_ && has_origin && plans_.size() == team) {  // the steps of threaded_pairs' comment
+          ThreadPlan& p = plans_[me];
+          for (std::size_t from = p.own_from; from < p.zone_to;) from = scan(from, p.zone_to, mine);
+          for (std::size_t from = p.zone_from; from < p.own_to;) from = scan(from, p.own_to, mine);
+          zone_bed_pairs(d, me);
+          busy_seconds_[me] += omp_get_wtime() - start;  // the waits and the shared kept blocks not counted
+#pragma omp barrier
+          compute_kept_blocks(d);
+#pragma omp single nowait
+          kept_computed_ = true;
+          start = omp_get_wtime();
+          add_kept(d, me, p.from_block, p.early_from);
+          p.leading_done = true;
+          for (std::size_t from = p.zone_to; from < p.zone_from;) {
+            from = scan(from, p.zone_from, mine);
+            follow_own(d, me, from);
+          }
+          follow_own(d, me, p.own_to);
+          add_kept(d, me, p.early_to, p.to_block);
+          p.trailing_done = true;
+        } else {
+          for (std::size_t from = share_start(me, team, n), end = share_start(me + 1, team, n); from < end;)
+            from = scan(from, end, mine);
+        }
 #pragma omp critical(chute_pass_guards)
         all.merge(mine);
+        busy_seconds_[me] += omp_get_wtime() - start;
       }
     } else {  // in order, the pair loop following (no parallel region: it costs even alone)
       for (std::size_t from = 0; from < n;) {
-        from = scan(from, all);
+        from = scan(from, n, all);
         if (!all.moved_far) follow(from);  // a stale list's pairs would only be dropped
       }
     }
@@ -1197,6 +1374,13 @@ class ChuteForces {
   std::size_t chunk_ = 2048;  // one per block in flight (threads: a batch)
   int threads_ = 1;
   std::size_t threaded_from_ = kThreadedFromDiscs;
+  std::vector<double> share_weight_;  // set_thread_shares, rebalance_threads; empty: equal shares
+  std::vector<ThreadPlan> plans_;     // plan_threads
+  bool kept_computed_ = false;        // this step's kept blocks (plan_threads)
+  bool follow_in_threads_ = false;    // evaluate's threaded pass: the threads follow it (follow_own)
+  bool fixed_shares_ = false;
+  std::vector<double> busy_seconds_;   // per thread, in the step being made
+  std::size_t threads_in_step_ = 0;
   std::vector<double> force_vx_, force_vy_, force_omega_;  // predicted_velocity_arrays
   bool read_predicted_ = false;
 };

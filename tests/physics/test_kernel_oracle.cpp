@@ -356,10 +356,11 @@ TEST_CASE("one force evaluation's forces and tallies do not depend on the chunks
   s.initial.spacing_R = pitch;
   const Chute chute = build_chute(s);
   const Law law{{s.contact.k_N, s.contact.gamma_N, false}, {s.contact.gamma_S, s.contact.mu}};
-  auto evaluate = [&](std::size_t chunk, int threads) {
+  auto evaluate = [&](std::size_t chunk, int threads, std::vector<double> shares = {}) {
     ChuteForces<Law> forces(law, chute.bed, setup_of(s, chute));
     forces.set_chunking(chunk, 40);
     forces.set_threads(threads, 0);
+    if (!shares.empty()) forces.set_thread_shares(shares);
     Discs d = moving_start(s, chute.length);
     scramble(d);
     forces(d);  // builds the neighbour list, then computes every pair after the pass
@@ -376,6 +377,15 @@ TEST_CASE("one force evaluation's forces and tallies do not depend on the chunks
     CHECK(cut_tally.max_overlap_ratio == whole_tally.max_overlap_ratio);
     CHECK(cut_tally.overlap_i == whole_tally.overlap_i);
     CHECK(cut_tally.overlap_j == whole_tally.overlap_j);
+  }
+  // Unequal shares of the discs, as rebalancing the threads gives: boundaries anywhere.
+  for (const std::vector<double>& shares : {std::vector<double>{0.9, 0.1}, {0.1, 0.9}, {0.05, 0.9, 0.05}}) {
+    const auto [cut, cut_tally] = evaluate(2048, static_cast<int>(shares.size()), shares);
+    INFO("discs " << count << ", pitch " << pitch << ", shares " << shares.size() << " from " << shares.front());
+    for (auto member : {&Discs::fx, &Discs::fy, &Discs::torque}) CHECK(same_bits(cut.*member, whole.*member));
+    CHECK(std::memcmp(&cut_tally.power_normal, &whole_tally.power_normal, sizeof(double)) == 0);
+    CHECK(std::memcmp(&cut_tally.power_tangential, &whole_tally.power_tangential, sizeof(double)) == 0);
+    CHECK(cut_tally.overlap_i == whole_tally.overlap_i);
   }
   CHECK(whole_tally.power_normal > 0);
 }
