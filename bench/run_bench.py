@@ -488,25 +488,30 @@ class Bench:
                 self.history_rows.append(row)
                 log(f"  {tag}: {row['pss']:.3g} particle-steps/s ({row['loop_s']:.1f} s)")
 
-    def measure_two_cores(self):
-        """bench/two_cores.cpp: the two-thread speed-up of a compute-bound and a bandwidth-bound loop."""
+    def measure_two_cores(self, repetitions=7):
+        """bench/two_cores.cpp: the two-thread speed-up of a compute-bound, a bandwidth-bound and a
+        cache-bound loop, best of `repetitions`."""
         exe = os.path.join(self.out, "two_cores")
-        subprocess.run(["g++", "-O3", "-march=native", "-fopenmp", os.path.join(ROOT, "bench", "two_cores.cpp"),
-                        "-o", exe], check=True)
-        text = subprocess.run([exe], check=True, capture_output=True, text=True).stdout
-        self.notes.append("two_cores: " + text.strip().replace("\n", "; "))
+        if not getattr(self, "two_cores_built", False):  # once per benchmark, from this checkout's source
+            self.two_cores_built = True
+            subprocess.run(["g++", "-O3", "-march=native", "-fopenmp", os.path.join(ROOT, "bench", "two_cores.cpp"),
+                            "-o", exe], check=True)
+        text = subprocess.run([exe, str(repetitions)], check=True, capture_output=True, text=True).stdout
         up = re.findall(r"speed-up ([0-9.]+)", text)
-        self.two_core_limit = {"compute": float(up[0]), "bandwidth": float(up[1])}
-        log(f"  two cores: {text.strip()}")
+        log(f"  two cores ({repetitions}): {text.strip()}")
+        return text, {"compute": float(up[0]), "bandwidth": float(up[1]), "cache": float(up[2])}
 
     def threads(self):
         # --threads 1 vs 2 on the largest compared size, alternating; outputs must not differ.
-        self.measure_two_cores()
+        text, self.two_core_limit = self.measure_two_cores()
+        self.notes.append("two_cores: " + text.strip().replace("\n", "; "))
         n = max(self.a.sizes)
         self.thread_rows = {}
+        self.probe_rows = {}  # per integrator: the probes' speed-ups next to each repetition
         for integ, dt in (("velocity-verlet", DT_VERLET), ("gear-3/16", DT_GEAR)):
             steps = max(100, int(self.a.work / n))
             for rep in range(self.a.reps):
+                self.probe_rows.setdefault(integ, []).append(self.measure_two_cores(1)[1])
                 for t in ((1, 2) if rep % 2 == 0 else (2, 1)):
                     row, h5 = self.run_chute(n, integ, dt, steps, f"threads-{integ.replace('/', '')}-t{t}-r{rep}",
                                              energy_interval=max(1, steps // 10), trajectory_interval=steps,
@@ -693,18 +698,33 @@ def threads_section(b):
     a = b.a
     limit = b.two_core_limit
     L = [f"## 5b. Threads (chute-sim --threads, N = {max(a.sizes)}, median of {a.reps} alternating repetitions)\n",
-         "What two threads can give on this machine (bench/two_cores.cpp, built and run here, best of 7): "
-         f"a compute-bound loop (square roots and divisions in registers) {limit['compute']:.2f}x, a "
-         f"bandwidth-bound loop (a triad over 3 x 128 MiB) {limit['bandwidth']:.2f}x.\n",
-         "| integrator | 1 thread | 2 threads | speed-up | machine's compute-bound limit | share of it | target |",
-         "|---|---|---|---|---|---|---|"]
+         "What two threads can give on this machine (bench/two_cores.cpp, built and run here, best of 7 at the "
+         f"start): a compute-bound loop (square roots and divisions in registers) {limit['compute']:.2f}x, a "
+         f"bandwidth-bound loop (a triad over 3 x 128 MiB) {limit['bandwidth']:.2f}x, a cache-bound loop "
+         f"(gathers by index from 8 MiB) {limit['cache']:.2f}x. The probe runs again, once, before each "
+         "repetition; the table gives the medians of those runs next to the step's.\n",
+         "| integrator | 1 thread | 2 threads | speed-up | compute-bound probe | cache-bound probe | bandwidth probe "
+         "| share of the compute-bound | share of the cache-bound | target (1.8x) |",
+         "|---|---|---|---|---|---|---|---|---|---|"]
     for integ in ("velocity-verlet", "gear-3/16"):
         one = median([r["pss"] for r, _ in b.thread_rows.get((integ, 1), [])] or [float("nan")])
         two = median([r["pss"] for r, _ in b.thread_rows.get((integ, 2), [])] or [float("nan")])
         up = two / one
-        target = min(1.8, 0.9 * limit["compute"])
-        L.append(f"| {integ} | {fmt(one)} | {fmt(two)} | {up:.2f} | {limit['compute']:.2f} | "
-                 f"{up / limit['compute'] * 100:.0f}% | >= {target:.2f}: {'yes' if up >= target else 'NO'} |")
+        probes = b.probe_rows.get(integ, [])
+        probe = {k: median([p[k] for p in probes]) if probes else float("nan") for k in ("compute", "cache", "bandwidth")}
+        L.append(f"| {integ} | {fmt(one)} | {fmt(two)} | {up:.2f} | {probe['compute']:.2f} | {probe['cache']:.2f} | "
+                 f"{probe['bandwidth']:.2f} | {up / probe['compute'] * 100:.0f}% | {up / probe['cache'] * 100:.0f}% | "
+                 f"{'yes' if up >= 1.8 else 'NO'} |")
+    L.append("")
+    L.append("Per repetition (1-thread and 2-thread particle-steps/s, the speed-up, the probes' speed-ups just before):\n")
+    L.append("| integrator | repetition | 1 thread | 2 threads | speed-up | compute | cache | bandwidth |")
+    L.append("|---|---|---|---|---|---|---|---|")
+    for integ in ("velocity-verlet", "gear-3/16"):
+        ones = [r["pss"] for r, _ in b.thread_rows.get((integ, 1), [])]
+        twos = [r["pss"] for r, _ in b.thread_rows.get((integ, 2), [])]
+        for rep, (o, t, p) in enumerate(zip(ones, twos, b.probe_rows.get(integ, []))):
+            L.append(f"| {integ} | {rep + 1} | {fmt(o)} | {fmt(t)} | {t / o:.2f} | {p['compute']:.2f} | "
+                     f"{p['cache']:.2f} | {p['bandwidth']:.2f} |")
     L.append("")
     return L
 
