@@ -243,6 +243,7 @@ class ChuteForces {
       }
     };
     follow_in_threads_ = threaded(d);
+    pairs_done_ = false;
     if (follow_in_threads_) plan_threads(d, static_cast<std::size_t>(threads_));
     const bool moved_far = pass_over_discs<Law::uses_rotation>(d, prepare, follow, prepare_streams);
     follow_in_threads_ = false;
@@ -252,11 +253,11 @@ class ChuteForces {
       restart_forces(d);
       done_blocks = 0;
       bed_progress_ = {};
-      if (threaded(d)) plan_threads(d, static_cast<std::size_t>(threads_));
+      if (threaded(d)) plan_threads(d, static_cast<std::size_t>(threads_)), pairs_done_ = false;
       follow(d.size());
     }
     if (threaded(d)) {
-      threaded_pairs(d);
+      if (!pairs_done_) threaded_pairs(d);
       rebalance_threads(d.size());
     } else {
       follow(d.size());
@@ -738,8 +739,8 @@ class ChuteForces {
   // receives the same responses in the same order as in the serial loop, and any thread count
   // and shares give identical bits. The tallies are summed at the end, the blocks' in block
   // order and the bed pairs' loss rates, kept per pair, in the serial loop's lanes
-  // (bed_pairs_before). After a rebuild of the list (a disc moved too far in the pass) the same
-  // steps run after the pass (threaded_pairs).
+  // (bed_pairs_before). All of it runs in the pass's parallel region; after a rebuild of the
+  // list (a disc moved too far in the pass) it runs again after the pass (threaded_pairs).
   struct ThreadPlan {
     std::size_t own_from = 0, own_to = 0;      // its discs
     std::size_t zone_to = 0, zone_from = 0;    // its zones: [own_from, zone_to) and [zone_from, own_to)
@@ -892,60 +893,67 @@ class ChuteForces {
   // After the pass: what it left of the steps above (everything after a rebuild), the far
   // pairs, the tallies.
   void threaded_pairs(Discs& d) {
-    const std::vector<CandidatePair>& near = list_.pairs();
-    const std::vector<CandidatePair>& far = list_.far_pairs();
-    const std::vector<CandidatePair>& bed = list_.bed_pairs();
-    constexpr std::size_t kSize = PairBlock::kSize;
-    const std::size_t near_blocks = (near.size() + kSize - 1) / kSize;
-    const std::size_t far_blocks = (far.size() + kSize - 1) / kSize;
 #pragma omp parallel num_threads(threads_)
     {
       const auto team = static_cast<std::size_t>(omp_get_num_threads());
       const auto me = static_cast<std::size_t>(omp_get_thread_num());
 #pragma omp single
       if (plans_.size() != team) plan_threads(d, team);  // fewer threads than asked for: planned anew
-      const std::size_t kept = kept_blocks_.size();
       if (!kept_computed_) compute_kept_blocks(d);
-#pragma omp for schedule(static)
-      for (long q = 0; q < static_cast<long>(far_blocks); ++q) {
-        const std::size_t first = static_cast<std::size_t>(q) * kSize;
-        respond_pairs<FlowPartner>(d, far, first, std::min(far.size(), first + kSize), blocks_[kept + static_cast<std::size_t>(q)]);
-      }
       const double owned_start = omp_get_wtime();
       ThreadPlan& plan = plans_[me];
       zone_bed_pairs(d, me);
       if (!plan.leading_done) add_kept(d, me, plan.from_block, plan.early_from);
       follow_own(d, me, plan.own_to);
       if (!plan.trailing_done) add_kept(d, me, plan.early_to, plan.to_block);
-      for (std::size_t f = 0; f < far_blocks; ++f)
-        apply_block<FlowPartner, true>(d, far, f * kSize, blocks_[kept + f], plan.own_from, plan.own_to);
       busy_seconds_[me] += omp_get_wtime() - owned_start;
-#pragma omp single nowait
-      threads_in_step_ = team;
-      // The tallies, each sum in its fixed order, the flow blocks' and the bed lanes' side by side.
 #pragma omp barrier
+      finish_threaded_pairs(d, me, team);
+    }
+  }
+
+  // Inside a parallel region, once every thread has added its near pairs: the far pairs, computed
+  // and then added by each thread to its own discs, and the tallies, each sum in its fixed
+  // order, the flow blocks' and the bed lanes' side by side.
+  void finish_threaded_pairs(Discs& d, std::size_t me, std::size_t team) {
+    const std::vector<CandidatePair>& near = list_.pairs();
+    const std::vector<CandidatePair>& far = list_.far_pairs();
+    const std::vector<CandidatePair>& bed = list_.bed_pairs();
+    constexpr std::size_t kSize = PairBlock::kSize;
+    const std::size_t near_blocks = (near.size() + kSize - 1) / kSize;
+    const std::size_t far_blocks = (far.size() + kSize - 1) / kSize;
+    const std::size_t kept = kept_blocks_.size();
+#pragma omp for schedule(static)
+    for (long q = 0; q < static_cast<long>(far_blocks); ++q) {
+      const std::size_t first = static_cast<std::size_t>(q) * kSize;
+      respond_pairs<FlowPartner>(d, far, first, std::min(far.size(), first + kSize), blocks_[kept + static_cast<std::size_t>(q)]);
+    }
+    const ThreadPlan& plan = plans_[me];
+    for (std::size_t f = 0; f < far_blocks; ++f)
+      apply_block<FlowPartner, true>(d, far, f * kSize, blocks_[kept + f], plan.own_from, plan.own_to);
+#pragma omp single nowait
+    threads_in_step_ = team, pairs_done_ = true;
 #pragma omp sections
+    {
+#pragma omp section
       {
+        for (std::size_t k = 0; k < near_blocks; ++k)
+          add_block_tally<FlowPartner>(d, near, k * kSize, near_tally_[k]);
+        for (std::size_t f = 0; f < far_blocks; ++f)
+          add_block_tally<FlowPartner>(d, far, f * kSize, tally_of(blocks_[kept + f]));
+      }
 #pragma omp section
-        {
-          for (std::size_t k = 0; k < near_blocks; ++k)
-            add_block_tally<FlowPartner>(d, near, k * kSize, near_tally_[k]);
-          for (std::size_t f = 0; f < far_blocks; ++f)
-            add_block_tally<FlowPartner>(d, far, f * kSize, tally_of(blocks_[kept + f]));
-        }
+      {
+        BedProgress& g = bed_progress_;
+        for (std::size_t q = 0; q < bed.size(); ++q) g.normal[q % 8] += bed_power_normal_[q];
+        for (const BedProgress& m : bed_maxima_)  // in list order; the first of equal ratios stays
+          if (m.max_overlap_ratio > g.max_overlap_ratio)
+            g.max_overlap_ratio = m.max_overlap_ratio, g.overlap_i = m.overlap_i, g.overlap_j = m.overlap_j;
+        g.next = bed.size();
+      }
 #pragma omp section
-        {
-          BedProgress& g = bed_progress_;
-          for (std::size_t q = 0; q < bed.size(); ++q) g.normal[q % 8] += bed_power_normal_[q];
-          for (const BedProgress& m : bed_maxima_)  // in list order; the first of equal ratios stays
-            if (m.max_overlap_ratio > g.max_overlap_ratio)
-              g.max_overlap_ratio = m.max_overlap_ratio, g.overlap_i = m.overlap_i, g.overlap_j = m.overlap_j;
-          g.next = bed.size();
-        }
-#pragma omp section
-        {
-          for (std::size_t q = 0; q < bed.size(); ++q) bed_progress_.tangential[q % 8] += bed_power_tangential_[q];
-        }
+      {
+        for (std::size_t q = 0; q < bed.size(); ++q) bed_progress_.tangential[q % 8] += bed_power_tangential_[q];
       }
     }
   }
@@ -1300,13 +1308,18 @@ class ChuteForces {
           follow_own(d, me, p.own_to);
           add_kept(d, me, p.early_to, p.to_block);
           p.trailing_done = true;
+          busy_seconds_[me] += omp_get_wtime() - start;
+#pragma omp critical(chute_pass_guards)
+          all.merge(mine);
+#pragma omp barrier
+          if (!all.moved_far) finish_threaded_pairs(d, me, team);  // else the list is rebuilt, the pairs start over
         } else {
           for (std::size_t from = share_start(me, team, n), end = share_start(me + 1, team, n); from < end;)
             from = scan(from, end, mine);
-        }
 #pragma omp critical(chute_pass_guards)
-        all.merge(mine);
-        busy_seconds_[me] += omp_get_wtime() - start;
+          all.merge(mine);
+          busy_seconds_[me] += omp_get_wtime() - start;
+        }
       }
     } else {  // in order, the pair loop following (no parallel region: it costs even alone)
       for (std::size_t from = 0; from < n;) {
@@ -1377,6 +1390,7 @@ class ChuteForces {
   std::vector<double> share_weight_;  // set_thread_shares, rebalance_threads; empty: equal shares
   std::vector<ThreadPlan> plans_;     // plan_threads
   bool kept_computed_ = false;        // this step's kept blocks (plan_threads)
+  bool pairs_done_ = false;           // this step's pairs and tallies, by the threads of the pass
   bool follow_in_threads_ = false;    // evaluate's threaded pass: the threads follow it (follow_own)
   bool fixed_shares_ = false;
   std::vector<double> busy_seconds_;   // per thread, in the step being made
