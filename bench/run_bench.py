@@ -98,6 +98,7 @@ class Bench:
         self.out = a.out
         os.makedirs(self.out, exist_ok=True)
         self.rows = []  # every timed run
+        self.two_cores_built = False  # bench/two_cores.cpp, built once per benchmark (measure_two_cores)
         self.chute = a.chute_sim
         self.lmp = a.lmp
         self.lmp_native = a.lmp_native  # LAMMPS built for this machine (bench/lammps/build_native.sh), or None
@@ -492,7 +493,7 @@ class Bench:
         """bench/two_cores.cpp: the two-thread speed-up of a compute-bound, a bandwidth-bound and a
         cache-bound loop, best of `repetitions`."""
         exe = os.path.join(self.out, "two_cores")
-        if not getattr(self, "two_cores_built", False):  # once per benchmark, from this checkout's source
+        if not self.two_cores_built:
             self.two_cores_built = True
             subprocess.run(["g++", "-O3", "-march=native", "-fopenmp", os.path.join(ROOT, "bench", "two_cores.cpp"),
                             "-o", exe], check=True)

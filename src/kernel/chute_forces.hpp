@@ -242,11 +242,9 @@ class ChuteForces {
         apply_block<FlowPartner>(d, near, first, b);
       }
     };
-    follow_in_threads_ = threaded(d);
     pairs_done_ = false;
-    if (follow_in_threads_) plan_threads(d, static_cast<std::size_t>(threads_));
-    const bool moved_far = pass_over_discs<Law::uses_rotation>(d, prepare, follow, prepare_streams);
-    follow_in_threads_ = false;
+    if (threaded(d)) plan_threads(d, static_cast<std::size_t>(threads_));
+    const bool moved_far = pass_over_discs<Law::uses_rotation>(d, prepare, follow, prepare_streams, true);
     if (moved_far) {
       // Some disc moved too far: what the stale list gave is dropped, the pairs start over.
       rebuild_list(d);
@@ -776,11 +774,13 @@ class ChuteForces {
     auto lowest = [&](std::size_t k) -> std::size_t { return near[k * kSize].i; };
     auto highest = [&](std::size_t k) -> std::size_t { return near[block_end(k) - 1].i; };
     // slot_of_[k]: block k's place among the kept blocks (kept_blocks_), or kComputedInPlace.
+    std::vector<std::size_t> bounds(team + 1);
+    for (std::size_t t = 0; t <= team; ++t) bounds[t] = share_start(t, team, n);
     slot_of_.assign(near_blocks, kComputedInPlace);
     kept_blocks_.clear();
     for (std::size_t k = 0; k < near_blocks; ++k)
       for (std::size_t t = 1; t < team; ++t) {
-        const std::size_t boundary = share_start(t, team, n);
+        const std::size_t boundary = bounds[t];
         if (highest(k) + lag >= boundary && lowest(k) < boundary + lag) {
           slot_of_[k] = kept_blocks_.size();
           kept_blocks_.push_back(k);
@@ -794,7 +794,7 @@ class ChuteForces {
     plans_.assign(team, ThreadPlan{});
     for (std::size_t me = 0; me < team; ++me) {
       ThreadPlan& p = plans_[me];
-      p.own_from = share_start(me, team, n), p.own_to = share_start(me + 1, team, n);
+      p.own_from = bounds[me], p.own_to = bounds[me + 1];
       // Pairs reaching disc own_from have i >= own_from - lag; those of own_to and beyond
       // start at the first pair with i >= own_to. A thread's kept blocks come first and last.
       p.from_block = first_pair_at(near, p.own_from > lag ? p.own_from - lag : 0) / kSize;
@@ -932,7 +932,7 @@ class ChuteForces {
     for (std::size_t f = 0; f < far_blocks; ++f)
       apply_block<FlowPartner, true>(d, far, f * kSize, blocks_[kept + f], plan.own_from, plan.own_to);
 #pragma omp single nowait
-    threads_in_step_ = team, pairs_done_ = true;
+    pairs_done_ = true;
 #pragma omp sections
     {
 #pragma omp section
@@ -973,14 +973,14 @@ class ChuteForces {
   // own pairs (the kept blocks, the tallies and the waits are not counted). A share stays
   // between a quarter and twice an equal one, so that one slow step cannot starve a thread.
   void rebalance_threads(std::size_t n) {
-    const std::size_t team = threads_in_step_;
+    const std::size_t team = plans_.size();  // the step's team (plan_threads)
     if (fixed_shares_ || team < 2 || n == 0) return;
-    std::vector<double> rate(team);
+    std::vector<double>& rate = busy_seconds_;  // becomes discs per second
     double total = 0;
     for (std::size_t t = 0; t < team; ++t) {
-      const double discs = static_cast<double>(share_start(t + 1, team, n) - share_start(t, team, n));
-      if (!(busy_seconds_[t] > 0) || discs == 0) return;
-      rate[t] = discs / busy_seconds_[t];
+      const auto discs = static_cast<double>(plans_[t].own_to - plans_[t].own_from);
+      if (!(rate[t] > 0) || discs == 0) return;
+      rate[t] = discs / rate[t];
       total += rate[t];
     }
     if (share_weight_.size() != team) share_weight_.assign(team, 1.0 / static_cast<double>(team));
@@ -1192,17 +1192,20 @@ class ChuteForces {
     }
   };
   // The pass with the discs' masses and radii as constants when they are (note_materials).
+  // pairs_follow: on threads, each thread's pass is followed by its pairs (evaluate; the steps of
+  // threaded_pairs' comment), as the serial pass is by `follow`.
   template <bool ResetTorque, class Prepare, class Follow>
   bool pass_over_discs(Discs& d, Prepare&& prepare, Follow&& follow,
-                       std::span<const PreparedStream> prepare_streams = {}) {
+                       std::span<const PreparedStream> prepare_streams = {}, bool pairs_follow = false) {
     if (uniform_)
-      return begin_evaluation<ResetTorque>(d, prepare, follow, prepare_streams, SharedByAll{uniform_mass_},
-                                           SharedByAll{uniform_radius_});
-    return begin_evaluation<ResetTorque>(d, prepare, follow, prepare_streams, PerDisc{d.mass.data()},
+      return begin_evaluation<ResetTorque>(d, prepare, follow, prepare_streams, pairs_follow,
+                                           SharedByAll{uniform_mass_}, SharedByAll{uniform_radius_});
+    return begin_evaluation<ResetTorque>(d, prepare, follow, prepare_streams, pairs_follow, PerDisc{d.mass.data()},
                                          PerDisc{d.radius.data()});
   }
   template <bool ResetTorque, class Prepare, class Follow, class Mass, class Radius>
-  bool begin_evaluation(Discs& d, Prepare& prepare, Follow& follow, std::span<const PreparedStream> prepare_streams, Mass m,
+  bool begin_evaluation(Discs& d, Prepare& prepare, Follow& follow, std::span<const PreparedStream> prepare_streams,
+                        bool pairs_follow, Mass m,
                         Radius r) {
     constexpr bool kPerDiscMaterials = std::is_same_v<Mass, PerDisc>;
     tally_ = {};
@@ -1288,7 +1291,7 @@ class ChuteForces {
         const auto team = static_cast<std::size_t>(omp_get_num_threads());
         const auto me = static_cast<std::size_t>(omp_get_thread_num());
         PassGuards mine;
-        if (follow_in_threads_ && has_origin && plans_.size() == team) {  // the steps of threaded_pairs' comment
+        if (pairs_follow && has_origin && plans_.size() == team) {  // the steps of threaded_pairs' comment
           ThreadPlan& p = plans_[me];
           for (std::size_t from = p.own_from; from < p.zone_to;) from = scan(from, p.zone_to, mine);
           for (std::size_t from = p.zone_from; from < p.own_to;) from = scan(from, p.own_to, mine);
@@ -1391,10 +1394,8 @@ class ChuteForces {
   std::vector<ThreadPlan> plans_;     // plan_threads
   bool kept_computed_ = false;        // this step's kept blocks (plan_threads)
   bool pairs_done_ = false;           // this step's pairs and tallies, by the threads of the pass
-  bool follow_in_threads_ = false;    // evaluate's threaded pass: the threads follow it (follow_own)
   bool fixed_shares_ = false;
   std::vector<double> busy_seconds_;   // per thread, in the step being made
-  std::size_t threads_in_step_ = 0;
   std::vector<double> force_vx_, force_vy_, force_omega_;  // predicted_velocity_arrays
   bool read_predicted_ = false;
 };
