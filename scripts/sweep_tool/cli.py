@@ -13,8 +13,11 @@ EXIT_CODES = """exit codes:
   0  every task complete (expand, submit without --wait: the task list is written and submitted)
   1  usage: a malformed command line (e.g. --jobs 0)
   2  bad sweep file, or a task's scene chute-sim rejects: nothing was run
-  3  one or more tasks failed or did not run (the summary has their status, exit code and message)
-  4  the sweep's folder disagrees with the sweep file (a changed task list), or Slurm refused
+  3  one or more tasks failed, did not run or have a damaged file (the summary has their status,
+     exit code and message; status lists them)
+  4  the sweep's folder disagrees with the sweep file (a changed task list, a scene or start file
+     changed since tasks started), a task's file is damaged or chute-sim refused to resume it
+     (task), an I/O error (a full disk, a path that is a file), or Slurm refused
   5  task: chute-sim was interrupted (SIGINT/SIGTERM); the next `sweep task` or `sweep run` resumes it
 """
 
@@ -112,6 +115,11 @@ def main(argv=None):
     except prepare.SweepStateError as exc:
         prepare.stderr(f"sweep: {exc}")
         return 4
+    except OSError as exc:   # a full disk, a folder that is a file, a file that cannot be read
+        where = f"{exc.filename}: " if exc.filename else ""
+        prepare.stderr(f"sweep: {where}{exc.strerror or exc}; nothing more was written "
+                       f"(exit 4: make room or fix the path, then run the same command again)")
+        return 4
 
 
 def _dispatch(a):
@@ -126,11 +134,16 @@ def _dispatch(a):
         code, _ = gather_mod.gather(sweep, tasks, keys)
         return code
     if a.command == "submit":
+        runners.check_submittable(spec.load(a.file, a.out))   # before the task list is written
         sweep, tasks, _, _ = prepare.prepare(a.file, a.out, CORES)
         options = dict(sweep.slurm)
         for k in ("time", "mem", "max_parallel", "partition"):
             v = getattr(a, k)
             if v is not None:
+                problem = spec.slurm_value_problem(k, v) if isinstance(v, str) else None
+                if problem:
+                    prepare.stderr(f"scripts/sweep submit: --{k.replace('_', '-')}: {problem!s}")
+                    return 1
                 options[k] = v
         sub = runners.submit(sweep, tasks, options, a.rerun_failed, a.dry_run)
         if a.wait and not a.dry_run:
@@ -161,20 +174,26 @@ def _dispatch(a):
 
 
 def _status(sweep, tasks):
-    counts, failed = {}, []
+    counts, failed, damaged = {}, [], []
     for t in tasks:
         p = task_mod.paths(sweep, t)
         st = task_mod.file_status(p["h5"])
         rec = task_mod.read_record(p["record"]) or {}
         state = ("complete" if st in task_mod.DONE else "not run" if st == "missing" else
-                 "failed" if st == "numerical_failure" else "interrupted")
+                 "damaged" if st in (task_mod.DAMAGED, "unreadable") else
+                 "failed" if st == "numerical_failure" or rec.get("refused") else "interrupted")
         if st == "missing" and rec.get("attempts"):
             state = "failed"
         counts[state] = counts.get(state, 0) + 1
         if state == "failed":
             failed.append((t, rec.get("exit_code"), p["log"]))
-    order = ("complete", "interrupted", "failed", "not run")
+        if state == "damaged":
+            finding = task_mod.verify_finding(p["h5"]) if st == task_mod.DAMAGED else "not readable as HDF5"
+            damaged.append((t, p["h5"], finding))
+    order = ("complete", "interrupted", "failed", "damaged", "not run")
     print(f"sweep {sweep.output}: {len(tasks)} tasks: " + ", ".join(f"{counts[k]} {k}" for k in order if k in counts))
     for t, code, log in failed[:50]:
         print(f"  failed: task {t.index} ({t.name}), exit {code}, log {log}")
+    for t, h5, finding in damaged[:50]:
+        print(f"  damaged: task {t.index} ({t.name}), {h5}: {finding}")
     return 0 if counts.get("complete", 0) == len(tasks) else 3

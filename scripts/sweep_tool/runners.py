@@ -12,7 +12,7 @@ import sys
 import time
 
 from . import gather as gather_mod
-from . import prepare, task as task_mod
+from . import prepare, spec, task as task_mod
 
 SWEEP = os.path.join(prepare.REPO, "scripts", "sweep")
 PYTHON = "/usr/bin/python3"
@@ -51,7 +51,10 @@ def run_local(sweep, tasks, jobs, rerun_failed=False, launcher="auto"):
         return
     cmd = task_command(sweep.path, sweep.output, rerun_failed)
     if launcher == "parallel":
-        argv = ["parallel", "--will-cite", "--jobs", str(jobs), "--halt", "never", "--line-buffer"] + cmd + ["{}"]
+        # GNU parallel hands its command to a shell: --quote makes each word of it one argument,
+        # whatever its characters (the sweep file's path and the output folder are the user's).
+        argv = ["parallel", "--will-cite", "--quote", "--jobs", str(jobs), "--halt", "never",
+                "--line-buffer"] + cmd + ["{}"]
     else:
         argv = ["xargs", "-P", str(jobs), "-n", "1"] + cmd
     stdin = "".join(f"{t.index}\n" for t in todo)
@@ -61,7 +64,8 @@ def run_local(sweep, tasks, jobs, rerun_failed=False, launcher="auto"):
     interrupted = []
     old = {s_: signal.signal(s_, lambda n, _f: interrupted.append(n)) for s_ in (signal.SIGINT, signal.SIGTERM)}
     try:
-        proc = subprocess.Popen(argv, stdin=subprocess.PIPE, text=True)
+        env = dict(os.environ, PARALLEL_SHELL="/bin/sh")   # the shell --quote quotes for
+        proc = subprocess.Popen(argv, stdin=subprocess.PIPE, text=True, env=env)
         proc.stdin.write(stdin)
         proc.stdin.close()
         while True:
@@ -106,23 +110,37 @@ def max_array_size():
     return int(m.group(1)) if m else 1001
 
 
+# sbatch's --output reads '%' as the start of a replacement symbol and a backslash as "no
+# replacement symbols" anywhere in the path (Slurm 22.05 applies them to the whole path,
+# the job's folder included): a sweep folder holding either would scatter or merge the logs.
+SLURM_PATH_SPECIALS = "%\\"
+
+
+def check_submittable(sweep):
+    """Refuses, before anything is written, an output folder whose logs Slurm would misname."""
+    bad = sorted({c for c in sweep.output if c in SLURM_PATH_SPECIALS})
+    if bad:
+        raise spec.SweepError(sweep.path, 0, "output",
+                              f"the output folder {sweep.output} holds {' and '.join(repr(c) for c in bad)}, which "
+                              f"sbatch reads as file-name patterns in a log's path; valid for sweep submit: a "
+                              f"folder without % or \\ (sweep run takes it as it is)")
+
+
 def slurm_scripts(sweep, options, rerun_failed):
-    """The array script and the gather script (text)."""
+    """The array script and the gather script (text). Every user string in them is quoted for
+    the shell or is a value the sweep file's checks allow (times, sizes, integers, a partition
+    name); paths and free-form sbatch options go on sbatch's command line (slurm_submit_args)."""
     out = sweep.output
-    logs = os.path.join(out, "slurm", "logs")
     binary = prepare.chute_binary()
     name = re.sub(r"[^A-Za-z0-9._-]", "_", os.path.splitext(os.path.basename(sweep.path))[0])
-    common = [f"#SBATCH --chdir={os.getcwd()}"]
-    if options["partition"]:
-        common.append(f"#SBATCH --partition={options['partition']}")
-    common += [f"#SBATCH {o}" for o in options["options"]]
+    common = [f"#SBATCH --partition={options['partition']}"] if options["partition"] else []
     task_cmd = shlex.join(task_command(sweep.path, out, rerun_failed))
     array = "\n".join([
         "#!/bin/bash",
-        f"# chute-sim sweep {sweep.path}: array task i runs task i + SWEEP_TASK_OFFSET of {out}/tasks.tsv.",
-        "# Written by scripts/sweep submit; submit again rather than edit it.",
+        "# chute-sim sweep: array task i runs task i + SWEEP_TASK_OFFSET of the sweep's tasks.tsv.",
+        "# Written by scripts/sweep submit, which gives sbatch the log file and the further options;",
+        "# submit again rather than edit it.",
         f"#SBATCH --job-name=sweep-{name}",
-        f"#SBATCH --output={logs}/task-%A_%a.out",
         "#SBATCH --open-mode=append",
         "#SBATCH --requeue",
         f"#SBATCH --time={options['time']}",
@@ -139,10 +157,8 @@ def slurm_scripts(sweep, options, rerun_failed):
         ""])
     gather = "\n".join([
         "#!/bin/bash",
-        f"# chute-sim sweep {sweep.path}: the summary of {out}, once every array task has ended.",
-        "# Written by scripts/sweep submit.",
+        "# chute-sim sweep: the summary, once every array task has ended. Written by scripts/sweep submit.",
         f"#SBATCH --job-name=sweep-{name}-gather",
-        f"#SBATCH --output={logs}/gather-%j.out",
         f"#SBATCH --time={options['gather_time']}",
         f"#SBATCH --mem={options['gather_mem']}",
         "#SBATCH --ntasks=1",
@@ -151,6 +167,12 @@ def slurm_scripts(sweep, options, rerun_failed):
         f"exec {shlex.join([PYTHON, SWEEP, 'gather', os.path.abspath(sweep.path), '--out', out])}",
         ""])
     return array, gather
+
+
+def slurm_submit_args(sweep, options, log_name):
+    """sbatch's options that hold paths or free-form text: as separate arguments, never parsed
+    by a shell or by sbatch's reading of #SBATCH lines."""
+    return [f"--output={os.path.join(sweep.output, 'slurm', 'logs', log_name)}"] + list(options["options"])
 
 
 def _sbatch(args):
@@ -166,6 +188,7 @@ def submit(sweep, tasks, options, rerun_failed=False, dry_run=False):
         if not dry_run and shutil.which(tool) is None:
             raise prepare.SweepStateError(f"{tool} not found: `sweep submit` needs the Slurm client commands "
                                           f"(Debian: slurm-client); `sweep run` runs the sweep on this machine")
+    check_submittable(sweep)
     todo, done, kept = pending(sweep, tasks, rerun_failed)
     slurm_dir = os.path.join(sweep.output, "slurm")
     os.makedirs(os.path.join(slurm_dir, "logs"), exist_ok=True)
@@ -190,7 +213,8 @@ def submit(sweep, tasks, options, rerun_failed=False, dry_run=False):
     for c, indices in sorted(chunks.items()):
         offset = c * size
         spec_ = _compact([i - offset for i in indices]) + f"%{options['max_parallel']}"
-        args = [f"--array={spec_}", f"--export=ALL,SWEEP_TASK_OFFSET={offset}", array_path]
+        args = ([f"--array={spec_}", f"--export=ALL,SWEEP_TASK_OFFSET={offset}"]
+                + slurm_submit_args(sweep, options, "task-%A_%a.out") + [array_path])
         if dry_run:
             print("sbatch", shlex.join(args))
             continue
@@ -198,7 +222,8 @@ def submit(sweep, tasks, options, rerun_failed=False, dry_run=False):
         submission["array_jobs"].append({"job": job, "offset": offset, "array": spec_})
         print(f"sweep: submitted array job {job} (--array={spec_}, task index = array index + {offset})", flush=True)
     deps = ":".join(j["job"] for j in submission["array_jobs"])
-    args = ([f"--dependency=afterany:{deps}"] if deps else []) + [gather_path]
+    args = (([f"--dependency=afterany:{deps}"] if deps else []) + slurm_submit_args(sweep, options, "gather-%j.out")
+            + [gather_path])
     if dry_run:
         print("sbatch", shlex.join(args))
         return submission

@@ -17,13 +17,17 @@ import yaml
 TASK_LIST = "tasks.tsv"
 MAX_TASKS = 1_000_000
 NAME_CHARS = re.compile(r"[^A-Za-z0-9._+=-]")
+# A line break or another control character in a path would end a line of tasks.tsv, a log's
+# header or an sbatch directive: such paths are refused, everything else is taken as it is.
+CONTROL_CHARS = re.compile(r"[\x00-\x1f\x7f\x85\u2028\u2029]")
 
 
 class SweepError(Exception):
     """A sweep file that cannot be used: `path:line: key: problem`."""
 
     def __init__(self, path, line, key, problem):
-        where = f"{path}:{line}" if line else path
+        shown = repr(path) if CONTROL_CHARS.search(path) else path
+        where = f"{shown}:{line}" if line else shown
         super().__init__(f"{where}: {key}: {problem}" if key else f"{where}: {problem}")
         self.path, self.line, self.key = path, line, key
 
@@ -49,7 +53,7 @@ SLURM_KEYS = {
     "time": "the time limit of one task, as sbatch takes it: MM, HH:MM:SS or D-HH:MM:SS",
     "mem": "the memory of one task, as sbatch --mem takes it: e.g. 500M, 2G",
     "max_parallel": "an integer >= 1: at most this many tasks of the array run at once (%M)",
-    "partition": "a partition name",
+    "partition": "a partition name (letters, digits and . _ + -), or several separated by commas",
     "cpus_per_task": "an integer >= 1",
     "signal_before_s": "an integer >= 1: seconds before the time limit at which SIGTERM is sent",
     "options": "a list of further sbatch options, each one string, e.g. ['--account=abc']",
@@ -62,6 +66,17 @@ SLURM_DEFAULTS = {"time": "01:00:00", "mem": "1G", "max_parallel": 100, "partiti
 SUMMARY_DEFAULTS = {"energy_times_s": ["10", "30", "60"], "velocity_window": "0.2"}
 SLURM_TIME = re.compile(r"^(\d+|\d+:\d{2}|\d+:\d{2}:\d{2}|\d+-\d+|\d+-\d+:\d{2}|\d+-\d+:\d{2}:\d{2})$")
 SLURM_MEM = re.compile(r"^\d+[KMGT]?$")
+SLURM_PARTITION = re.compile(r"^[A-Za-z0-9_.+-]+(,[A-Za-z0-9_.+-]+)*$")
+SLURM_PATTERNS = {"time": SLURM_TIME, "gather_time": SLURM_TIME, "mem": SLURM_MEM, "gather_mem": SLURM_MEM,
+                  "partition": SLURM_PARTITION}
+
+
+def slurm_value_problem(key, text):
+    """None when `text` is a valid value of slurm.KEY (a string option), else what is valid."""
+    pattern = SLURM_PATTERNS.get(key)
+    if pattern is not None and not pattern.match(text):
+        return f"'{text}' is not valid; valid: {SLURM_KEYS[key]}"
+    return None
 
 
 @dataclasses.dataclass
@@ -166,17 +181,21 @@ def _scalar(path, node, where, what="a value"):
         raise SweepError(path, _line(node), where, f"must be {what}, not {_kind(node)}")
     if node.tag.endswith(":null") and node.style is None:
         raise SweepError(path, _line(node), where, f"has no value; valid: {what}")
-    if "\t" in node.value or "\n" in node.value:
-        raise SweepError(path, _line(node), where, "a value must not contain a tab or a line break")
+    if CONTROL_CHARS.search(node.value):
+        raise SweepError(path, _line(node), where, "a value must not contain a tab, a line break or another control character")
     return node.value
 
 
+DECIMAL_EXPONENT = 308   # a double's: exact grid arithmetic stays far inside Decimal's range
+
+
 def _decimal(text):
+    """The number a text writes, when it is one a double can hold (|exponent| <= 308)."""
     try:
         d = decimal.Decimal(text)
     except decimal.InvalidOperation:
         return None
-    return d if d.is_finite() else None
+    return d if d.is_finite() and abs(d.adjusted()) <= DECIMAL_EXPONENT else None
 
 
 def _int_at_least(path, node, where, low):
@@ -227,7 +246,8 @@ def _axis_values(path, key, node):
     nums = [_decimal(t) for t in head + [last]]
     for t, d, n in zip(head + [last], nums, items[:-2] + items[-1:]):
         if d is None:
-            raise SweepError(path, _line(n), where, f"'{t}' is not a number; valid: {usage}")
+            raise SweepError(path, _line(n), where, f"'{t}' is not a number a double holds "
+                                                    f"(exponent within +-{DECIMAL_EXPONENT}); valid: {usage}")
     step = nums[1] - nums[0]
     if step == 0:
         raise SweepError(path, _line(node), where, f"the step {head[1]} - {head[0]} is 0; valid: {usage}")
@@ -260,6 +280,7 @@ def _variant_axis(path, label, node, here):
             text = _scalar(path, vv, _join(_join(where, name), key))
             if key == "scene":   # the variant's own base scene
                 scene = os.path.normpath(os.path.join(here, text))
+                check_path_text(path, scene, "the scene", _line(vv), _join(_join(where, name), key))
                 if not os.path.isfile(scene):
                     raise SweepError(path, _line(vv), _join(_join(where, name), key), f"no such file: {scene}")
                 scenes[name] = (text, scene)
@@ -273,14 +294,30 @@ def _variant_axis(path, label, node, here):
 
 # ---- the file
 
+def check_path_text(path, text, what, line=0, key=""):
+    """Refuses a path holding a control character (named by its code), before anything is run."""
+    m = CONTROL_CHARS.search(text)
+    if m:
+        raise SweepError(path, line, key, f"{what} {text!r} holds the control character {m.group()!r}; "
+                                          f"valid: a path without line breaks, tabs or other control characters")
+
+
 def load(path, output=None, scene_keys=None):
     """Parse and validate a sweep file. `output` (the --out option) replaces its output folder;
     `scene_keys` (the keys chute-sim knows, from `check --keys`) checks every scene key named."""
+    check_path_text(path, os.path.abspath(path), "the sweep file's path")
+    if output is not None:
+        check_path_text(path, os.path.abspath(output), "the output folder (--out)")
     try:
         with open(path, encoding="utf-8") as f:
             text = f.read()
     except OSError as exc:
         raise SweepError(path, 0, "", f"cannot read the sweep file: {exc.strerror}") from None
+    except UnicodeDecodeError as exc:
+        with open(path, "rb") as f:
+            line = f.read(exc.start).count(b"\n") + 1
+        raise SweepError(path, line, "", f"not UTF-8 text (byte 0x{exc.object[exc.start]:02x} at offset {exc.start}); "
+                                         f"valid: a sweep file saved as UTF-8") from None
     try:
         root = yaml.compose(text, Loader=yaml.SafeLoader)
     except yaml.YAMLError as exc:
@@ -300,10 +337,12 @@ def load(path, output=None, scene_keys=None):
 
     scene_text = _scalar(path, top["scene"][1], "scene", "a file path")
     scene = os.path.normpath(os.path.join(here, scene_text))
+    check_path_text(path, scene, "the scene", _line(top["scene"][1]), "scene")
     if not os.path.isfile(scene):
         raise SweepError(path, _line(top["scene"][1]), "scene", f"no such file: {scene}")
     out_text = _scalar(path, top["output"][1], "output", "a folder path")
     out = os.path.abspath(output if output else out_text)
+    check_path_text(path, out, "the output folder", _line(top["output"][1]), "output")
 
     key_lines = {}
 
@@ -422,9 +461,9 @@ def load(path, output=None, scene_keys=None):
                 slurm[key] = opts
             else:
                 t = _scalar(path, v, where)
-                pattern = SLURM_TIME if key in ("time", "gather_time") else SLURM_MEM if key in ("mem", "gather_mem") else None
-                if pattern is not None and not pattern.match(t):
-                    raise SweepError(path, _line(v), where, f"'{t}' is not valid; valid: {SLURM_KEYS[key]}")
+                problem = slurm_value_problem(key, t)
+                if problem:
+                    raise SweepError(path, _line(v), where, problem)
                 slurm[key] = t
 
     sweep = Sweep(path=path, text=text, scene=scene, scene_as_written=scene_text, output=out, sets=sets,
