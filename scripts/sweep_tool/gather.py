@@ -27,7 +27,8 @@ TASK_COLUMNS = [
 ]
 STATE_COLUMNS = [
     ("failed", "-", "true unless the run finished (completed or steady_state) and its last attempt exited 0"),
-    ("status", "-", "/parameters/run_status of the run file; not_run (no file) or unreadable"),
+    ("status", "-", "/parameters/run_status of the run file; not_run (no file), unreadable, or damaged "
+                    "(chute-sim verify finds damaged rows: no observable is read from it)"),
     ("exit_code", "-", "chute-sim's exit code in the task's last attempt (-1: never run by the sweep)"),
     ("message", "-", "why the run stopped, when it did not finish: the file's run_status message or the log's error line"),
     ("last_step", "steps", "the last step the file holds (/parameters/run_status last_step; -1 without a file)"),
@@ -107,9 +108,20 @@ def task_row(sweep, task, energy_times, window):
         row[a.key] = v
     failed = status not in task_mod.DONE or (exit_code not in (0, -1))
     message = ""
-    run = chute_data.load(p["h5"]) if status not in ("not_run", "unreadable") else None
+    run, unreadable = None, ""
+    if status not in ("not_run", "unreadable", task_mod.DAMAGED):
+        try:
+            run = chute_data.Run(p["h5"])
+        except Exception as exc:  # noqa: BLE001 (any h5py or OS error: the row says it, the sweep goes on)
+            failed, unreadable = True, f"the run file cannot be read: {exc}"
     if failed:
         parts = []
+        if status == task_mod.DAMAGED:
+            parts.append(f"damaged ({task_mod.verify_finding(p['h5'])}); no observable is read from it")
+        if unreadable:
+            parts.append(unreadable)
+        if (record or {}).get("refused"):
+            parts.append(record["refused"])
         if run is not None and run.message:
             parts.append(run.message)
         err = _log_error(p["log"])
@@ -128,8 +140,15 @@ def task_row(sweep, task, energy_times, window):
                attempts=len(attempts), host=last.get("host", ""), slurm_job=last.get("slurm_job", ""),
                output=task.output, log=os.path.relpath(p["log"], sweep.output))
     units = chute_data.observable_units(energy_times)
+    observed = None
     if run is not None:
-        row.update(chute_data.observables(run, energy_times, window))
+        try:
+            observed = chute_data.observables(run, energy_times, window)
+        except Exception as exc:  # noqa: BLE001 (rows h5py cannot read)
+            row.update(failed=True, message="; ".join(m for m in (row["message"], f"its observables cannot be read: "
+                                                                                  f"{exc}") if m))
+    if observed is not None:
+        row.update(observed)
     else:
         row.update({c: (-1 if c in PHYSICS_INTS else False if c in PHYSICS_BOOLS else math.nan) for c in units})
         row["N"] = 0
@@ -157,17 +176,22 @@ def gather(sweep, tasks, keys_units=None, quiet=False):
     """Writes the summary; returns (exit code, gather.json dict)."""
     energy_times = [float(t) for t in sweep.summary["energy_times_s"]]
     window = float(sweep.summary["velocity_window"])
-    rows = [task_row(sweep, t, energy_times, window) for t in tasks]
-    cols = columns(sweep, keys_units or {}, energy_times)
     out = os.path.join(sweep.output, "summary")
     os.makedirs(out, exist_ok=True)
+    try:   # written last: a gather that stops part way leaves none, never an earlier one's exit 0
+        os.remove(os.path.join(out, "gather.json"))
+    except FileNotFoundError:
+        pass
+    rows = [task_row(sweep, t, energy_times, window) for t in tasks]
+    cols = columns(sweep, keys_units or {}, energy_times)
     names = [c for c, _, _ in cols]
     _write_csv(os.path.join(out, "summary.csv"), names, [[_fmt(r[c]) for c in names] for r in rows])
     _write_csv(os.path.join(out, "summary.units.csv"), names, [[u for _, u, _ in cols]])
     _write_h5(os.path.join(out, "summary.h5"), sweep, cols, rows)
     angle = next((a for a in sweep.axes if a.key == "chute.angle_deg"), None)
     if angle is not None:
-        _plot(sweep, rows, angle, os.path.join(out, "velocity_vs_angle.png"))
+        with prepare.replacing(os.path.join(out, "velocity_vs_angle.png")) as tmp:
+            _plot(sweep, rows, angle, tmp)
     failed = [r for r in rows if r["failed"]]
     result = {"tasks": len(rows), "failed": len(failed), "exit_code": 3 if failed else 0,
               "failed_tasks": [{"index": r["index"], "name": r["name"], "status": r["status"],
@@ -196,18 +220,15 @@ def report(result, quiet=False):
 
 
 def _write_csv(path, header, rows):
-    tmp = f"{path}.tmp-{os.getpid()}"
-    with open(tmp, "w", newline="", encoding="utf-8") as f:
+    with prepare.replacing(path) as tmp, open(tmp, "w", newline="", encoding="utf-8") as f:
         w = csv.writer(f, lineterminator="\n")
         w.writerow(header)
         w.writerows(rows)
-    os.replace(tmp, path)
 
 
 def _write_h5(path, sweep, cols, rows):
     import h5py
-    tmp = f"{path}.tmp-{os.getpid()}"
-    with h5py.File(tmp, "w") as f:
+    with prepare.replacing(path) as tmp, h5py.File(tmp, "w") as f:
         f.attrs["sweep_file"] = os.path.abspath(sweep.path)
         f.attrs["sweep_yaml"] = sweep.text
         f.attrs["scene"] = sweep.scene
@@ -227,7 +248,6 @@ def _write_h5(path, sweep, cols, rows):
             d = g.create_dataset(c, data=data)
             d.attrs["units"] = unit
             d.attrs["description"] = desc
-    os.replace(tmp, path)
 
 
 def _plot(sweep, rows, angle_axis, path):

@@ -1,6 +1,7 @@
 """Before any run: every task's scene checked by chute-sim's own validator, and the task list
 written into the sweep's folder (or compared with the one there)."""
 import concurrent.futures
+import contextlib
 import hashlib
 import json
 import os
@@ -8,8 +9,11 @@ import re
 import subprocess
 import sys
 
+import yaml
+
 from . import spec
 
+INPUTS = "inputs.json"
 REPO = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
 
@@ -96,13 +100,41 @@ def check_tasks(sweep, tasks, binary, jobs):
     return len(tasks)
 
 
+@contextlib.contextmanager
+def replacing(path):
+    """A temporary name beside `path` to write to; it takes the name only when the writing
+    succeeded, and is removed when it failed (a full disk leaves the earlier file, never a part)."""
+    stem, ext = os.path.splitext(os.path.basename(path))   # the extension kept: writers choose by it
+    tmp = os.path.join(os.path.dirname(path), f".{stem}.tmp-{os.getpid()}{ext}")
+    try:
+        yield tmp
+        os.replace(tmp, path)
+    except BaseException:
+        try:
+            os.remove(tmp)
+        except OSError:
+            pass
+        raise
+
+
 def _atomic_write(path, text):
-    tmp = f"{path}.tmp-{os.getpid()}"
-    with open(tmp, "w", encoding="utf-8") as f:
-        f.write(text)
-        f.flush()
-        os.fsync(f.fileno())
-    os.replace(tmp, path)
+    with replacing(path) as tmp:
+        with open(tmp, "w", encoding="utf-8") as f:
+            f.write(text)
+            f.flush()
+            os.fsync(f.fileno())
+
+
+SWEEP_FOLDERS = ("runs", "logs", "records", "summary", "slurm")
+
+
+def check_folders(sweep):
+    """Raises SweepStateError when the sweep's output, or a folder the sweep writes in it, is
+    there but is not a folder (before anything is run or written)."""
+    for path in [sweep.output] + [os.path.join(sweep.output, sub) for sub in SWEEP_FOLDERS]:
+        if os.path.lexists(path) and not os.path.isdir(path):
+            raise SweepStateError(f"{path} is not a folder, and the sweep writes its files in it; move it aside "
+                                  f"or choose another output folder (output: in the sweep file, or --out)")
 
 
 def started(sweep):
@@ -133,19 +165,99 @@ def compare_task_list(sweep, tasks):
     return (f"{path} has {len(old_lines) - 2} tasks but the sweep file now gives {len(new_lines) - 2}")
 
 
+def _file_digest(path):
+    h = hashlib.sha256()
+    with open(path, "rb") as f:
+        for block in iter(lambda: f.read(1 << 20), b""):
+            h.update(block)
+    return h.hexdigest()
+
+
+def task_input_files(task):
+    """The files a task's scene is made from: its scene file and, with initial.kind file, the
+    start file (from the task's overrides or the scene, relative to the scene's folder)."""
+    files = [task.scene]
+    try:
+        with open(task.scene, encoding="utf-8") as f:
+            scene = yaml.safe_load(f) or {}
+    except (OSError, UnicodeDecodeError, yaml.YAMLError):
+        return files   # chute-sim check has named what is wrong with it
+    initial = scene.get("initial") if isinstance(scene, dict) else None
+    initial = dict(initial) if isinstance(initial, dict) else {}
+    for key, value in task.overrides:
+        if key.startswith("initial."):
+            initial[key[len("initial."):]] = value
+    start = initial.get("file")
+    if initial.get("kind") == "file" and isinstance(start, str) and start:
+        files.append(os.path.normpath(os.path.join(os.path.dirname(task.scene), start)))
+    return files
+
+
+def input_digests(tasks):
+    """{path: sha256 of its content} over every file the tasks' scenes are made from."""
+    digests = {}
+    for t in tasks:
+        for path in task_input_files(t):
+            if path not in digests:
+                try:
+                    digests[path] = _file_digest(path)
+                except OSError as exc:
+                    digests[path] = f"unreadable: {exc.strerror}"
+    return digests
+
+
+def _stored_digests(sweep):
+    try:
+        with open(os.path.join(sweep.output, INPUTS), encoding="utf-8") as f:
+            return json.load(f)["files"]
+    except (OSError, ValueError, KeyError, TypeError):
+        return None
+
+
+def changed_inputs(sweep, tasks):
+    """None when every file the tasks' scenes are made from holds what it held when the task
+    list was written (OUT/inputs.json), else a message naming the first file that changed."""
+    stored = _stored_digests(sweep)
+    if stored is None:
+        return None
+    for path, digest in input_digests(tasks).items():
+        old = stored.get(path)
+        if old is not None and old != digest:
+            return (f"{path} changed since the sweep's task list was written (sha256 {old[:12]}... then, "
+                    f"{digest[:12]}... now)")
+        if old is None:
+            return f"{path} is a new input, not among the sweep's inputs when its task list was written"
+    return None
+
+
+def refuse_changed_sweep(sweep, tasks, diff):
+    """For a folder whose tasks have started: raises SweepStateError when the sweep file gives
+    another task list (`diff`) or a file the scenes are made from changed."""
+    if diff is not None:
+        raise SweepStateError(
+            f"the sweep file {sweep.path} no longer gives the task list of {sweep.output}, whose tasks have "
+            f"started: {diff}\nA task keeps its index and name only while the sweep file is unchanged; "
+            f"use a new output folder (output: in the sweep file, or --out) for the changed sweep")
+    changed = changed_inputs(sweep, tasks)
+    if changed:
+        raise SweepStateError(
+            f"a scene of the sweep {sweep.path} is no longer what its started tasks ran with: {changed}\n"
+            f"The tasks of one sweep all run one set of inputs; restore the file, or use a new output folder "
+            f"(output: in the sweep file, or --out) for the changed inputs")
+
+
 def write_task_list(sweep, tasks):
     """Writes OUT/tasks.tsv (and OUT/sweep.yaml, the sweep file as expanded), or confirms the one
     there. Refuses a folder whose task list differs once any task has started."""
     os.makedirs(sweep.output, exist_ok=True)
     diff = compare_task_list(sweep, tasks)
+    if diff != "missing" and started(sweep):
+        refuse_changed_sweep(sweep, tasks, diff)
+    _atomic_write(os.path.join(sweep.output, INPUTS),
+                  json.dumps({"files": input_digests(tasks)}, indent=1, sort_keys=True) + "\n")
     if diff is None:
         _atomic_write(os.path.join(sweep.output, "sweep.yaml"), sweep.text)
         return False
-    if diff != "missing" and started(sweep):
-        raise SweepStateError(
-            f"the sweep file {sweep.path} no longer gives the task list of {sweep.output}, whose tasks have "
-            f"started: {diff}\nA task keeps its index and name only while the sweep file is unchanged; "
-            f"use a new output folder (output: in the sweep file, or --out) for the changed sweep")
     _atomic_write(os.path.join(sweep.output, spec.TASK_LIST), sweep.task_list_text(tasks))
     _atomic_write(os.path.join(sweep.output, "sweep.yaml"), sweep.text)
     manifest = {"sweep_file": os.path.abspath(sweep.path), "scene": sweep.scene, "tasks": len(tasks),
@@ -161,10 +273,11 @@ def prepare(path, output, jobs, quiet=False):
     require_binary(binary)
     keys = scene_keys(binary)
     sweep = spec.load(path, output, keys)
+    check_folders(sweep)
     tasks = spec.expand(sweep)
     diff = compare_task_list(sweep, tasks)
-    if diff not in (None, "missing") and started(sweep):
-        write_task_list(sweep, tasks)   # raises with the difference
+    if diff != "missing" and started(sweep):
+        refuse_changed_sweep(sweep, tasks, diff)
     checked = check_tasks(sweep, tasks, binary, jobs)
     wrote = write_task_list(sweep, tasks)
     if not quiet:
@@ -179,6 +292,7 @@ def load_for_task(path, output):
     """The sweep and its tasks for one task or a gather: the folder's task list must be the
     sweep file's expansion (written by expand, run or submit)."""
     sweep = spec.load(path, output)
+    check_folders(sweep)
     tasks = spec.expand(sweep)
     diff = compare_task_list(sweep, tasks)
     if diff == "missing":

@@ -1,9 +1,12 @@
 """One task of a sweep: the one command every runner calls (`scripts/sweep task FILE INDEX`).
 
-Idempotent: a complete output is skipped; an interrupted one (SIGTERM, SIGINT, SIGKILL, a
-crash, a full disk) is resumed with `chute-sim run --resume`, or run again from the start when
-chute-sim cannot resume it (no checkpoint yet, a scene with observers); one that stopped with a
-numerical failure is kept and run again only with --rerun-failed.
+Idempotent: a complete output (its run status says so and `chute-sim verify` finds no damage)
+is skipped; an interrupted one (SIGTERM, SIGINT, SIGKILL, a crash, a full disk) is resumed with
+`chute-sim run --resume`, or run again from the start when chute-sim says the file cannot be
+resumed (exit 1: no checkpoint yet, a scene with observers); one that stopped with a numerical
+failure is kept and run again only with --rerun-failed. A file chute-sim refuses for what it
+holds or for the disk (exit 4: damage, no room, a foreign checkpoint) and a damaged complete file
+are kept as they are and the task fails naming them: nothing is started over on top of them.
 
 Each task keeps OUT/logs/NAME.log (chute-sim's output, every attempt appended) and
 OUT/records/NAME.json (its attempts: action, command, start, end, wall time, host, exit code,
@@ -32,7 +35,12 @@ sys.path.insert(0, os.path.join(prepare.REPO, "scripts", "analysis"))
 import chute_data  # noqa: E402
 
 DONE = ("completed", "steady_state")
-RESUMABLE_REFUSALS = (1, 4)   # chute-sim's exit codes when --resume cannot continue a file
+# chute-sim's exit code when --resume finds a file it cannot continue and nothing in it is worth
+# keeping (no checkpoint, observers whose state no checkpoint carries): the task starts over.
+# Its exit 4 (an I/O refusal, damage) never leads to a fresh run over the file.
+NOT_RESUMABLE = 1
+DAMAGED = "damaged"
+EXIT_REFUSED = 4   # a task not run because of what its files hold (damage, changed inputs)
 
 
 def paths(sweep, task):
@@ -43,14 +51,42 @@ def paths(sweep, task):
             "lock": os.path.join(out, "records", task.name + ".lock")}
 
 
-def file_status(h5):
-    """The run status of a task's output: missing, unreadable, or /parameters/run_status."""
-    if not os.path.exists(h5):
+_verified = {}   # (path, identity of the file) -> verify's finding, within one command
+
+
+def _identity(st):
+    return (st.st_dev, st.st_ino, st.st_size, st.st_mtime_ns, st.st_ctime_ns)
+
+
+def verify_finding(h5, binary=None):
+    """None when `chute-sim verify` reads every row of the file back, else its finding (the
+    damaged rows, or why it could not read the file)."""
+    try:
+        key = (h5, _identity(os.stat(h5)))
+    except OSError as exc:
+        return f"cannot read it ({exc.strerror})"
+    if key not in _verified:
+        r = subprocess.run([binary or prepare.chute_binary(), "verify", h5], capture_output=True, text=True,
+                           stdin=subprocess.DEVNULL)
+        lines = [ln for ln in (r.stdout + r.stderr).splitlines() if ln.strip()]
+        damage = [ln for ln in lines if ln.startswith("damaged:")]
+        _verified[key] = None if r.returncode == 0 else (
+            (damage or lines or [f"chute-sim verify exited {r.returncode}"])[-1])
+    return _verified[key]
+
+
+def file_status(h5, binary=None):
+    """The state of a task's output: missing, unreadable, damaged (its status says it finished but
+    `chute-sim verify` finds damage), or /parameters/run_status."""
+    if not os.path.lexists(h5):
         return "missing"
     try:
-        return chute_data.run_status(h5)
+        status = chute_data.run_status(h5)
     except Exception:  # noqa: BLE001 (any h5py or OS error)
         return "unreadable"
+    if status in DONE and verify_finding(h5, binary) is not None:
+        return DAMAGED
+    return status
 
 
 def read_record(path):
@@ -111,6 +147,24 @@ def _requeue_under_slurm(log):
     return f"requeued {job}: its next attempt resumes"
 
 
+def task_record(sweep, task):
+    """The task's record as stored, or a new one."""
+    p = paths(sweep, task)
+    return read_record(p["record"]) or {"index": task.index, "name": task.name, "output": task.output,
+                                        "log": os.path.relpath(p["log"], sweep.output), "attempts": []}
+
+
+def refuse(sweep, task, status, message):
+    """A task that is not run, for what its files hold: said on stderr and in its record
+    (`refused`, which gather reports); returns exit 4."""
+    p = paths(sweep, task)
+    print(f"sweep task {task.index} ({task.name}): {message}", file=sys.stderr, flush=True)
+    record = task_record(sweep, task)
+    record.update(exit_code=EXIT_REFUSED, status=status, refused=message, refused_at=now_iso())
+    write_record(p["record"], record)
+    return EXIT_REFUSED
+
+
 def run_task(sweep, task, binary, rerun_failed=False, quiet=False):
     """Runs one task to its end; returns its exit code (0 when its output is complete)."""
     p = paths(sweep, task)
@@ -131,13 +185,20 @@ def run_task(sweep, task, binary, rerun_failed=False, quiet=False):
     lock.write(f"{socket.gethostname()} {os.getpid()}\n")
     lock.flush()
 
-    record = read_record(p["record"]) or {"index": task.index, "name": task.name, "output": task.output,
-                                          "log": os.path.relpath(p["log"], sweep.output), "attempts": []}
-    status = file_status(p["h5"])
+    record = task_record(sweep, task)
+    status = file_status(p["h5"], binary)
     say = (lambda m: None) if quiet else (lambda m: print(f"sweep task {task.index} ({task.name}): {m}", flush=True))
     if status in DONE:
         say(f"complete ({status}), skipped")
         return 0
+    if status in (DAMAGED, "unreadable"):
+        finding = verify_finding(p["h5"], binary) if status == DAMAGED else "it cannot be read as HDF5"
+        return refuse(sweep, task, status, f"its run file {p['h5']} is {status} ({finding}); kept as it is: "
+                                           f"move it aside to run the task anew")
+    changed = prepare.changed_inputs(sweep, [task])
+    if changed:
+        return refuse(sweep, task, status, f"not run: {changed}; restore it, or use a new output folder for the "
+                                           f"changed inputs")
     if status == "numerical_failure" and not rerun_failed:
         code = record.get("exit_code", 3) or 3
         say(f"stopped with a numerical failure (exit {code}); kept (--rerun-failed runs it again); log {p['log']}")
@@ -150,28 +211,30 @@ def run_task(sweep, task, binary, rerun_failed=False, quiet=False):
         plan = [("fresh", fresh)]
     elif status == "numerical_failure":
         plan = [("rerun", fresh + ["--overwrite"])]
-    else:   # interrupted, running (killed), io_failure, unreadable, unknown
+    else:   # interrupted, running (killed), io_failure, unknown
         plan = [("resume", [binary, "run", "--resume", p["h5"]]), ("fresh", fresh + ["--overwrite"])]
 
+    record.pop("refused", None)
+    record.pop("refused_at", None)
     code = 0
     for i, (action, cmd) in enumerate(plan):
         if signals.received:
             break
         code, attempt = _attempt(record, p, action, cmd, signals)
-        if action == "resume" and code in RESUMABLE_REFUSALS and not signals.received:
+        if action == "resume" and code == NOT_RESUMABLE and not signals.received:
             attempt["note"] = "chute-sim cannot resume this file (see the log); the task runs again from the start"
             write_record(p["record"], record)
             continue
         break
     if code == 0:
-        st = file_status(p["h5"])
+        st = file_status(p["h5"], binary)
         if st not in DONE:
             code = 70
             record["attempts"][-1]["note"] = f"chute-sim exited 0 but the file's status is {st}"
     if signals.received and code == 5 and os.environ.get("SWEEP_REQUEUE_ON_TERM") == "1":   # set by array.sbatch
         record["attempts"][-1]["requeue"] = _requeue_under_slurm(p["log"])
     record["exit_code"] = code
-    record["status"] = file_status(p["h5"])
+    record["status"] = file_status(p["h5"], binary)
     write_record(p["record"], record)
     say(f"{record['attempts'][-1]['action'] if record['attempts'] else 'nothing run'}: exit {code}, "
         f"status {record['status']}" + (f"; {record['attempts'][-1].get('requeue')}" if record['attempts'] and
