@@ -52,8 +52,18 @@ foreach(case jobs sigkill bad_files)
   set_tests_properties(sweep_local_${case} PROPERTIES LABELS sweep TIMEOUT 300
                        ENVIRONMENT "CHUTE_BIN=$<TARGET_FILE:chute-sim>")
 endforeach()
+# The sweep tool against an attacker and a careless user (label tools): hostile names through
+# xargs and GNU parallel, values holding shell syntax, control characters, damaged files, inputs
+# edited mid-sweep, full disks (a tmpfs the test mounts; skipped without root) and bad sweep files.
+foreach(case hostile_names hostile_values control_chars damaged changed_inputs full_disk bad_inputs)
+  add_test(NAME sweep_tools_${case}
+           COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/system/test_sweep_tools.py
+                   ${CMAKE_CURRENT_BINARY_DIR}/sweep-tools ${case})
+  set_tests_properties(sweep_tools_${case} PROPERTIES LABELS "tools;sweep" TIMEOUT 300
+                       ENVIRONMENT "CHUTE_BIN=$<TARGET_FILE:chute-sim>")
+endforeach()
 add_test(NAME sweep_slurm
          COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/system/test_sweep_slurm.py
                  ${CMAKE_CURRENT_BINARY_DIR}/sweep-slurm)
-set_tests_properties(sweep_slurm PROPERTIES LABELS slurm TIMEOUT 600
+set_tests_properties(sweep_slurm PROPERTIES LABELS "slurm;tools" TIMEOUT 600
                      ENVIRONMENT "CHUTE_BIN=$<TARGET_FILE:chute-sim>")

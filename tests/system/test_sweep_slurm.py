@@ -7,17 +7,22 @@ machine for the test (tests/support/slurm_cluster.py), stopped at the end, also 
            is in the summary with its message, the sweep exits 3,
            and the summary equals the local runner's for the same sweep file (bit for bit but
            for when and where the tasks ran)
+  hostile  a sweep file, scene and output folder named with spaces, quotes, $(), backticks, ;
+           and non-ASCII (and % and \\ in the file names) submit and run: every task complete, its log where the folder says,
+           and no command in a name runs
   requeue  two longer runs, stopped mid-run on Slurm: one by `scancel --signal=TERM --batch`
            (the task requeues itself), one by `scontrol requeue` (Slurm requeues it); both
            resume from their checkpoints and end with the files an uninterrupted run writes
 
 usage: test_sweep_slurm.py WORKDIR [CASE ...]   (CHUTE_BIN: the chute-sim binary)
 """
+import json
 import os
 import sys
 import time
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "support"))
+import hostile_support as h  # noqa: E402
 import slurm_cluster  # noqa: E402
 import sweep_support as s  # noqa: E402
 
@@ -62,6 +67,25 @@ def case_array():
     s.check_exit(r, 3, "a second submission")
     s.check("0 tasks to submit, 5 complete, 1 failed and kept" in r.stdout, "the second submission runs nothing", r.stdout)
     s.same_summaries(slurm_out, local_out)
+
+
+def case_hostile():
+    base = s.fresh_dir(os.path.join(WORK, "hostile"))
+    d, scene = h.hostile_folder(base, h.HOSTILE_SHELL)
+    out = os.path.join(d, f"out {h.HOSTILE_SHELL}")
+    f = h.two_run_sweep(os.path.join(d, f"sweep {h.HOSTILE}.yaml"), os.path.basename(scene), out,
+                        extra=SLURM_SECTION)
+    os.chdir(base)
+    r = s.sweep("submit", f, "--wait", env=CLUSTER.env())
+    s.check_exit(r, 0, "the hostile sweep on Slurm")
+    rows = s.summary_rows(out)
+    s.check([x["failed"] for x in rows] == ["false", "false"], "every task complete", str(rows))
+    job = json.load(open(os.path.join(out, "slurm", "submitted.json")))["array_jobs"][0]["job"]
+    for i in (0, 1):
+        log = os.path.join(out, "slurm", "logs", f"task-{job}_{i}.out")
+        s.check(os.path.isfile(log) and "exit 0, status completed" in open(log, encoding="utf-8").read(),
+                f"array task {i}'s log in the hostile folder", str(os.listdir(os.path.dirname(log))))
+    s.check(h.canaries(base) == [], "a command in a name ran", str(h.canaries(base)))
 
 
 LONG = """scene: {scene}
@@ -115,7 +139,7 @@ def case_requeue():
     s.same_summaries(out, local_out, ignore={"attempts"})
 
 
-CASES = {"array": case_array, "requeue": case_requeue}
+CASES = {"array": case_array, "hostile": case_hostile, "requeue": case_requeue}
 
 if __name__ == "__main__":
     t0 = time.monotonic()
