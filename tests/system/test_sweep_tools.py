@@ -16,6 +16,9 @@ with a real chute-sim, real shells (xargs, GNU parallel), real damaged files and
   full_disk       a resume refused for a full disk (exit 4) never falls back to a fresh run; the
                   file is kept and resumes once there is room; gather and run on a full disk exit 4
                   with one line and leave no partial file
+  hostile_files   chute-sim run, verify, export (every format), cg and scripts/tools/render (a
+                  picture, PNG frames, a movie through ffmpeg) on files and folders named with
+                  the same characters: each runs correctly and writes where it was told
   bad_inputs      runs/ that is a file, a sweep file that is not UTF-8, an exponent of 1e999999999:
                   a clear exit 2 or 4, never a traceback
 
@@ -66,6 +69,42 @@ def case_hostile_names():
     f2 = h.two_run_sweep(os.path.join(d, "own.yaml"), scene, out)
     s.check_exit(s.sweep("run", f2, "--jobs", 2), 0, "the sweep file's own hostile output folder")
     s.check(h.canaries(base) == [], "a command in the output: value ran")
+
+
+def case_hostile_files():
+    base = s.fresh_dir(os.path.join(WORK, "files"))
+    d, scene = h.hostile_folder(base, h.HOSTILE)
+    os.chdir(base)
+    before = h.snapshot(base, d)
+    run = os.path.join(d, f"run {h.HOSTILE}.h5")
+
+    def ok(cmd, what):
+        r = subprocess.run(cmd, capture_output=True, text=True, stdin=subprocess.DEVNULL)
+        h.no_traceback(r, what)
+        s.check(r.returncode == 0, f"{what}: exit {r.returncode}", r.stdout[-2000:] + r.stderr[-2000:])
+
+    ok([s.binary(), "run", scene, "--set", "integration.end_time=0.5", "-q", "-o", run], "run")
+    ok([s.binary(), "verify", run], "verify")
+    outputs = {"extxyz": os.path.join(d, f"x {h.HOSTILE}.extxyz"),
+               "lammps-dump": os.path.join(d, f"l {h.HOSTILE}.lammpstrj")}
+    for fmt, out in outputs.items():
+        ok([s.binary(), "export", run, "--format", fmt, "-q", "-o", out], f"export {fmt}")
+    xdmf = os.path.join(d, f"v {h.HOSTILE}.xdmf")
+    ok([s.binary(), "export", run, "--xdmf", "-q", "-o", xdmf], "export --xdmf")
+    cg = os.path.join(d, f"cg {h.HOSTILE}.h5")
+    ok([s.binary(), "cg", run, "-q", "-o", cg], "cg")
+    render = os.path.join(s.REPO, "scripts", "tools", "render")
+    picture, frames, movie = (os.path.join(d, f"{k} {h.HOSTILE}{e}") for k, e in (("t", ".png"), ("f", ""), ("m", ".mp4")))
+    ok([render, run, "--frame", "0.3", "-q", "-o", picture], "render --frame")
+    ok([render, run, "--png", frames, "-q"], "render --png")
+    ok([render, run, "-q", "-o", movie], "render (a movie through ffmpeg)")
+    for path in list(outputs.values()) + [xdmf, cg, picture, movie]:
+        s.check(os.path.isfile(path) and os.path.getsize(path) > 0, f"written where it was told: {path}",
+                str(os.listdir(d)))
+    s.check(any(x.endswith(".png") for x in os.listdir(frames)), "the PNG frames", str(os.listdir(frames)))
+    ok([s.binary(), "verify", cg], "verify of the coarse-grained file")
+    s.check(h.canaries(base) == [], "a command in a name ran", str(h.canaries(base)))
+    s.check(h.snapshot(base, d) == before, "something outside the folder changed")
 
 
 HOSTILE_VALUES = [
@@ -340,7 +379,7 @@ def case_bad_inputs():
 
 CASES = {"hostile_names": case_hostile_names, "hostile_values": case_hostile_values,
          "control_chars": case_control_chars, "damaged": case_damaged, "changed_inputs": case_changed_inputs,
-         "full_disk": case_full_disk, "bad_inputs": case_bad_inputs}
+         "full_disk": case_full_disk, "hostile_files": case_hostile_files, "bad_inputs": case_bad_inputs}
 
 if __name__ == "__main__":
     sys.exit(s.main(CASES, sys.argv[1:]))
