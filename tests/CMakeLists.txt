@@ -52,10 +52,19 @@ foreach(case jobs sigkill bad_files)
   set_tests_properties(sweep_local_${case} PROPERTIES LABELS sweep TIMEOUT 300
                        ENVIRONMENT "CHUTE_BIN=$<TARGET_FILE:chute-sim>")
 endforeach()
+# LAMMPS itself (Debian's lmp) reads the lammps-dump export: read_dump of every frame and rerun of
+# the whole file give the run's atoms, box, positions and velocities bit for bit.
+add_test(NAME lammps_reads_dump
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/system/test_lammps_dump.py
+                 ${CMAKE_CURRENT_BINARY_DIR}/lammps-dump)
+set_tests_properties(lammps_reads_dump PROPERTIES LABELS export TIMEOUT 300
+                     ENVIRONMENT "CHUTE_BIN=$<TARGET_FILE:chute-sim>")
+
 # The sweep tool against an attacker and a careless user (label tools): hostile names through
 # xargs and GNU parallel, values holding shell syntax, control characters, damaged files, inputs
-# edited mid-sweep, full disks (a tmpfs the test mounts; skipped without root) and bad sweep files.
-foreach(case hostile_names hostile_values control_chars damaged changed_inputs full_disk bad_inputs)
+# edited mid-sweep, full disks (a tmpfs the test mounts; skipped without root), bad sweep files, and
+# the binary's subcommands and scripts/tools/render on files with hostile names.
+foreach(case hostile_names hostile_values control_chars damaged changed_inputs full_disk hostile_files bad_inputs)
   add_test(NAME sweep_tools_${case}
            COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/system/test_sweep_tools.py
                    ${CMAKE_CURRENT_BINARY_DIR}/sweep-tools ${case})

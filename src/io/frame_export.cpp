@@ -377,7 +377,9 @@ TextExportSummary export_text(const std::string& path, const TextExportOptions& 
       line.num(static_cast<long>(n + nbed)).end();
       line.text() += cell_header + " Time=" + formatted(frame.time) + " step=" + std::to_string(frame.step) + '\n';
     } else {
-      line.text() += "ITEM: TIMESTEP\n" + std::to_string(frame.step) + "\nITEM: TIME\n" + formatted(frame.time) +
+      // LAMMPS's reader (read_dump, rerun) takes TIME only before TIMESTEP, as its own dumps with
+      // dump_modify time yes write them.
+      line.text() += "ITEM: TIME\n" + formatted(frame.time) + "\nITEM: TIMESTEP\n" + std::to_string(frame.step) +
                      "\nITEM: NUMBER OF ATOMS\n" + std::to_string(n + nbed) + '\n' + cell_header;
     }
     // LAMMPS ids start at 1; the extended XYZ ids are the file's disc indices.
