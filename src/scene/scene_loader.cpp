@@ -448,6 +448,8 @@ struct Entry {
 struct Resolution {
   Scene scene;
   std::optional<double> end_time;                     // integration.end_time when given
+  std::optional<double> energy_every;                 // output.energy_every when given, s
+  std::optional<double> trajectory_every;             // output.trajectory_every when given, s
   std::map<std::string, Entry, std::less<>> entries;  // by dotted path
 
   const Entry* find(std::string_view path) const {
@@ -610,6 +612,31 @@ constexpr Accessor end_time_access() {
   return {[](Resolution& r, const Value& value) { r.end_time = std::get<double>(value); },
           [](const Scene&) -> std::optional<Value> { return std::nullopt; }};
 }
+
+// A cadence in simulated time has no Scene field either: it becomes its output's step interval.
+template <std::optional<double> Resolution::*Every>
+constexpr Accessor cadence_access() {
+  return {[](Resolution& r, const Value& value) { r.*Every = std::get<double>(value); },
+          [](const Scene&) -> std::optional<Value> { return std::nullopt; }};
+}
+
+// Each output's cadence is given in steps or in seconds, not both; an override of one form
+// replaces the other form from the file, as integration.steps and end_time do.
+struct CadencePair {
+  std::string_view interval;
+  std::string_view every;
+  std::optional<double> Resolution::*seconds;
+  long Scene::Output::*steps;
+};
+constexpr std::array kCadences{
+    CadencePair{"output.energy_interval", "output.energy_every", &Resolution::energy_every,
+                &Scene::Output::energy_interval},
+    CadencePair{"output.trajectory_interval", "output.trajectory_every", &Resolution::trajectory_every,
+                &Scene::Output::trajectory_interval},
+};
+constexpr std::string_view kCadenceRule =
+    "converted to steps = every / dt, which must be a whole number (to 1e-9); 0 turns the output off; give at "
+    "most one of the two forms of an output (an override of one replaces the other from the file)";
 
 constexpr std::string_view kRoughBedRule =
     "with bed.type rough: radius_ratio < 0.8, because the periodic fit of the rough bed needs "
@@ -922,6 +949,18 @@ const std::vector<KeyDescriptor>& schema() {
        .integer = integers_from(0),
        .rule = "0 turns trajectory output off",
        .access = field<&S::output, &S::Output::trajectory_interval>()},
+      {.path = "output.energy_every",
+       .presence = Presence::conditional,
+       .unit = "s",
+       .real = at_least(0),
+       .rule = kCadenceRule,
+       .access = cadence_access<&Resolution::energy_every>()},
+      {.path = "output.trajectory_every",
+       .presence = Presence::conditional,
+       .unit = "s",
+       .real = at_least(0),
+       .rule = kCadenceRule,
+       .access = cadence_access<&Resolution::trajectory_every>()},
       {.path = "output.flush_interval",
        .kind = ValueKind::integer,
        .default_yaml = "10000",
@@ -1723,11 +1762,20 @@ void collect_entries(const YAML::Node& root, const LoadContext& context, Resolut
 // ---------------------------------------------------------------------------------------------
 // --set overrides
 
-// steps and end_time exclude each other: an override of one replaces the other from the file.
+// steps and end_time exclude each other, and so do an output's two cadences: an override of one
+// replaces the other from the file.
+std::string exclusive_partner(std::string_view path) {
+  if (path == "integration.steps") return "integration.end_time";
+  if (path == "integration.end_time") return "integration.steps";
+  for (const CadencePair& c : kCadences) {
+    if (path == c.interval) return std::string(c.every);
+    if (path == c.every) return std::string(c.interval);
+  }
+  return "";
+}
+
 void drop_file_partner(const std::string& path, Resolution& resolution) {
-  const std::string partner = path == "integration.steps"      ? "integration.end_time"
-                              : path == "integration.end_time" ? "integration.steps"
-                                                               : "";
+  const std::string partner = exclusive_partner(path);
   const Entry* entry = resolution.find(partner);
   if (entry != nullptr && entry->origin == Origin::file) resolution.entries.erase(partner);
 }
@@ -2137,7 +2185,30 @@ void resolve_contact_constants(Resolution& r) {
     c.gamma_N = strength / T;
 }
 
+// An output's cadence in seconds becomes its step interval (the form every reader of the scene
+// uses), so that changing integration.dt keeps the number of samples.
+void resolve_output_cadence(Resolution& r) {
+  const double dt = r.scene.integration.dt;
+  for (const CadencePair& c : kCadences) {
+    const Entry* every = r.find(c.every);
+    if (every == nullptr) continue;
+    const Entry& interval = r.at(c.interval);
+    if (interval.origin != Origin::default_value)
+      fail(*every, std::string(c.interval) + " is also given (" + interval.location() + "); give one of " +
+                       std::string(c.interval) + " (steps) and " + std::string(c.every) + " (s)");
+    const double seconds = *(r.*c.seconds);
+    const double ratio = seconds / dt;
+    const double whole = std::round(ratio);
+    if (seconds > 0 && (whole < 1 || !(std::abs(ratio - whole) <= 1e-9 * whole) ||
+                        !(whole < static_cast<double>(std::numeric_limits<long>::max()))))
+      fail(*every, "is " + format_brief(ratio) + " steps of integration.dt = " + format_brief(dt) +
+                       " s; valid: a whole number of steps >= 1 (a multiple of dt), or 0 for none");
+    r.scene.output.*c.steps = static_cast<long>(whole);
+  }
+}
+
 void apply_cross_key_rules(const LoadContext& context, Resolution& resolution) {
+  resolve_output_cadence(resolution);
   resolve_effects(resolution);
   resolve_contact_constants(resolution);
   check_observables(resolution);
@@ -2207,6 +2278,10 @@ std::string emit_resolved(const Resolution& resolution) {
       out << YAML::Comment("from end_time = " + format_exact(*resolution.end_time) +
                            " s: steps = llround(end_time / dt)");
     }
+    for (const CadencePair& c : kCadences)
+      if (key.path == c.interval && resolution.*c.seconds)
+        out << YAML::Comment("from " + std::string(leaf_of(c.every)) + " = " +
+                             format_exact(*(resolution.*c.seconds)) + " s: steps = every / dt");
   }
   if (!open_section.empty()) out << YAML::EndMap;
   out << YAML::EndMap;

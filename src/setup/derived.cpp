@@ -142,6 +142,19 @@ std::string format_radius_sample(const DerivedQuantities& q, const Scene& s) {
                 r.area, packing, lattice_rows);
   return out + buf;
 }
+// Both forms of each output's cadence: the steps every reader of the scene uses, and the seconds
+// that stay fixed when integration.dt changes (output.*_every).
+std::string format_cadence(const Scene& s) {
+  auto one = [&](const char* what, long every) {
+    if (every <= 0) return std::string(what) + " off";
+    char text[160];
+    std::snprintf(text, sizeof text, "%s every %ld steps = %.6g s", what, every,
+                  static_cast<double>(every) * s.integration.dt);
+    return std::string(text);
+  };
+  return "output cadence             " + one("energies", s.output.energy_interval) + ", " +
+         one("trajectory frames", s.output.trajectory_interval) + "\n";
+}
 }  // namespace
 
 std::string format_derived(const DerivedQuantities& q, const Scene& s, double tolerance) {
@@ -173,7 +186,7 @@ std::string format_derived(const DerivedQuantities& q, const Scene& s, double to
       q.resting_damping_ratio > 1 ? "overdamped" : "underdamped", q.simulated_time,
       s.integration.steps, s.integration.dt, q.memory_bytes / 1e6, q.output_bytes / 1e6,
       q.trajectory_frames, q.energy_frames);
-  std::string out = buf;
+  std::string out = buf + format_cadence(s);
   if (q.radii_drawn) out += format_radius_sample(q, s);
   if (q.weight_overlap_ratio > 0.3)
     out += "warning: overlaps under the flow's weight exceed 0.3 R; raise particles.radius or contact.k_N\n";

@@ -349,7 +349,7 @@ TEST_CASE("values of the wrong type are rejected", "[scene_loader]") {
     CHECK(e.key() == "output");
     CHECK(e.line() == 8);
     CHECK_THAT(e.what(), Contains("scene.yaml:8: output = 5: a section must be a mapping of keys "
-                                  "(energy_interval, trajectory_interval, flush_interval)"));
+                                  "(energy_interval, trajectory_interval, energy_every, trajectory_every, flush_interval)"));
   }
   SECTION("a top level that is not a mapping") {
     const SceneError e = error_of("- chute\n- bed\n");
@@ -443,7 +443,8 @@ TEST_CASE("unknown keys are rejected with the nearest valid key", "[scene_loader
     CHECK(e.key() == "output.zzzzzz");
     CHECK(e.line() == 9);
     CHECK_THAT(e.what(),
-               Contains("valid keys in output: energy_interval, trajectory_interval, flush_interval"));
+               Contains("valid keys in output: energy_interval, trajectory_interval, energy_every, trajectory_every, "
+                                  "flush_interval"));
   }
 }
 
@@ -530,6 +531,53 @@ TEST_CASE("exactly one of steps and end_time", "[scene_loader]") {
     CHECK(e.key() == "integration.end_time");
     CHECK(e.line() == 7);
     CHECK_THAT(e.what(), Contains("more than a run can count"));
+  }
+}
+
+TEST_CASE("an output's cadence in seconds or in steps", "[scene_loader]") {
+  const std::string every = kMinimal + "output:\n  energy_every: 0.01\n  trajectory_every: 0.5\n";
+  SECTION("seconds become the step interval, and the sample count stays when dt changes") {
+    const chute::Scene at_1e3 = load(every, {"integration.end_time=150"}).scene;
+    CHECK(at_1e3.output.energy_interval == 10);
+    CHECK(at_1e3.output.trajectory_interval == 500);
+    const chute::Scene at_5e5 = load(every, {"integration.end_time=150", "integration.dt=5e-5"}).scene;
+    CHECK(at_5e5.output.energy_interval == 200);
+    CHECK(at_5e5.output.trajectory_interval == 10000);
+    CHECK(at_1e3.integration.steps / at_1e3.output.trajectory_interval ==
+          at_5e5.integration.steps / at_5e5.output.trajectory_interval);
+  }
+  SECTION("0 turns the output off") {
+    CHECK(load(kMinimal + "output:\n  trajectory_every: 0\n").scene.output.trajectory_interval == 0);
+  }
+  SECTION("both forms of one output in the file are named") {
+    const SceneError e = error_of(kMinimal + "output:\n  trajectory_every: 0.5\n  trajectory_interval: 500\n");
+    CHECK(e.key() == "output.trajectory_every");
+    CHECK(e.line() == 9);
+    CHECK_THAT(e.what(), Contains("output.trajectory_interval is also given (line 10)"));
+  }
+  SECTION("both forms given by --set are named") {
+    const SceneError e = error_of(kMinimal, {"output.energy_interval=10", "output.energy_every=0.01"});
+    CHECK(e.key() == "output.energy_every");
+    CHECK_THAT(e.what(), Contains("output.energy_interval is also given (--set)"));
+  }
+  SECTION("an override of one form replaces the other from the file") {
+    CHECK(load(every, {"output.trajectory_interval=7"}).scene.output.trajectory_interval == 7);
+    const std::string steps = kMinimal + "output:\n  trajectory_interval: 7\n";
+    CHECK(load(steps, {"output.trajectory_every=0.5"}).scene.output.trajectory_interval == 500);
+  }
+  SECTION("a cadence that is not a whole number of steps, or shorter than one, is refused") {
+    const SceneError e = error_of(every, {"integration.dt=3e-5"});
+    CHECK(e.key() == "output.energy_every");
+    CHECK_THAT(e.what(), Contains("is 333.333 steps of integration.dt = 3e-05 s"));
+    CHECK_THAT(e.what(), Contains("valid: a whole number of steps >= 1"));
+    CHECK(error_of(kMinimal + "output:\n  energy_every: 0.0004\n").key() == "output.energy_every");
+  }
+  SECTION("the resolved YAML holds the step interval and the seconds it came from, and loads back") {
+    const chute::LoadedScene loaded = load(every);
+    CHECK_THAT(loaded.resolved_yaml, Contains("trajectory_interval: 500  # from trajectory_every = 0.5 s"));
+    const chute::Scene again = load(loaded.resolved_yaml).scene;
+    CHECK(again.output.trajectory_interval == 500);
+    CHECK(again.output.energy_interval == 10);
   }
 }
 
@@ -833,7 +881,7 @@ TEST_CASE("to_string names every enumerator", "[scene_loader]") {
 
 TEST_CASE("describe_schema lists every key once", "[scene_loader]") {
   const std::string schema = chute::describe_schema();
-  CHECK(std::count(schema.begin(), schema.end(), '\n') == 74);  // 74 keys
+  CHECK(std::count(schema.begin(), schema.end(), '\n') == 76);  // 74 keys
   CHECK_THAT(schema, Contains("chute.angle_deg"));
   CHECK_THAT(schema, Contains("-90 < angle_deg < 90"));
   CHECK_THAT(schema, Contains("integration.end_time"));
