@@ -38,7 +38,7 @@ integration:
   dt: 1.0e-3
   end_time: 200.0
 output:
-  energy_interval: 100          # 0.1 s
-  trajectory_interval: 1000     # 1 s
+  energy_every: 0.1             # s (100 steps of dt)
+  trajectory_every: 1           # s (1000 steps of dt)
   flush_interval: 10000
 seed: 1

@@ -38,7 +38,7 @@ integration:
   dt: 5.0e-5
   end_time: 150.0
 output:
-  energy_interval: 200          # 0.01 s
-  trajectory_interval: 10000    # 0.5 s
+  energy_every: 0.01            # s (200 steps of dt)
+  trajectory_every: 0.5         # s (10000 steps of dt)
   flush_interval: 20000
 seed: 1

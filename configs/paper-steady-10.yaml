@@ -38,7 +38,7 @@ integration:
   dt: 5.0e-5
   end_time: 300.0
 output:
-  energy_interval: 1000         # 0.05 s
-  trajectory_interval: 40000    # 2 s
+  energy_every: 0.05            # s (1000 steps of dt)
+  trajectory_every: 2           # s (40000 steps of dt)
   flush_interval: 20000
 seed: 1

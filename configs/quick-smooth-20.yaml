@@ -18,5 +18,5 @@ integration:
   dt: 5.0e-5            # s; the paper's 1e-3 s blows Gear up on a packing (docs/model.md)
   end_time: 5.0         # s
 output:
-  energy_interval: 200        # steps (0.01 s)
-  trajectory_interval: 2000   # steps (0.1 s)
+  energy_every: 0.01            # s (200 steps of dt)
+  trajectory_every: 0.1         # s (2000 steps of dt)

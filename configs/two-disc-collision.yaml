@@ -24,5 +24,5 @@ integration:
   dt: 1.0e-4
   end_time: 3.0
 output:
-  energy_interval: 10
-  trajectory_interval: 10
+  energy_every: 0.001           # s (10 steps of dt)
+  trajectory_every: 0.001       # s (10 steps of dt)

@@ -36,8 +36,8 @@ integration:
   dt: 1.0e-3
   end_time: 150.0
 output:
-  energy_interval: 10           # 0.01 s
-  trajectory_interval: 500      # 0.5 s
+  energy_every: 0.01            # s (10 steps of dt)
+  trajectory_every: 0.5         # s (500 steps of dt)
   flush_interval: 10000
 profiles:
   interval: 100                 # a frame every 0.1 s ...

@@ -38,8 +38,8 @@ integration:
   dt: 1.0e-3
   end_time: 1000.0
 output:
-  energy_interval: 1000
-  trajectory_interval: 10000
+  energy_every: 1               # s (1000 steps of dt)
+  trajectory_every: 10          # s (10000 steps of dt)
   flush_interval: 50000
 coarse_grain:
   interval: 200
