@@ -47,6 +47,7 @@
 
 #include "core/contact_laws.hpp"
 #include "core/errors.hpp"
+#include "core/file_kind.hpp"
 #include "core/format.hpp"
 #include "core/normal_collision.hpp"
 #include "core/radius_maths.hpp"
@@ -2235,24 +2236,6 @@ LoadedScene load_scene(const std::string& text, const LoadContext& context,
   loaded.resolved_yaml = emit_resolved(resolution);
   loaded.overrides = overrides;
   return loaded;
-}
-
-// What a path names when it is not a regular file, for messages.
-std::string_view file_kind(std::filesystem::file_type type) {
-  switch (type) {
-    case std::filesystem::file_type::directory:
-      return "a directory";
-    case std::filesystem::file_type::fifo:
-      return "a FIFO (named pipe)";
-    case std::filesystem::file_type::character:
-      return "a character device";
-    case std::filesystem::file_type::block:
-      return "a block device";
-    case std::filesystem::file_type::socket:
-      return "a socket";
-    default:
-      return "not a regular file";
-  }
 }
 
 std::string read_scene_bytes(const std::string& path) {
