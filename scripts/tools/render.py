@@ -13,20 +13,30 @@ cluster (the newest cluster frame at or before the frame). Positions are stored 
 angle are in the top left corner. One frame is read at a time (h5py): memory does not grow with
 the trajectory.
 
+Every picture and movie is written under a temporary name and renamed when complete; --png DIR
+ends holding exactly this render's frames and frames.json. An output that is the run itself (a
+hard link or a symlink to it too) or is not a regular file (a device, a FIFO, a directory) is
+refused and left as it is.
+
 Exit codes: 0 ok, 1 usage (or a run without trajectory frames), 2 not a chute-sim run (or a
-dataset missing), 4 unreadable (not HDF5, damaged, ffmpeg failed), 5 interrupted, 70 internal.
+dataset missing), 4 I/O (not HDF5, damaged, an output refused, a write failed, ffmpeg failed),
+5 interrupted, 70 internal.
 """
 
 import argparse
 import json
 import math
 import os
+import re
 import shutil
+import stat
 import subprocess
 import sys
 import time
 
-EXIT_OK, EXIT_USAGE, EXIT_NOT_A_RUN, EXIT_UNREADABLE, EXIT_INTERRUPTED, EXIT_INTERNAL = 0, 1, 2, 4, 5, 70
+EXIT_OK, EXIT_USAGE, EXIT_NOT_A_RUN, EXIT_IO, EXIT_INTERRUPTED, EXIT_INTERNAL = 0, 1, 2, 4, 5, 70
+FRAME_NAME = re.compile(r"frame_\d{5}\.png")
+MANIFEST = "frames.json"
 
 
 class Failure(Exception):
@@ -47,7 +57,7 @@ def parse_args(argv):
     p = Parser(prog="render", description=__doc__.split("\n\n")[0],
                formatter_class=argparse.RawDescriptionHelpFormatter,
                epilog="Exit codes: 0 ok, 1 usage or no trajectory frames, 2 not a chute-sim run or a dataset "
-                      "missing, 4 unreadable, 5 interrupted.")
+                      "missing, 4 I/O (unreadable, an output refused, a write failed), 5 interrupted.")
     p.add_argument("run", help="a chute-sim output (HDF5)")
     p.add_argument("-o", "--output", help="the movie (.mp4), or with --frame the picture (.png)")
     p.add_argument("--png", metavar="DIR", help="write every frame as DIR/frame_NNNNN.png")
@@ -127,15 +137,16 @@ class Run:
         self.np = np
         self.path = path
         if not os.path.exists(path):
-            raise Failure(EXIT_UNREADABLE, "%s: no such file" % path)
+            raise Failure(EXIT_IO, "%s: no such file" % path)
         if not os.path.isfile(path):
-            raise Failure(EXIT_UNREADABLE, "%s: not a regular file" % path)
+            raise Failure(EXIT_IO, "%s: not a regular file" % path)
         try:
             if not h5py.is_hdf5(path):
-                raise Failure(EXIT_UNREADABLE, "%s: not an HDF5 file (or unreadable)" % path)
+                raise Failure(EXIT_IO, "%s: not an HDF5 file (or unreadable)" % path)
             self.f = h5py.File(path, "r")
+            self.stat = os.stat(path)
         except OSError as e:
-            raise Failure(EXIT_UNREADABLE, "%s: cannot open it: %s" % (path, e))
+            raise Failure(EXIT_IO, "%s: cannot open it: %s" % (path, e))
         f = self.f
         if "parameters/run_status" not in f or "particles/flow" not in f:
             raise Failure(EXIT_NOT_A_RUN, "%s is not a chute-sim run (no /parameters/run_status or /particles/flow)" % path)
@@ -163,7 +174,7 @@ class Run:
         except KeyError as e:
             raise Failure(EXIT_NOT_A_RUN, "%s lacks %s (not a chute-sim run, or not a complete one)" % (path, e))
         except OSError as e:
-            raise Failure(EXIT_UNREADABLE, "%s: reading it failed: %s" % (path, e))
+            raise Failure(EXIT_IO, "%s: reading it failed: %s" % (path, e))
         if self.radius.shape != (n,):
             raise Failure(EXIT_NOT_A_RUN, "%s: /particles/flow/radius has shape %s for %d discs" % (path, self.radius.shape, n))
         self.frames = rows
@@ -182,7 +193,7 @@ class Run:
         try:
             return self.pos[k], self.vel[k]
         except OSError as e:
-            raise Failure(EXIT_UNREADABLE, "%s: frame %d is unreadable (damaged? `chute-sim verify %s` lists every "
+            raise Failure(EXIT_IO, "%s: frame %d is unreadable (damaged? `chute-sim verify %s` lists every "
                           "damaged row): %s" % (self.path, k, self.path, e))
 
     def cluster_members(self, k):
@@ -196,7 +207,84 @@ class Run:
         try:
             return self.cluster_ids[c] >= 0, self.cluster_steps[c]
         except OSError as e:
-            raise Failure(EXIT_UNREADABLE, "%s: cluster frame %d is unreadable: %s" % (self.path, c, e))
+            raise Failure(EXIT_IO, "%s: cluster frame %d is unreadable: %s" % (self.path, c, e))
+
+
+# ----- the outputs -------------------------------------------------------------------------------
+
+KINDS = ((stat.S_ISDIR, "a directory"), (stat.S_ISFIFO, "a FIFO (named pipe)"), (stat.S_ISCHR, "a character device"),
+         (stat.S_ISBLK, "a block device"), (stat.S_ISSOCK, "a socket"))
+
+
+def kind_of(st):
+    return next((name for test, name in KINDS if test(st.st_mode)), "not a regular file")
+
+
+def refuse_unsafe_output(path, run, option):
+    """Failure (exit 4) when writing `path` would destroy what it names: the run being read (the same
+    file: a hard link or a symlink to it too) or anything but a regular file. A missing path passes."""
+    try:
+        st = os.stat(path)
+    except FileNotFoundError:
+        return
+    except OSError as e:
+        raise Failure(EXIT_IO, "output file %s: %s; choose another %s" % (path, e.strerror, option))
+    if os.path.samestat(st, run.stat):
+        same = "" if os.path.abspath(path) == os.path.abspath(run.path) else ", %s (the same file)" % run.path
+        raise Failure(EXIT_IO, "output file %s is the run it reads%s; it is left as it is: choose another %s"
+                      % (path, same, option))
+    if not stat.S_ISREG(st.st_mode):
+        raise Failure(EXIT_IO, "output file %s is %s, not a regular file; it is left as it is: choose another %s"
+                      % (path, kind_of(st), option))
+
+
+def write_failed(path, error):
+    return Failure(EXIT_IO, "writing %s failed: %s; nothing of this render is left" % (path, error.strerror or error))
+
+
+def written_in_place(path, write):
+    """Calls write(temporary) for a temporary name beside `path`, then renames it to `path`; the
+    temporary is removed on any failure."""
+    folder, name = os.path.split(path)
+    temporary = os.path.join(folder, ".%s.part-%d" % (name, os.getpid()))
+    try:
+        write(temporary)
+        os.replace(temporary, path)
+    except OSError as e:
+        raise write_failed(path, e)
+    finally:
+        if os.path.lexists(temporary):
+            os.remove(temporary)
+
+
+def frame_set_in(folder, run):
+    """The names of an earlier render's frames and manifest in `folder`, each checked by
+    refuse_unsafe_output, since this render replaces or removes them all."""
+    try:
+        names = [n for n in os.listdir(folder) if FRAME_NAME.fullmatch(n) or n == MANIFEST]
+    except FileNotFoundError:
+        return []
+    except OSError as e:
+        raise Failure(EXIT_IO, "--png %s: cannot list it: %s" % (folder, e.strerror))
+    for name in names:
+        refuse_unsafe_output(os.path.join(folder, name), run, "--png DIR")
+    return names
+
+
+def png_folder_ready(folder, run):
+    """Creates `folder` when missing (returns True then) and refuses one that is not a folder."""
+    try:
+        st = os.stat(folder)
+    except FileNotFoundError:
+        try:
+            os.makedirs(folder)
+        except OSError as e:
+            raise Failure(EXIT_IO, "--png %s: cannot create it: %s" % (folder, e.strerror))
+        return True
+    if not stat.S_ISDIR(st.st_mode):
+        what = "the run it reads" if os.path.samestat(st, run.stat) else ("a regular file" if stat.S_ISREG(st.st_mode) else kind_of(st))
+        raise Failure(EXIT_IO, "--png %s is %s, not a folder; it is left as it is: choose another --png DIR" % (folder, what))
+    return False
 
 
 # ----- the picture ------------------------------------------------------------------------------
@@ -320,9 +408,9 @@ def save_png(rgba, path, palette=False):
     from PIL import Image
     image = Image.fromarray(rgba).convert("RGB")
     if palette:  # 256 colours: about a third of the size, each colour within a few levels
-        image.quantize(colors=256, method=Image.Quantize.MEDIANCUT, dither=Image.Dither.NONE).save(path, optimize=True)
+        image.quantize(colors=256, method=Image.Quantize.MEDIANCUT, dither=Image.Dither.NONE).save(path, "PNG", optimize=True)
     else:
-        image.save(path, compress_level=3)
+        image.save(path, "PNG", compress_level=3)
 
 
 class Progress:
@@ -353,6 +441,43 @@ class Progress:
         Progress.shown = False
 
 
+def render_png_frames(run, pic, frames, folder, args, progress):
+    """Every frame as folder/frame_NNNNN.png and the manifest, staged in a hidden folder inside it and
+    moved into place when all are written; an earlier render's frames beyond this one's are removed."""
+    created = png_folder_ready(folder, run)
+    earlier = frame_set_in(folder, run)
+    staging = os.path.join(folder, ".render-%d" % os.getpid())
+    names = ["frame_%05d.png" % i for i in range(len(frames))]
+    manifest = dict(pic.layout, source=os.path.abspath(args.run), frames=[])
+    writing, done = staging, False
+    try:
+        os.mkdir(staging)
+        for i, (k, name) in enumerate(zip(frames, names)):
+            writing = os.path.join(folder, name)
+            save_png(pic.draw(k), os.path.join(staging, name), args.palette)
+            manifest["frames"].append({"file": name, "frame": k, "step": int(run.steps[k]), "time_s": float(run.times[k]),
+                                       "text_box_px": pic.text_box_px()})
+            progress.update(i + 1)
+        writing = os.path.join(folder, MANIFEST)
+        with open(os.path.join(staging, MANIFEST), "w") as out:
+            json.dump(manifest, out, indent=1)
+        for name in names:
+            writing = os.path.join(folder, name)
+            os.replace(os.path.join(staging, name), writing)
+        for name in set(earlier) - set(names) - {MANIFEST}:
+            writing = os.path.join(folder, name)
+            os.remove(writing)
+        writing = os.path.join(folder, MANIFEST)
+        os.replace(os.path.join(staging, MANIFEST), writing)
+        done = True
+    except OSError as e:
+        raise write_failed(writing, e)
+    finally:
+        shutil.rmtree(staging, ignore_errors=True)
+        if created and not done:
+            shutil.rmtree(folder, ignore_errors=True)
+
+
 def render(args):
     run = Run(args.run)
     if run.frames == 0:
@@ -367,11 +492,15 @@ def render(args):
         frames = [k]
     else:
         frames = list(range(0, run.frames, args.every))
+    out = args.output
+    if args.frame is not None:
+        out = out or os.path.splitext(os.path.basename(args.run))[0] + "-t%g.png" % t[frames[0]]
+    if args.frame is not None or (args.png is None and args.ffmpeg_ok):
+        refuse_unsafe_output(out, run, "-o")
     pic = Picture(run, frames, args)
     start = time.monotonic()
     if args.frame is not None:
-        out = args.output or os.path.splitext(os.path.basename(args.run))[0] + "-t%g.png" % t[frames[0]]
-        save_png(pic.draw(frames[0]), out, args.palette)
+        written_in_place(out, lambda temporary: save_png(pic.draw(frames[0]), temporary, args.palette))
         if not args.quiet:
             print("wrote %s: frame %d at t = %g s (%d x %d px)" % (out, frames[0], t[frames[0]], *pic.size))
         return EXIT_OK
@@ -382,16 +511,7 @@ def render(args):
                          "pictures to %s/ instead of %s\n" % (args.ffmpeg or "not on PATH", png_dir, args.output))
     progress = Progress(len(frames), args.quiet)
     if png_dir is not None:
-        os.makedirs(png_dir, exist_ok=True)
-        manifest = dict(pic.layout, source=os.path.abspath(args.run), frames=[])
-        for i, k in enumerate(frames):
-            name = "frame_%05d.png" % i
-            save_png(pic.draw(k), os.path.join(png_dir, name), args.palette)
-            manifest["frames"].append({"file": name, "frame": k, "step": int(run.steps[k]), "time_s": float(t[k]),
-                                       "text_box_px": pic.text_box_px()})
-            progress.update(i + 1)
-        with open(os.path.join(png_dir, "frames.json"), "w") as out:
-            json.dump(manifest, out, indent=1)
+        render_png_frames(run, pic, frames, png_dir, args, progress)
         progress.end()
         if not args.quiet:
             print("wrote %d frames to %s/ in %.1f s" % (len(frames), png_dir, time.monotonic() - start))
@@ -412,8 +532,12 @@ def render(args):
             pass
         message = ffmpeg.stderr.read().decode(errors="replace").strip()
         if ffmpeg.wait() != 0:
-            raise Failure(EXIT_UNREADABLE, "ffmpeg failed (exit %d): %s" % (ffmpeg.returncode, message or "no message"))
-        os.replace(tmp, args.output)
+            raise Failure(EXIT_IO, "ffmpeg failed writing %s (exit %d): %s; nothing of this render is left"
+                          % (args.output, ffmpeg.returncode, "; ".join(message.splitlines()) or "no message"))
+        try:
+            os.replace(tmp, args.output)
+        except OSError as e:
+            raise write_failed(args.output, e)
     finally:
         if ffmpeg.poll() is None:
             ffmpeg.kill()

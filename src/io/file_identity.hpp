@@ -2,7 +2,7 @@
 // What the writer needs to know of the output file beyond HDF5: whether another process holds
 // it open for writing (HDF5's own lock, an flock), and whether the path still names the file
 // the run writes (a removed folder or a replaced file would otherwise end in a "completed" run
-// with no file).
+// with no file), and whether an output may replace what its path names.
 
 #include <fcntl.h>
 #include <sys/file.h>
@@ -11,8 +11,12 @@
 
 #include <cerrno>
 #include <cstring>
+#include <filesystem>
 #include <string>
 #include <vector>
+
+#include "core/errors.hpp"
+#include "core/file_kind.hpp"
 
 namespace chute {
 
@@ -33,6 +37,31 @@ inline FileIdentity identity_of_descriptor(int fd) {
   struct stat st{};
   if (::fstat(fd, &st) != 0) return {};
   return {st.st_dev, st.st_ino, true};
+}
+
+// A file a command reads, and how a message names it ("the scene file", "the run it reads").
+struct InputFile {
+  std::string path;
+  std::string role;
+};
+
+// Throws IoError, naming `output`, when writing it would destroy what it names: one of the
+// command's `inputs` (the same device and inode, so a hard link or a symlink to it too), or
+// anything but a regular file (a device, a FIFO, a directory, a socket), which a rename would
+// put a regular file in place of. A missing output passes; what is there is left as it is.
+inline void refuse_unsafe_output(const std::string& output, const std::vector<InputFile>& inputs) {
+  const FileIdentity target = identity_of(output);
+  if (!target.exists) return;
+  for (const InputFile& input : inputs)
+    if (!input.path.empty() && identity_of(input.path) == target)
+      throw IoError("output file " + output + " is " + input.role +
+                    (output == input.path ? "" : ", " + input.path + " (the same file)") +
+                    "; it is left as it is: choose another -o");
+  std::error_code ec;
+  const std::filesystem::file_type type = std::filesystem::status(output, ec).type();
+  if (type != std::filesystem::file_type::regular)
+    throw IoError("output file " + output + " is " + std::string(file_kind(type)) +
+                  ", not a regular file; it is left as it is: choose another -o");
 }
 
 // True when another process holds an exclusive lock on the file at `path`, as HDF5 does on a

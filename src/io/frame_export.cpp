@@ -11,6 +11,7 @@
 #include <filesystem>
 #include <limits>
 
+#include "io/file_identity.hpp"
 #include "io/h5_toolkit.hpp"
 
 namespace chute {
@@ -334,11 +335,7 @@ TextExportSummary export_text(const std::string& path, const TextExportOptions& 
     throw UsageError(path + " holds no complete trajectory frame (the scene's output.trajectory_interval was 0, or "
                             "the run stopped before its first flush)");
   if (options.output.empty()) throw UsageError("export needs an output file (-o)");
-  {
-    std::error_code ec;
-    if (std::filesystem::equivalent(options.output, path, ec) && !ec)
-      throw UsageError("the output " + options.output + " is the run's own file; choose another -o");
-  }
+  refuse_unsafe_output(options.output, {{path, "the run it reads"}});
   const std::size_t n = info.discs, nbed = info.bed_discs;
   const std::vector<double>& radius = reader.radius();
   const std::vector<double>& bx = reader.bed_x();

@@ -428,10 +428,8 @@ class Hdf5RunWriter final : public RunWriter {
   // Gives the file at `staging` the output's name. Without `overwrite` an existing output stays
   // (link fails on it); with it, one that another process is writing stays too.
   void move_into_place(const std::string& staging, const std::string& path, bool overwrite) {
-    std::error_code ec;
     if (overwrite) {
-      if (std::filesystem::exists(path, ec) && !std::filesystem::is_regular_file(path, ec))
-        throw IoError("output " + path + " exists and is not a regular file; not replaced");
+      refuse_unsafe_output(path, {});  // again: the path may name something else since the command began
       if (locked_by_another_writer(path))
         throw IoError("output file " + path + " is being written by another process (it holds the file's lock); "
                       "not replaced");

@@ -196,11 +196,10 @@ XdmfSidecar write_xdmf_sidecar(const std::string& run_path, const XdmfOptions& o
                                 "or the run stopped before its first flush): there is nothing for a viewer");
   XdmfPaths paths = options.xdmf_path.empty() ? xdmf_paths_for(run_path)
                                               : XdmfPaths{options.xdmf_path, xdmf_data_path(options.xdmf_path)};
-  {
-    std::error_code ec;
-    if (fs::equivalent(paths.xdmf, run_path, ec) && !ec) throw UsageError("the sidecar " + paths.xdmf + " would be the run's own file");
-    if (fs::equivalent(paths.data, run_path, ec) && !ec) throw UsageError("the sidecar's data " + paths.data + " would be the run's own file");
-  }
+  std::vector<InputFile> inputs = options.inputs;
+  inputs.push_back({run_path, "the run it reads"});
+  refuse_unsafe_output(paths.xdmf, inputs);
+  refuse_unsafe_output(paths.data, inputs);
   check_replaceable(paths.xdmf, paths.data);
   const std::string run_ref = reference_to(run_path, paths.xdmf);
   const std::string data_ref = reference_to(paths.data, paths.xdmf);
@@ -284,8 +283,9 @@ bool remove_xdmf_sidecar(const std::string& run_path) noexcept {
     const XdmfPaths paths = xdmf_paths_for(run_path);
     bool removed = false;
     std::error_code ec;
-    if (fs::exists(paths.xdmf, ec) && starts_with_marker(paths.xdmf, kMarker)) removed = fs::remove(paths.xdmf, ec) || removed;
-    if (fs::exists(paths.data, ec) && is_our_data(paths.data)) removed = fs::remove(paths.data, ec) || removed;
+    // Only a regular file is read for its marker: opening a FIFO would wait for a writer.
+    if (fs::is_regular_file(paths.xdmf, ec) && starts_with_marker(paths.xdmf, kMarker)) removed = fs::remove(paths.xdmf, ec) || removed;
+    if (fs::is_regular_file(paths.data, ec) && is_our_data(paths.data)) removed = fs::remove(paths.data, ec) || removed;
     return removed;
   } catch (...) {
     return false;

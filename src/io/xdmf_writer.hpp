@@ -14,6 +14,9 @@
 
 #include <functional>
 #include <string>
+#include <vector>
+
+#include "io/file_identity.hpp"
 
 namespace chute {
 
@@ -28,6 +31,7 @@ std::string xdmf_data_path(const std::string& xdmf_path);
 struct XdmfOptions {
   std::string xdmf_path;  // empty: beside the run (xdmf_paths_for)
   std::function<void(std::size_t done, std::size_t total)> progress;  // after each frame's speed
+  std::vector<InputFile> inputs;  // besides the run, what the sidecar must never replace (a run's scene)
 };
 
 struct XdmfSidecar {
@@ -37,8 +41,9 @@ struct XdmfSidecar {
 };
 
 // Writes the sidecar of the complete frames of `run_path` (a killed run: up to its last
-// complete frame). Replaces an older sidecar of chute-sim's, never another file. Throws IoError
-// (unreadable file, a file in the way, a failed write), NotARunError (io/frame_export.hpp),
+// complete frame). Replaces an older sidecar of chute-sim's, never another file, an input or
+// anything but a regular file. Throws IoError (unreadable file, a file in the way, a failed
+// write), NotARunError (io/frame_export.hpp),
 // UsageError (no complete trajectory frame).
 XdmfSidecar write_xdmf_sidecar(const std::string& run_path, const XdmfOptions& options = {});
 

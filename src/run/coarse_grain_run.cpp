@@ -7,6 +7,7 @@
 
 #include "core/errors.hpp"
 #include "core/kinds.hpp"
+#include "io/file_identity.hpp"
 #include "io/frame_export.hpp"
 #include "io/run_writer.hpp"
 #include "observe/coarse_grain_record.hpp"
@@ -33,6 +34,7 @@ void copy_frame(const TrajectoryFrame& frame, Discs& d) {
 
 CgRunSummary coarse_grain_run(const CgRunOptions& o) {
   check_overrides(o.overrides);
+  refuse_unsafe_output(o.output, {{o.input, "the run it reads"}});
   TrajectoryReader reader(o.input);
   const TrajectoryInfo& info = reader.info();
   if (reader.scene_resolved_yaml().empty())

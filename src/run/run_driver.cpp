@@ -11,6 +11,7 @@
 #include "core/steps.hpp"
 #include "core/utc_time.hpp"
 #include "io/run_reader.hpp"
+#include "io/file_identity.hpp"
 #include "io/layout.hpp"
 #include "io/run_writer.hpp"
 #include "io/xdmf_writer.hpp"
@@ -326,16 +327,11 @@ std::string scene_differences(const std::string& was, const std::string& now) {
 
 namespace {
 
-// The output must not be one of the run's own inputs, which --overwrite would destroy.
-void check_output_is_not_an_input(const LoadedScene& loaded, const std::string& output) {
-  auto is = [&](const std::string& input) {
-    std::error_code ec;
-    return !input.empty() && std::filesystem::equivalent(output, input, ec) && !ec;
-  };
-  if (is(loaded.source_path))
-    throw IoError("output file " + output + " is the scene file itself; choose another -o");
-  if (loaded.scene.initial.kind == InitialKind::file && is(loaded.scene.initial.file))
-    throw IoError("output file " + output + " is the scene's initial.file; choose another -o");
+// What a run reads, which its output (and its sidecar) must never replace.
+std::vector<InputFile> inputs_of(const LoadedScene& loaded) {
+  std::vector<InputFile> inputs{{loaded.source_path, "the scene file itself"}};
+  if (loaded.scene.initial.kind == InitialKind::file) inputs.push_back({loaded.scene.initial.file, "the scene's initial.file"});
+  return inputs;
 }
 
 }  // namespace
@@ -347,10 +343,13 @@ namespace {
 // removed). The HDF5 file is the product: a sidecar that cannot be written is a warning, and the
 // run's exit code stays as it is.
 template <typename Finish>
-RunSummary with_xdmf_sidecar(const std::string& path, const Scene& s, const RunOptions& options, Finish finish) {
+RunSummary with_xdmf_sidecar(const std::string& path, const Scene& s, const std::vector<InputFile>& inputs,
+                              const RunOptions& options, Finish finish) {
   auto write_sidecar = [&] {
     try {
-      if (s.output.trajectory_interval > 0) write_xdmf_sidecar(path);
+      XdmfOptions sidecar;
+      sidecar.inputs = inputs;
+      if (s.output.trajectory_interval > 0) write_xdmf_sidecar(path, sidecar);
       else remove_xdmf_sidecar(path);
     } catch (const std::exception& e) {
       remove_xdmf_sidecar(path);  // an older one would describe another run
@@ -373,7 +372,8 @@ RunSummary with_xdmf_sidecar(const std::string& path, const Scene& s, const RunO
 }  // namespace
 
 RunSummary run_scene(const LoadedScene& loaded, const RunOptions& options) {
-  check_output_is_not_an_input(loaded, options.output_path);
+  const std::vector<InputFile> inputs = inputs_of(loaded);
+  refuse_unsafe_output(options.output_path, inputs);
   Engine engine = make_engine(loaded.scene);  // scene errors surface before the output file exists
   engine.set_threads(options.threads);
   Observers observers(loaded.scene, engine.chute().length, engine.discs());
@@ -383,7 +383,7 @@ RunSummary run_scene(const LoadedScene& loaded, const RunOptions& options) {
   auto writer = RunWriter::create(options.output_path, options.overwrite, meta, static_data(engine, loaded.scene));
   LoopState loop = fresh_loop_state(engine, loaded.scene);
   loop.scene_resolved_yaml = loaded.resolved_yaml;
-  RunSummary summary = with_xdmf_sidecar(options.output_path, loaded.scene, options, [&] {
+  RunSummary summary = with_xdmf_sidecar(options.output_path, loaded.scene, inputs, options, [&] {
     return finish_run(engine, *writer, loaded.scene, options, loop, observers, true, "");
   });
   summary.output_path = options.output_path;
@@ -462,7 +462,7 @@ RunSummary resume_run(const std::string& path, const RunOptions& options) {
   engine.set_threads(options.threads);
   auto writer = RunWriter::reopen(path, static_cast<std::size_t>(energy_rows), static_cast<std::size_t>(frame_rows),
                                   slot);
-  RunSummary summary = with_xdmf_sidecar(path, s, options, [&] {
+  RunSummary summary = with_xdmf_sidecar(path, s, {}, options, [&] {
     return finish_run(engine, *writer, s, options, loop, observers, false,
                       "; resumed from the checkpoint at step " + std::to_string(from_step));
   });

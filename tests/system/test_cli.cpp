@@ -2,14 +2,19 @@
 // (tests/check_run_output.py) and h5dump; bad scenes, existing outputs and blow-ups give the
 // documented exit codes and messages.
 
+#include <sys/stat.h>
+#include <sys/sysmacros.h>
 #include <sys/wait.h>
 
 #include <catch2/catch.hpp>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <set>
 #include <string>
+#include <vector>
 
+#include "support/child_process.hpp"
 #include "support/shell_support.hpp"
 
 namespace fs = std::filesystem;
@@ -17,7 +22,9 @@ namespace fs = std::filesystem;
 namespace {
 
 using Result = chute::testing::ShellResult;
+using chute::testing::quoted;
 using chute::testing::shell;
+using chute::testing::slurp;
 fs::path fresh_dir(const std::string& name) { return chute::testing::fresh_test_dir("cli", name); }
 
 
@@ -51,6 +58,65 @@ effects:
 )";
 
 bool have_h5py() { return shell(std::string(CHUTE_PYTHON) + " -c 'import h5py'").code == 0; }
+
+const std::string kRender = std::string(CHUTE_SOURCE_DIR) + "/scripts/tools/render";
+
+// The small scene for 4000 steps: 3 trajectory frames.
+fs::path short_run(const fs::path& dir) {
+  const fs::path scene = write(dir / "small.yaml", kSmallScene);
+  const fs::path run = dir / "run.h5";
+  const Result r = shell(kBinary + " run " + quoted(scene) + " --set integration.steps=4000 -q -o " + quoted(run));
+  INFO(r.output);
+  REQUIRE(r.code == 0);
+  return run;
+}
+
+// Every command that writes, with OUT standing for its output, and the run it reads as RUN.
+std::vector<std::string> writing_commands(const fs::path& run) {
+  const std::string r = quoted(run);
+  return {kBinary + " export " + r + " --format extxyz --overwrite -q -o OUT",
+          kBinary + " export " + r + " --format lammps-dump --overwrite -q -o OUT",
+          kBinary + " export " + r + " --xdmf -q -o OUT",
+          kBinary + " cg " + r + " --overwrite -q -o OUT",
+          kRender + " " + r + " --frame 0 --width 400 -q -o OUT",
+          kRender + " " + r + " --width 400 -q -o OUT"};
+}
+
+// The command with OUT replaced by `out`, given a name its tool accepts (render wants .png or
+// .mp4, the sidecar .xdmf), under a time limit: opening a FIFO must never hang it.
+Result run_writing(std::string command, const fs::path& out) {
+  command.replace(command.find("OUT"), 3, quoted(out));
+  return shell("timeout -s KILL 120 " + command);
+}
+
+std::string output_name(const std::string& command, const std::string& stem) {
+  if (command.find("--xdmf") != std::string::npos) return stem + ".xdmf";
+  if (command.find("--frame") != std::string::npos) return stem + ".png";
+  if (command.find("render") != std::string::npos) return stem + ".mp4";
+  return stem + ".out";
+}
+
+// Refused with exit 4, one line (after render's usage) naming the output, and `what` in it.
+void check_refused(const Result& r, const fs::path& out, const std::string& what) {
+  INFO(r.output);
+  CHECK(r.code == 4);
+  CHECK(r.output.find(out.string()) != std::string::npos);
+  CHECK(r.output.find(what) != std::string::npos);
+  CHECK(r.output.find("Traceback") == std::string::npos);
+}
+
+struct stat status_of(const fs::path& path) {
+  struct stat st{};
+  REQUIRE(::lstat(path.c_str(), &st) == 0);
+  return st;
+}
+
+// The files of a folder, by name.
+std::set<std::string> names_in(const fs::path& dir) {
+  std::set<std::string> names;
+  for (const auto& entry : fs::directory_iterator(dir)) names.insert(entry.path().filename().string());
+  return names;
+}
 
 }  // namespace
 
@@ -265,4 +331,135 @@ TEST_CASE("cli: a guard's advice names only remedies the scene can use", "[cli]"
   CHECK(damped.code == 3);
   CHECK(damped.output.find("effects.clamp_normal_force: true") != std::string::npos);
   CHECK(damped.output.find("gamma_N dt = 1;") != std::string::npos);
+}
+
+TEST_CASE("cli: no command writes over the run it reads - hard links and symlinks to it included", "[cli]") {
+  const fs::path dir = fresh_dir("own-input");
+  const fs::path run = short_run(dir);
+  const std::string bytes = slurp(run);
+  for (const std::string& command : writing_commands(run)) {
+    const fs::path hard = dir / output_name(command, "hard"), soft = dir / output_name(command, "soft");
+    fs::create_hard_link(run, hard);
+    fs::create_symlink(run, soft);
+    for (const fs::path& out : {hard, soft}) {
+      const Result r = run_writing(command, out);
+      INFO(command << " -o " << out);
+      check_refused(r, out, "is the run it reads");
+      CHECK(slurp(run) == bytes);
+    }
+    fs::remove(hard), fs::remove(soft);
+  }
+  // The run's own name, as cg and the text exports would be given it.
+  for (const std::string& command : {writing_commands(run)[0], writing_commands(run)[3]}) {
+    check_refused(run_writing(command, run), run, "is the run it reads");
+    CHECK(slurp(run) == bytes);
+  }
+  // The sidecar's data file (X.xdmf.hdf5) a hard link to the run.
+  fs::create_hard_link(run, dir / "side.xdmf.hdf5");
+  check_refused(run_writing(writing_commands(run)[2], dir / "side.xdmf"), dir / "side.xdmf.hdf5", "is the run it reads");
+  CHECK(slurp(run) == bytes);
+  // A frame of render --png DIR a symlink to the run.
+  fs::create_directory(dir / "png");
+  fs::create_symlink(run, dir / "png/frame_00001.png");
+  check_refused(shell("timeout -s KILL 120 " + kRender + " " + quoted(run) + " --png " + quoted(dir / "png") + " -q --width 400"),
+                dir / "png/frame_00001.png", "is the run it reads");
+  CHECK(slurp(run) == bytes);
+  // run: its scene through a hard link, its initial.file through a symlink.
+  const fs::path scene = dir / "small.yaml";
+  fs::create_hard_link(scene, dir / "scene-link.h5");
+  const std::string scene_text = slurp(scene);
+  const Result onto_scene = shell(kBinary + " run " + quoted(scene) + " --overwrite -q -o " + quoted(dir / "scene-link.h5"));
+  check_refused(onto_scene, dir / "scene-link.h5", "is the scene file itself");
+  CHECK(slurp(scene) == scene_text);
+  const fs::path from_file = write(dir / "from-file.yaml", "chute:\n  angle_deg: 20\n  length_R: 12\nbed:\n  type: smooth\n"
+                                                            "initial:\n  kind: file\n  file: run.h5\nintegration:\n  dt: 5.0e-5\n"
+                                                            "  steps: 100\neffects:\n  gravity: true\n");
+  REQUIRE(shell(kBinary + " check " + quoted(from_file)).code == 0);
+  fs::create_symlink(run, dir / "start-link.h5");
+  const Result onto_start = shell(kBinary + " run " + quoted(from_file) + " --overwrite -q -o " + quoted(dir / "start-link.h5"));
+  check_refused(onto_start, dir / "start-link.h5", "is the scene's initial.file");
+  CHECK(slurp(run) == bytes);
+}
+
+TEST_CASE("cli: an output that is not a regular file is refused and left as it is - a device node and a FIFO", "[cli]") {
+  const fs::path dir = fresh_dir("not-regular");
+  const fs::path run = short_run(dir);
+  const std::string bytes = slurp(run);
+  const dev_t null_device = ::makedev(1, 3);
+  auto check_node = [&](const fs::path& node) {
+    const struct stat st = status_of(node);
+    CHECK(S_ISCHR(st.st_mode));
+    CHECK(st.st_rdev == null_device);
+  };
+  std::vector<std::string> commands = writing_commands(run);
+  commands.push_back(kBinary + " run " + quoted(dir / "small.yaml") + " --set integration.steps=100 --overwrite -q -o OUT");
+  int n = 0;
+  for (const std::string& command : commands) {
+    const std::string id = std::to_string(n++);
+    const fs::path node = dir / output_name(command, "node" + id), fifo = dir / output_name(command, "fifo" + id),
+                   folder = dir / output_name(command, "folder" + id);
+    const bool as_root = ::mknod(node.c_str(), S_IFCHR | 0666, null_device) == 0;
+    REQUIRE(::mkfifo(fifo.c_str(), 0644) == 0);
+    fs::create_directory(folder);
+    INFO(command);
+    if (as_root) {
+      check_refused(run_writing(command, node), node, "is a character device, not a regular file");
+      check_node(node);
+    } else {
+      WARN("mknod is not permitted here (not root): the device case is left out");
+    }
+    check_refused(run_writing(command, fifo), fifo, "is a FIFO (named pipe), not a regular file");
+    CHECK(S_ISFIFO(status_of(fifo).st_mode));
+    check_refused(run_writing(command, folder), folder, "is a directory, not a regular file");
+    CHECK(fs::is_directory(folder));
+    CHECK(fs::is_empty(folder));
+  }
+  // The sidecar's data file a device, then a FIFO.
+  REQUIRE(::mknod((dir / "side.xdmf.hdf5").c_str(), S_IFCHR | 0666, null_device) == 0);
+  check_refused(run_writing(writing_commands(run)[2], dir / "side.xdmf"), dir / "side.xdmf.hdf5", "is a character device");
+  check_node(dir / "side.xdmf.hdf5");
+  REQUIRE(::mkfifo((dir / "pipe.xdmf.hdf5").c_str(), 0644) == 0);
+  check_refused(run_writing(writing_commands(run)[2], dir / "pipe.xdmf"), dir / "pipe.xdmf.hdf5", "is a FIFO");
+  // A run whose sidecar's name is a FIFO completes with a warning, and the FIFO stays.
+  REQUIRE(::mkfifo((dir / "piped.xdmf").c_str(), 0644) == 0);
+  const Result piped = shell("timeout -s KILL 120 " + kBinary + " run " + quoted(dir / "small.yaml") +
+                             " --set integration.steps=4000 -q -o " + quoted(dir / "piped.h5"));
+  INFO(piped.output);
+  CHECK(piped.code == 0);
+  CHECK(piped.output.find("no XDMF sidecar for " + (dir / "piped.h5").string()) != std::string::npos);
+  CHECK(piped.output.find("is a FIFO (named pipe), not a regular file") != std::string::npos);
+  CHECK(S_ISFIFO(status_of(dir / "piped.xdmf").st_mode));
+  // A frame of render --png DIR a device node: refused before any frame is written.
+  fs::create_directory(dir / "png");
+  REQUIRE(::mknod((dir / "png/frame_00002.png").c_str(), S_IFCHR | 0666, null_device) == 0);
+  check_refused(shell("timeout -s KILL 120 " + kRender + " " + quoted(run) + " --png " + quoted(dir / "png") + " -q --width 400"),
+                dir / "png/frame_00002.png", "is a character device");
+  check_node(dir / "png/frame_00002.png");
+  CHECK(names_in(dir / "png") == std::set<std::string>{"frame_00002.png"});
+  // --png naming a device, a FIFO: not a folder.
+  check_refused(shell("timeout -s KILL 120 " + kRender + " " + quoted(run) + " --png " + quoted(dir / "node0.out") + " -q"),
+                dir / "node0.out", "is a character device, not a folder");
+  check_node(dir / "node0.out");
+  CHECK(slurp(run) == bytes);
+}
+
+TEST_CASE("cli: render --png into a folder of an earlier render leaves exactly the new frames and frames.json", "[cli][render]") {
+  const fs::path dir = fresh_dir("png-again");
+  const fs::path run = short_run(dir);
+  const fs::path png = dir / "png";
+  const std::string render = kRender + " " + quoted(run) + " --png " + quoted(png) + " -q --width 400";
+  const Result all = shell(render);
+  INFO(all.output);
+  REQUIRE(all.code == 0);
+  const std::set<std::string> three{"frame_00000.png", "frame_00001.png", "frame_00002.png", "frames.json"};
+  REQUIRE(names_in(png) == three);
+  write(png / "notes.txt", "mine");
+  const Result fewer = shell(render + " --every 2");  // frames 0 and 2 of the run
+  INFO(fewer.output);
+  REQUIRE(fewer.code == 0);
+  CHECK(names_in(png) == std::set<std::string>{"frame_00000.png", "frame_00001.png", "frames.json", "notes.txt"});
+  CHECK(slurp(png / "notes.txt") == "mine");
+  const std::string manifest = slurp(png / "frames.json");
+  CHECK(manifest.find("\"frame\": 2") != std::string::npos);
+  CHECK(manifest.find("frame_00002.png") == std::string::npos);
 }

@@ -18,6 +18,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <optional>
 #include <random>
 #include <regex>
@@ -42,6 +43,7 @@ fs::path fresh_dir(const std::string& name) { return chute::testing::fresh_test_
 
 const std::string kBinary = CHUTE_BINARY;
 const std::string kQuickScene = std::string(CHUTE_SOURCE_DIR) + "/configs/quick-smooth-20.yaml";
+const std::string kRender = std::string(CHUTE_SOURCE_DIR) + "/scripts/tools/render";
 constexpr long kQuickDiscs = 100;  // particles.count in quick-smooth-20.yaml
 constexpr long kQuickEnergyInterval = 200;
 constexpr long kQuickTrajectoryInterval = 2000;
@@ -201,6 +203,65 @@ TEST_CASE("faults: cg onto a full disk exits 4 naming the file - every record be
   const std::string last_row = "row " + std::to_string(records[0] - 1) + " of";
   for (std::size_t at = v.output.find("row "); at != std::string::npos; at = v.output.find("row ", at + 1))
     CHECK(v.output.compare(at, last_row.size(), last_row) == 0);
+}
+
+namespace {
+
+// Every file under `dir` with its bytes, by path relative to it.
+std::map<std::string, std::string> contents_of(const fs::path& dir) {
+  std::map<std::string, std::string> files;
+  for (const auto& entry : fs::recursive_directory_iterator(dir))
+    files[fs::relative(entry.path(), dir).string()] = entry.is_regular_file() ? slurp(entry.path()) : "(folder)";
+  return files;
+}
+
+// render stopped by a full disk: exit 4 and one line naming the file it was writing.
+void check_render_stopped_by_full_disk(const Result& r, const fs::path& file_prefix) {
+  INFO(r.output);
+  CHECK(r.code == 4);
+  CHECK(r.output.rfind("render: ", 0) == 0);
+  CHECK(r.output.find(file_prefix.string()) != std::string::npos);
+  CHECK(r.output.find("No space left on device") != std::string::npos);
+  CHECK(std::count(r.output.begin(), r.output.end(), '\n') == 1);
+}
+
+}  // namespace
+
+TEST_CASE("faults: render onto a full disk exits 4 naming the file - no partial output and an earlier render kept", "[faults][render]") {
+  const fs::path dir = fresh_dir("render-enospc");
+  const fs::path run = dir / "run.h5";  // 51 frames of 100 discs
+  REQUIRE(shell(kBinary + " run " + kQuickScene + " -q -o " + quoted(run)).code == 0);
+  const SmallDisk disk(dir / "disk", 256);
+  if (!disk.mounted()) {
+    WARN("cannot mount a small tmpfs here (needs root and CAP_SYS_ADMIN): skipping the render ENOSPC case");
+    return;
+  }
+  const fs::path png = dir / "disk" / "png";
+  const std::string render = "timeout -s KILL 120 " + kRender + " " + quoted(run) + " -q ";
+  const Result earlier = shell(render + "--png " + quoted(png) + " --every 49 --width 400");  // 2 small frames fit
+  INFO(earlier.output);
+  REQUIRE(earlier.code == 0);
+  const auto kept = contents_of(dir / "disk");
+  REQUIRE(kept.size() == 4);  // png, its 2 frames and frames.json
+
+  // 51 large frames do not fit: the earlier render stays as it was, nothing of this one is left.
+  check_render_stopped_by_full_disk(shell(render + "--png " + quoted(png) + " --width 1280"), png / "frame_");
+  CHECK(contents_of(dir / "disk") == kept);
+  check_render_stopped_by_full_disk(shell(render + "--png " + quoted(dir / "disk" / "fresh") + " --width 1280"),
+                                    dir / "disk" / "fresh" / "frame_");
+  CHECK(contents_of(dir / "disk") == kept);
+
+  // With the disk filled up, one picture and a movie.
+  shell("dd if=/dev/zero of=" + quoted(dir / "disk" / "filler") + " bs=4k");
+  auto all = contents_of(dir / "disk");
+  check_render_stopped_by_full_disk(shell(render + "--frame 2 --width 1280 -o " + quoted(dir / "disk" / "snap.png")),
+                                    dir / "disk" / "snap.png");
+  CHECK(contents_of(dir / "disk") == all);
+  if (shell("command -v ffmpeg").code == 0) {
+    check_render_stopped_by_full_disk(shell(render + "--width 400 -o " + quoted(dir / "disk" / "flow.mp4")),
+                                      dir / "disk" / "flow.mp4");
+    CHECK(contents_of(dir / "disk") == all);
+  }
 }
 
 TEST_CASE("faults: a file size limit exits 4 naming the file - no crash and no hang", "[faults]") {
