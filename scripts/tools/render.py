@@ -520,7 +520,7 @@ def render(args):
     tmp = args.output + ".part-%d%s" % (os.getpid(), os.path.splitext(args.output)[1])
     command = [args.ffmpeg, "-y", "-loglevel", "error", "-f", "rawvideo", "-pix_fmt", "rgba", "-s", "%dx%d" % (w, h),
                "-r", "%g" % args.fps, "-i", "-", "-an", "-c:v", "libx264", "-preset", "veryfast", "-crf", "23",
-               "-pix_fmt", "yuv420p", "-movflags", "+faststart", tmp]
+               "-pix_fmt", "yuv420p", "-movflags", "+faststart", ffmpeg_output(tmp)]
     ffmpeg = subprocess.Popen(command, stdin=subprocess.PIPE, stderr=subprocess.PIPE)
     try:
         try:
@@ -549,6 +549,12 @@ def render(args):
         elapsed = time.monotonic() - start
         print("wrote %s: %d frames (%d x %d px, %g fps) in %.1f s" % (args.output, len(frames), w, h, args.fps, elapsed))
     return EXIT_OK
+
+
+def ffmpeg_output(path):
+    """A file name as ffmpeg must get it: absolute, so that a name starting with '-' is never an
+    option, and with the file: protocol, so that 'pipe:1' or 'rtmp://...' are names of files."""
+    return "file:" + os.path.abspath(path)
 
 
 def main(argv):

@@ -98,6 +98,12 @@ def case_hostile_files():
     ok([render, run, "--frame", "0.3", "-q", "-o", picture], "render --frame")
     ok([render, run, "--png", frames, "-q"], "render --png")
     ok([render, run, "-q", "-o", movie], "render (a movie through ffmpeg)")
+    os.chdir(d)   # names ffmpeg could read as an option or a protocol are file names in this folder
+    ok([render, run, "-q", "--output=-y.mp4"], "render --output=-y.mp4")
+    ok([render, run, "-q", "-o", "pipe:1.mp4"], "render -o pipe:1.mp4")
+    os.chdir(base)
+    for name in ("-y.mp4", "pipe:1.mp4"):
+        outputs[name] = os.path.join(d, name)
     for path in list(outputs.values()) + [xdmf, cg, picture, movie]:
         s.check(os.path.isfile(path) and os.path.getsize(path) > 0, f"written where it was told: {path}",
                 str(os.listdir(d)))
