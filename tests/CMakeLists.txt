@@ -60,6 +60,15 @@ add_test(NAME lammps_reads_dump
 set_tests_properties(lammps_reads_dump PROPERTIES LABELS export TIMEOUT 300
                      ENVIRONMENT "CHUTE_BIN=$<TARGET_FILE:chute-sim>")
 
+# Every shell command of README.md and docs/guide/*.md runs as the page shows it, in a fresh
+# folder per page; a page's markers say which commands are expected to fail, are shortened, or are
+# run by a named script instead (tests/docs/test_doc_commands.py).
+add_test(NAME doc_commands
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/docs/test_doc_commands.py
+                 ${CMAKE_CURRENT_BINARY_DIR}/doc-commands)
+set_tests_properties(doc_commands PROPERTIES LABELS docs TIMEOUT 600
+                     ENVIRONMENT "CHUTE_BIN=$<TARGET_FILE:chute-sim>")
+
 # The sweep tool against an attacker and a careless user (label tools): hostile names through
 # xargs and GNU parallel, values holding shell syntax, control characters, damaged files, inputs
 # edited mid-sweep, full disks (a tmpfs the test mounts; skipped without root), bad sweep files, and

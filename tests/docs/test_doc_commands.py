@@ -1,0 +1,275 @@
+#!/usr/bin/python3
+"""Every shell command of README.md and docs/guide/*.md runs (ctest doc_commands, label docs).
+
+The fenced blocks of those pages follow one rule: every fence names its language. `sh` and `bash`
+blocks are commands; in a `console` block the lines starting with `$ ` are commands and the rest
+is their output; `text` blocks are output and never run; `python` and `yaml` blocks are not shell.
+An unnamed fence fails the test.
+
+Each page runs in a fresh directory of its own holding copies of configs/, scripts/ and data/,
+build/chute-sim (a symlink to CHUTE_BIN) and an empty out/, its commands in document order in one bash (so a later
+command reads an earlier one's files and shell variables), with `python3` meaning
+/usr/bin/python3. Nothing is written into the repository. A command fails the test when its exit
+code is not 0, or not the one its trailing marker names. The markers, as the last part of the
+command's trailing comment (after `# ` or after `; ` within it):
+
+  exit N          the command is expected to exit with code N, exactly
+  quick-in-test   a single `build/chute-sim run ...`; the test appends QUICK_RUN to it
+  long: run by P  not run here; P (from the repository's top) must exist and either hold the
+                  command verbatim in a line that is not a comment, or be the script the command
+                  runs, naming each of the command's --options
+
+usage: test_doc_commands.py WORKDIR [PAGE ...]   (CHUTE_BIN: the chute-sim binary; default: every page)
+"""
+import concurrent.futures
+import glob
+import os
+import re
+import shutil
+import subprocess
+import sys
+import time
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+REPO = os.path.dirname(os.path.dirname(HERE))
+BINARY = os.path.abspath(os.environ.get("CHUTE_BIN") or os.path.join(REPO, "build", "chute-sim"))
+
+QUICK_RUN = "--set integration.end_time=2"
+RUN_LANGUAGES = {"sh", "bash"}
+KNOWN_LANGUAGES = RUN_LANGUAGES | {"console", "text", "python", "yaml"}
+COPIED_FOLDERS = ("configs", "scripts", "data")
+PAGE_TIMEOUT_S = 400
+
+FENCE = re.compile(r"^\s*```(\S*)\s*$")
+HEREDOC = re.compile(r"<<-?\s*['\"]?(\w+)['\"]?")
+OPENS = re.compile(r"(?:^|[;&|]\s*|\bthen\s+|\bdo\s+)(for|while|until|if|case)\b")
+CLOSES = re.compile(r"(?:^|[;&|]\s*)(done|fi|esac)\b")
+
+
+class Command:
+    def __init__(self, page, line, text):
+        self.page, self.line = page, line
+        self.body, comment = split_comment(text)
+        marker = comment.split("; ")[-1].strip() if comment else ""
+        self.expected_exit = 0
+        self.long_by = None
+        self.quick = False
+        if m := re.fullmatch(r"exit (\d+)", marker):
+            self.expected_exit = int(m.group(1))
+        elif m := re.fullmatch(r"long: run by (\S+)", marker):
+            self.long_by = m.group(1)
+        elif marker == "quick-in-test":
+            self.quick = True
+
+    def where(self):
+        return f"{self.page}:{self.line}"
+
+
+def split_comment(text):
+    """The command without its trailing comment on the last line, and that comment."""
+    lines = text.split("\n")
+    last = lines[-1]
+    quote = None
+    for i, ch in enumerate(last):
+        if quote:
+            if ch == quote:
+                quote = None
+        elif ch in "'\"":
+            quote = ch
+        elif ch == "#" and (i == 0 or last[i - 1].isspace()):
+            lines[-1] = last[:i].rstrip()
+            return "\n".join(lines).rstrip(), last[i + 1:].strip()
+    return text.rstrip(), ""
+
+
+def fenced_blocks(page):
+    """(language, first line number, lines) of every fenced block; an unnamed fence is an error."""
+    blocks, errors = [], []
+    with open(os.path.join(REPO, page), encoding="utf-8") as f:
+        lines = f.read().split("\n")
+    k = 0
+    while k < len(lines):
+        m = FENCE.match(lines[k])
+        if not m:
+            k += 1
+            continue
+        language, start = m.group(1), k + 1
+        if language not in KNOWN_LANGUAGES:
+            errors.append(f"{page}:{start}: fence without a known language ({language or 'none'}):"
+                          f" name it {', '.join(sorted(KNOWN_LANGUAGES))}")
+        end = k + 1
+        while end < len(lines) and not FENCE.match(lines[end]):
+            end += 1
+        blocks.append((language, start + 1, lines[k + 1:end]))
+        k = end + 1
+    return blocks, errors
+
+
+def shell_commands(first_line, lines):
+    """Split a block into commands: joins continued lines, here-documents and compound commands."""
+    commands, k = [], 0
+    while k < len(lines):
+        if not lines[k].strip() or lines[k].lstrip().startswith("#"):
+            k += 1
+            continue
+        start, text, depth = k, [], 0
+        while k < len(lines):
+            line = lines[k]
+            text.append(line)
+            k += 1
+            if m := HEREDOC.search(line):
+                while k < len(lines) and lines[k].strip() != m.group(1):
+                    text.append(lines[k])
+                    k += 1
+                if k < len(lines):
+                    text.append(lines[k])
+                    k += 1
+            code = split_comment(line)[0]
+            depth += len(OPENS.findall(code)) - len(CLOSES.findall(code))
+            if not code.endswith("\\") and depth <= 0:
+                break
+        commands.append((first_line + start, "\n".join(text)))
+    return commands
+
+
+def console_commands(first_line, lines):
+    """The `$ ` lines of a console block (with `> ` continuation lines)."""
+    commands = []
+    for k, line in enumerate(lines):
+        if line.startswith("$ "):
+            commands.append((first_line + k, line[2:]))
+        elif line.startswith("> ") and commands:
+            n, text = commands[-1]
+            commands[-1] = (n, text + "\n" + line[2:])
+    return commands
+
+
+def page_commands(page):
+    blocks, errors = fenced_blocks(page)
+    commands = []
+    for language, first_line, lines in blocks:
+        if language in RUN_LANGUAGES:
+            found = shell_commands(first_line, lines)
+        elif language == "console":
+            found = console_commands(first_line, lines)
+        else:
+            continue
+        commands += [Command(page, n, text) for n, text in found]
+    return commands, errors
+
+
+def long_mark_problem(command):
+    """None when the `long: run by` mark holds, else what is wrong with it."""
+    path = os.path.join(REPO, command.long_by)
+    if not os.path.isfile(path):
+        return f"{command.where()}: marked long, run by {command.long_by}, which does not exist"
+    with open(path, encoding="utf-8") as f:
+        script = f.read()
+    code_lines = [ln for ln in script.split("\n") if not ln.lstrip().startswith("#")]
+    if any(command.body in ln for ln in code_lines):
+        return None
+    words = command.body.split()
+    runs_it = command.long_by in words[:2] and words[0] in (command.long_by, "bash", "/usr/bin/python3")
+    missing = [w for w in words if w.startswith("--") and w.split("=")[0] not in script]
+    if runs_it and not missing:
+        return None
+    return (f"{command.where()}: marked long, run by {command.long_by}, which neither holds"
+            f" `{command.body}` nor is the script it runs with {missing or 'its options'}")
+
+
+def quick_body(command):
+    if not command.body.startswith("build/chute-sim run ") or re.search(r"[|;&\n]", command.body):
+        raise SystemExit(f"{command.where()}: quick-in-test marks a single build/chute-sim run only")
+    return f"{command.body} {QUICK_RUN}"
+
+
+def page_script(commands, status_path):
+    parts = [f'exec 3>"{status_path}"']
+    for k, command in enumerate(commands):
+        body = quick_body(command) if command.quick else command.body
+        parts.append(f"echo '+++ [{k}] {command.where()}'; echo '+++ [{k}] {command.where()}' >&2")
+        parts.append(body)
+        parts.append(f'echo "{k} $?" >&3')
+    return "\n".join(parts) + "\n"
+
+
+def fresh_directory(root, page):
+    work = os.path.join(root, page.replace("/", "_"))
+    shutil.rmtree(work, ignore_errors=True)
+    os.makedirs(os.path.join(work, "build"))
+    os.makedirs(os.path.join(work, "out"))
+    os.symlink(BINARY, os.path.join(work, "build", "chute-sim"))
+    for folder in COPIED_FOLDERS:
+        shutil.copytree(os.path.join(REPO, folder), os.path.join(work, folder),
+                        symlinks=True, ignore=shutil.ignore_patterns("__pycache__"))
+    bin_dir = os.path.join(work, ".bin")
+    os.makedirs(bin_dir)
+    os.symlink("/usr/bin/python3", os.path.join(bin_dir, "python3"))
+    return work, bin_dir
+
+
+def run_page(root, page, commands):
+    """Runs a page's commands; returns (failure lines, seconds)."""
+    work, bin_dir = fresh_directory(root, page)
+    status_path = os.path.join(work, ".status")
+    script_path = os.path.join(work, ".commands.sh")
+    with open(script_path, "w", encoding="utf-8") as f:
+        f.write(page_script(commands, status_path))
+    env = dict(os.environ, PATH=bin_dir + os.pathsep + os.environ["PATH"], CHUTE_BIN=BINARY,
+               PYTHONDONTWRITEBYTECODE="1")
+    started = time.monotonic()
+    try:
+        done = subprocess.run(["bash", script_path], cwd=work, env=env, stdin=subprocess.DEVNULL,
+                              capture_output=True, text=True, timeout=PAGE_TIMEOUT_S)
+        streams = (done.stdout, done.stderr)
+    except subprocess.TimeoutExpired as e:
+        streams = (str(e.stdout or ""), f"{e.stderr or ''}\ntimed out after {PAGE_TIMEOUT_S} s")
+    seconds = time.monotonic() - started
+    with open(status_path, encoding="utf-8") as f:
+        codes = dict(tuple(map(int, ln.split())) for ln in f if ln.strip())
+    failures = []
+    for k, command in enumerate(commands):
+        code = codes.get(k)
+        if code != command.expected_exit:
+            printed = [ln for stream in streams for ln in command_output(stream, k)]
+            failures.append(f"{command.where()}: exit code {code} (expected {command.expected_exit}):"
+                            f" {command.body}\n    " + "\n    ".join(printed[-30:]))
+    return failures, seconds
+
+
+def command_output(stream, k):
+    """The lines command k printed on one stream (between its marker line and the next)."""
+    lines, inside = [], False
+    for line in stream.split("\n"):
+        if line.startswith("+++ ["):
+            inside = line.startswith(f"+++ [{k}] ")
+        elif inside:
+            lines.append(line)
+    return lines
+
+
+def main():
+    root = os.path.abspath(sys.argv[1]) if len(sys.argv) > 1 else os.path.join(REPO, "build", "doc-commands")
+    os.makedirs(root, exist_ok=True)
+    pages = sys.argv[2:] or (["README.md"] + sorted(os.path.relpath(p, REPO)
+                                                    for p in glob.glob(os.path.join(REPO, "docs/guide/*.md"))))
+    problems, runnable = [], {}
+    for page in pages:
+        commands, errors = page_commands(page)
+        problems += errors
+        problems += [p for c in commands if c.long_by and (p := long_mark_problem(c))]
+        runnable[page] = [c for c in commands if not c.long_by]
+        print(f"{page}: {len(runnable[page])} commands to run, {len(commands) - len(runnable[page])} marked long")
+    with concurrent.futures.ThreadPoolExecutor(max_workers=2) as pool:
+        results = {page: pool.submit(run_page, root, page, cmds) for page, cmds in runnable.items() if cmds}
+        for page, future in results.items():
+            failures, seconds = future.result()
+            print(f"{page}: ran in {seconds:.0f} s, {len(failures)} failed")
+            problems += failures
+    for problem in problems:
+        print("FAIL " + problem)
+    return 1 if problems else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
