@@ -3,7 +3,8 @@
 
 The fenced blocks of those pages follow one rule: every fence names its language. `sh` and `bash`
 blocks are commands; in a `console` block the lines starting with `$ ` are commands and the rest
-is their output; `text` blocks are output and never run; `python` and `yaml` blocks are not shell.
+is their output, each line of which the command must print (a line `...` stands for lines left
+out, a line ending in `...` for the rest of its line); `text` blocks are output and never run; `python` and `yaml` blocks are not shell.
 An unnamed fence fails the test.
 
 Each page runs in a fresh directory of its own holding copies of configs/, scripts/ and data/,
@@ -47,8 +48,9 @@ CLOSES = re.compile(r"(?:^|[;&|]\s*)(done|fi|esac)\b")
 
 
 class Command:
-    def __init__(self, page, line, text):
+    def __init__(self, page, line, text, quoted_output=()):
         self.page, self.line = page, line
+        self.quoted_output = list(quoted_output)
         self.body, comment = split_comment(text)
         marker = comment.split("; ")[-1].strip() if comment else ""
         self.expected_exit = 0
@@ -133,15 +135,28 @@ def shell_commands(first_line, lines):
 
 
 def console_commands(first_line, lines):
-    """The `$ ` lines of a console block (with `> ` continuation lines)."""
+    """(line, command, quoted output lines) of the `$ ` lines of a console block."""
     commands = []
     for k, line in enumerate(lines):
         if line.startswith("$ "):
-            commands.append((first_line + k, line[2:]))
-        elif line.startswith("> ") and commands:
-            n, text = commands[-1]
-            commands[-1] = (n, text + "\n" + line[2:])
+            commands.append((first_line + k, line[2:], []))
+        elif commands:
+            commands[-1][2].append(line)
     return commands
+
+
+def missing_output(quoted, printed):
+    """The quoted lines that the command did not print."""
+    missing = []
+    for line in quoted:
+        if line.strip() == "...":
+            continue
+        if line.endswith("..."):
+            if not any(p.startswith(line[:-3]) for p in printed):
+                missing.append(line)
+        elif line not in printed:
+            missing.append(line)
+    return missing
 
 
 def page_commands(page):
@@ -149,12 +164,9 @@ def page_commands(page):
     commands = []
     for language, first_line, lines in blocks:
         if language in RUN_LANGUAGES:
-            found = shell_commands(first_line, lines)
+            commands += [Command(page, n, text) for n, text in shell_commands(first_line, lines)]
         elif language == "console":
-            found = console_commands(first_line, lines)
-        else:
-            continue
-        commands += [Command(page, n, text) for n, text in found]
+            commands += [Command(page, n, text, out) for n, text, out in console_commands(first_line, lines)]
     return commands, errors
 
 
@@ -225,15 +237,21 @@ def run_page(root, page, commands):
     except subprocess.TimeoutExpired as e:
         streams = (str(e.stdout or ""), f"{e.stderr or ''}\ntimed out after {PAGE_TIMEOUT_S} s")
     seconds = time.monotonic() - started
+    with open(os.path.join(work, ".output.log"), "w", encoding="utf-8") as f:
+        f.write("".join(streams))
     with open(status_path, encoding="utf-8") as f:
         codes = dict(tuple(map(int, ln.split())) for ln in f if ln.strip())
     failures = []
     for k, command in enumerate(commands):
         code = codes.get(k)
+        printed = [ln for stream in streams for ln in command_output(stream, k)]
         if code != command.expected_exit:
-            printed = [ln for stream in streams for ln in command_output(stream, k)]
             failures.append(f"{command.where()}: exit code {code} (expected {command.expected_exit}):"
                             f" {command.body}\n    " + "\n    ".join(printed[-30:]))
+        if missing := missing_output(command.quoted_output, printed):
+            failures.append(f"{command.where()}: the page quotes output the command did not print:"
+                            f" {command.body}\n    quoted: " + "\n    quoted: ".join(missing)
+                            + "\n    printed: " + "\n    printed: ".join(printed[-30:]))
     return failures, seconds
 
 
