@@ -34,6 +34,11 @@ set_tests_properties(work_precision_quick PROPERTIES LABELS smoke TIMEOUT 300)
 # library is included by its one owner.
 add_test(NAME layering COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/unit/layering.py ${PROJECT_SOURCE_DIR}/src)
 
+# scripts/tools/h5same, the one "identical" check of the suite and the docs: a true copy passes,
+# and each kind of difference (shape, type, byte order, one bit, a NaN's payload, attributes,
+# extra objects, a string against a number) fails it.
+add_test(NAME h5same COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/unit/test_h5same.py)
+
 # The rheology report's fits and its reading of steady, stopped and unsteady runs, on inputs whose
 # answers are known (scripts/analysis/rheology.py).
 add_test(NAME rheology_analysis COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/unit/test_rheology_analysis.py)
