@@ -40,6 +40,8 @@ import h5py
 import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "scripts", "tools"))
+import h5same  # noqa: E402
 import onset_scan  # noqa: E402
 from accuracy_cost import AccuracyCost  # noqa: E402
 
@@ -523,10 +525,9 @@ class Bench:
                     self.thread_rows.setdefault((integ, t), []).append((row, h5))
             a, b = self.thread_rows[(integ, 1)][0][1], self.thread_rows[(integ, 2)][0][1]
             # every energy series and the final frame's particles (trajectory_interval = steps)
-            same = all(subprocess.run(["h5diff", a, b, g, g], capture_output=True).returncode == 0
-                       for g in ("/observables/energy", "/particles"))
+            differences = h5same.same_files(a, b, ["/observables/energy", "/particles"])
             self.notes.append(f"threads, {integ}: /observables/energy and /particles of --threads 1 and 2 "
-                              f"{'identical (h5diff)' if same else 'DIFFER'}")
+                              f"{'identical (h5same)' if not differences else 'DIFFER: ' + '; '.join(differences)}")
             for (i, t), rs in self.thread_rows.items():
                 if i == integ:
                     for _, h in rs:

@@ -13,6 +13,8 @@ import h5py
 import numpy as np
 
 REPO = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+sys.path.insert(0, os.path.join(REPO, "scripts", "tools"))
+import h5same  # noqa: E402
 SWEEP = os.path.join(REPO, "scripts", "sweep")
 QUICK = os.path.join(REPO, "configs", "quick-smooth-20.yaml")
 # What differs between two executions of the same task by nature: when and where it ran.
@@ -91,10 +93,9 @@ def same_summaries(a, b, ignore=()):
 
 
 def same_physics(a, b):
-    """Two run files hold the same particles and observables, bit for bit (h5diff exits 0)."""
-    for group in ("/particles", "/observables"):
-        r = subprocess.run(["h5diff", a, b, group, group], capture_output=True, text=True)
-        check(r.returncode == 0, f"{a} and {b} differ in {group}", r.stdout[-2000:] + r.stderr[-2000:])
+    """Two run files hold the same particles and observables: objects, shapes and bits (h5same)."""
+    differences = h5same.same_files(a, b, ["/particles", "/observables"])
+    check(not differences, f"{a} and {b} differ", "\n".join(differences))
 
 
 def wait_for(cond, timeout, what, poll=0.2):

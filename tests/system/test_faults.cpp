@@ -124,10 +124,13 @@ void check_stopped_by_full_disk(const Result& r, const fs::path& out) {
   CHECK(attribute_of(out, "/parameters/run_status/status") == "io_failure");
 }
 
-// The particle and energy datasets of two runs hold the same values (h5diff).
+// The particle and energy groups of two runs are the same objects, shapes and bits
+// (scripts/tools/h5same; its output names the first differences).
 void check_same_physics(const fs::path& a, const fs::path& b) {
-  for (const char* group : {"/particles", "/observables/energy"})
-    CHECK(shell("h5diff " + quoted(a) + " " + quoted(b) + " " + group + " " + group).code == 0);
+  const Result same = shell(std::string(CHUTE_PYTHON) + " " + quoted(fs::path(CHUTE_SOURCE_DIR) / "scripts/tools/h5same.py") +
+                            " " + quoted(a) + " " + quoted(b) + " /particles /observables/energy");
+  INFO(same.output);
+  CHECK(same.code == 0);
 }
 
 // A tmpfs of `kib` KiB at `dir`, unmounted on destruction; mounted() false when not permitted.
