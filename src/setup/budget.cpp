@@ -31,6 +31,12 @@ constexpr double kClusterDiscBytes = 16; // labels and the union-find per disc
 constexpr double kProfileBinBytes = 8.0 * (1024 + 20);
 constexpr double kKinkSampleBytes = 128;   // time and energy kept, then the fit's arrays
 constexpr double kSteadySampleBytes = 48;  // a (time, energy) pair in the detector's deque
+// A contact of a written frame: its entry in the contact list (core/contacts.hpp) and its row in
+// the recorder's ten column buffers; a disc has about three in a dense flow, counted with room.
+constexpr double kContactBytes = 96 + 68;
+constexpr double kContactsPerDisc = 6;
+// The coarse-grainer's sums, its fields and the previous record's (steadiness), per bin.
+constexpr double kCgBinBytes = 8.0 * (30 + 30 + 30);
 
 double energy_samples(const Scene& s) {
   const long every = s.output.energy_interval;
@@ -51,6 +57,20 @@ double cluster_pairs_per_disc(const Scene& s, double flow_discs) {
 
 double profile_bytes(const Scene& s) {
   return s.profiles.interval > 0 ? static_cast<double>(profile_bins(s)) * kProfileBinBytes : 0;
+}
+
+// The coarse-grained fields' bins (observe/coarse_grain.cpp cg_grid), at least: below the bed's
+// line as far as the widest kernel reaches (Lucy's, sqrt(10.5) w) and one more, then up to height_R.
+double cg_bins(const Scene& s) {
+  const Scene::CoarseGrain& cg = s.coarse_grain;
+  const double reach_R = cg.kernel == CgKernel::heaviside ? 0.0 : std::sqrt(10.5) * cg.width_R;
+  return std::ceil(reach_R / cg.bin_width_R) + 1 + std::max(1.0, std::ceil(cg.height_R / cg.bin_width_R));
+}
+
+double cg_bytes(const Scene& s) { return s.coarse_grain.interval > 0 ? cg_bins(s) * kCgBinBytes : 0; }
+
+double contact_buffer_bytes_per_disc(const Scene& s) {
+  return s.contacts.interval > 0 || s.coarse_grain.interval > 0 ? kContactsPerDisc * kContactBytes : 0;
 }
 
 double kink_bytes(const Scene& s) { return s.regime.detect_kink ? energy_samples(s) * kKinkSampleBytes : 0; }
@@ -117,7 +137,7 @@ constexpr double kChunkOverhead = 128;    // the chunk's index entry and Fletche
 constexpr double kDeflateGrowth = 1e-3;   // deflate's worst case on data it cannot shrink: 0.03 %
 constexpr double kPaddingShare = 0.01;    // a chunk's zero padding, compressed
 constexpr double kDatasetOverhead = 8192; // object header, attributes, the first index node
-constexpr double kDatasets = 80;          // more than a run with every output on creates
+constexpr double kDatasets = 160;         // more than a run with every output on creates (111)
 constexpr double kMaxSceneBytes = 1024 * 1024;     // the verbatim scene (scene_loader: 1 MiB)
 constexpr double kMaxOverrideBytes = 2048 * 1024;  // the --set arguments (Linux's usual ARG_MAX)
 constexpr double kResolvedSceneBytes = 16 * 1024;  // every key and its value, without initial.file
@@ -131,10 +151,13 @@ constexpr double kLastGoodDoubles = 7;  // position, velocity, image (N, 2), ang
 constexpr double kStaticFlowDoubles = 3;  // radius, mass, moment of inertia
 constexpr double kStaticBedDoubles = 3;   // position (Nbed, 2), radius
 
+// A chunk holds 1024 records, or as many as fit 512 KiB when a record is wide (the writer's
+// chunk_shape in io/h5_toolkit.hpp), and only whole chunks are stored.
 double plain_series(double records, double record_bytes) {
   if (records <= 0) return 0;
-  const double chunks = std::ceil(records / kChunkRecords);
-  return chunks * (kChunkRecords * record_bytes + kChunkOverhead);
+  const double per_chunk = std::clamp(std::floor(kTargetChunkBytes / record_bytes), 1.0, kChunkRecords);
+  const double chunks = std::ceil(records / per_chunk);
+  return chunks * (per_chunk * record_bytes + kChunkOverhead);
 }
 
 // The last chunk of a frame split along the discs is padded with the fill value (zeros), which
@@ -178,6 +201,52 @@ double cluster_output_bytes(const Scene& s, double n) {
          plain_series(frames * std::floor(n / 2), 8);
 }
 
+// The coarse-grained fields (observe/coarse_grain_record.cpp): per record the window's five
+// cells, 30 doubles per bin over the 16 fields, and the two steadiness flags per bin.
+double cg_output_bytes(const Scene& s) {
+  if (s.coarse_grain.interval <= 0) return 0;
+  const double records =
+      std::floor(frames_every(s, s.coarse_grain.interval) / static_cast<double>(s.coarse_grain.average));
+  const double bins = cg_bins(s);
+  constexpr double kFieldDoubles[] = {1, 1, 1, 2, 4, 4, 4, 2, 1, 1, 1, 1, 1, 1, 1, 4};
+  double fields = 0;
+  for (double doubles : kFieldDoubles) fields += plain_series(records, 8 * doubles * bins);
+  const double steady = s.coarse_grain.steady_tolerance > 0 ? 2 * plain_series(records, 4 * bins) : 0;
+  return 5 * plain_series(records, 8) + fields + steady + 8 * (bins + 1);
+}
+
+// Flow discs a disc can touch at once. Touching centres are r_i + r_j <= 2 r_max apart, and no
+// closer than (2 - max_overlap) r_min while the overlap guard stops the run; the centres within
+// reach are then at most those of discs of radius half that distance close-packed in the circle
+// (pi / (2 sqrt 3) of its area). With the guard off (on_trip: warn) every other disc can touch.
+double disc_partners_bound(const Scene& s, double n, double r_min, double r_max) {
+  const double others = std::max(n - 1, 0.0);
+  const double closest = (2 - s.guards.max_overlap) * r_min;
+  if (s.guards.on_trip != GuardAction::stop || !(closest > 0.05 * r_min)) return others;
+  const double ratio = (2 * r_max + closest / 2) / (closest / 2);
+  return std::min(0.9069 * ratio * ratio - 1, others);
+}
+
+// Bed discs a disc can touch: their centres lie on y = 0 at least 2 R_S apart, within r_max + R_S
+// of the disc's x; the flat wall is one contact.
+double bed_partners_bound(const Scene& s, double bed, double r_max) {
+  if (s.bed.type == BedType::flat) return 1;
+  if (bed <= 0) return 0;
+  const double R_S = s.bed.radius_ratio * s.particles.radius;
+  return std::min(std::floor((r_max + R_S) / R_S) + 1, bed);
+}
+
+// The contact list of every written frame (observe/coarse_grain_record.cpp ContactRecorder): per
+// frame step, time, count and offset, per contact three int32 and seven doubles; each disc pair
+// is one row.
+double contact_output_bytes(const Scene& s, double n, double bed, double r_min, double r_max) {
+  const double frames = frames_every(s, s.contacts.interval);
+  if (frames <= 0) return 0;
+  const double per_frame = n * (disc_partners_bound(s, n, r_min, r_max) / 2 + bed_partners_bound(s, bed, r_max));
+  const double rows = frames * std::ceil(per_frame);
+  return 4 * plain_series(frames, 8) + 3 * plain_series(rows, 4) + 7 * plain_series(rows, 8);
+}
+
 double checkpoint_bytes(const Scene& s, double n) {
   const bool gear = s.integration.integrator == IntegratorKind::gear_3_16 ||
                     s.integration.integrator == IntegratorKind::gear_3_20;
@@ -202,9 +271,10 @@ MemoryNeed memory_need(const Scene& s, double flow_discs, double bed_discs) {
                        (s.initial.kind == InitialKind::file ? kFileStartBytes : 0) +
                        (s.clusters.interval > 0
                             ? kClusterDiscBytes + kClusterPairBytes * cluster_pairs_per_disc(s, flow_discs)
-                            : 0);
+                            : 0) +
+                       contact_buffer_bytes_per_disc(s);
   need.per_bed_disc = kBedDiscBytes;
-  need.fixed = kProcessBytes + profile_bytes(s) + kink_bytes(s) + steady_bytes(s);
+  need.fixed = kProcessBytes + profile_bytes(s) + kink_bytes(s) + steady_bytes(s) + cg_bytes(s);
   return need;
 }
 
@@ -234,13 +304,15 @@ void check_discs_fit(const Scene& s, double flow_discs, const std::string& key, 
                         " at the run's peak (" + brief(need.per_flow_disc) + " B per disc with " +
                         to_string(s.integration.integrator);
   if (s.clusters.interval > 0) message += " and cluster tracking";
+  if (contact_buffer_bytes_per_disc(s) > 0) message += " and the contact list";
   if (bed > 0) message += ", and " + brief(need.per_bed_disc) + " B per bed disc for up to " + count_text(bed) + " bed discs";
   message += "); " + physical_text(budget) + ", enough for at most " + count_text(discs_fit) + " discs here";
   too_large(key, message);
 }
 
-double output_bytes_bound(const Scene& s, double n, double bed) {
+double output_bytes_bound(const Scene& s, double n, double bed, double radius_min, double radius_max) {
   return trajectory_bytes(s, n) + energy_bytes(s) + profile_output_bytes(s) + cluster_output_bytes(s, n) +
+         cg_output_bytes(s) + contact_output_bytes(s, n, bed, radius_min, radius_max) +
          checkpoint_bytes(s, n) + kLastGoodDoubles * 8 * n + kStaticFlowDoubles * 8 * n + kStaticBedDoubles * 8 * bed +
          metadata_bytes(s);
 }

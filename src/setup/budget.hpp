@@ -33,8 +33,11 @@ void check_discs_fit(const Scene& scene, double flow_discs, const std::string& k
                      double budget = physical_memory_bytes());
 
 // An upper bound of the output file in bytes: every dataset the scene makes the run write
-// (io/layout.hpp) at its uncompressed size, padded to whole chunks, with the checkpoint's two
-// slots, the last good state, the static data and the stored scene texts.
-double output_bytes_bound(const Scene& scene, double flow_discs, double bed_discs);
+// (io/layout.hpp and every observer's group, contacts and coarse-grained fields included) at its
+// uncompressed size, padded to whole chunks, with the checkpoint's two slots, the last good
+// state, the static data and the stored scene texts. The flowing discs' smallest and largest
+// radii (m) bound how many contacts a frame can hold.
+double output_bytes_bound(const Scene& scene, double flow_discs, double bed_discs, double radius_min,
+                          double radius_max);
 
 }  // namespace chute

@@ -62,15 +62,15 @@ DerivedQuantities derive_quantities(const Scene& s) {
   q.gamma_N_dt = rate * s.integration.dt;
   q.resting_damping_ratio = omega0 > 0 ? rate / (2 * omega0) : 0;
   q.simulated_time = static_cast<double>(s.integration.steps) * s.integration.dt;
-  // State (11 doubles + image), Gear history (13 doubles), cell entry (16 B) per disc.
+  // The estimate a run is refused by (check_discs_fit), so that check prints what decides.
   const double n = static_cast<double>(q.flow_discs);
-  q.memory_bytes = n * (11 * 8 + 4 + 13 * 8 + 16) + static_cast<double>(q.bed_discs) * 40;
+  q.memory_bytes = memory_need(s, n, static_cast<double>(q.bed_discs)).total();
   auto frames = [&](long every) {  // steps / every + 1, short of overflow at steps = LONG_MAX, every = 1
     return every > 0 ? std::min(s.integration.steps / every, std::numeric_limits<long>::max() - 1) + 1 : 0L;
   };
   q.energy_frames = frames(s.output.energy_interval);
   q.trajectory_frames = frames(s.output.trajectory_interval);
-  q.output_bytes = output_bytes_bound(s, n, static_cast<double>(q.bed_discs));
+  q.output_bytes = output_bytes_bound(s, n, static_cast<double>(q.bed_discs), q.radius_min, q.radius_max);
   return q;
 }
 

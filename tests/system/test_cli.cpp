@@ -266,3 +266,48 @@ TEST_CASE("cli: a guard's advice names only remedies the scene can use", "[cli]"
   CHECK(damped.output.find("effects.clamp_normal_force: true") != std::string::npos);
   CHECK(damped.output.find("gamma_N dt = 1;") != std::string::npos);
 }
+
+TEST_CASE("cli: the output bound check prints holds the file of a run with every observer on", "[cli]") {
+  const fs::path dir = fresh_dir("bound");
+  // kSmallScene with every group a run can write, each as often as a record can come.
+  const fs::path scene = write(dir / "every-observer.yaml", std::string(kSmallScene) + R"(profiles:
+  interval: 20
+  average: 10
+clusters:
+  interval: 2000
+  min_steps: 100
+regime:
+  detect_kink: true
+  kink_after_time: 0.5
+  steady_tolerance: 0.05
+  steady_window: 0.5
+coarse_grain:
+  interval: 20
+  average: 10
+  steady_tolerance: 0.05
+contacts:
+  interval: 20
+)");
+  const Result check = shell(kBinary + " check " + scene.string());
+  INFO(check.output);
+  REQUIRE(check.code == 0);
+  const std::string label = "output size (upper bound)";
+  const std::size_t at = check.output.find(label);
+  REQUIRE(at != std::string::npos);
+  const std::string rest = check.output.substr(at + label.size());
+  REQUIRE(rest.find(" MB") != std::string::npos);
+  const double bound_bytes = std::stod(rest) * 1e6;
+
+  const fs::path out = dir / "every-observer.h5";
+  const Result run = shell(kBinary + " run " + scene.string() + " -q -o " + out.string());
+  INFO(run.output);
+  REQUIRE(run.code == 0);
+  const Result listing = shell("h5dump -n " + out.string());
+  for (const char* group : {"/particles/flow/position", "/observables/energy", "/observables/profiles",
+                            "/observables/clusters", "/observables/regime", "/observables/coarse_grain/steady",
+                            "/observables/contacts/normal_force"})
+    CHECK(listing.output.find(std::string(" ") + group + "\n") != std::string::npos);
+  const auto size = static_cast<double>(fs::file_size(out));
+  INFO("file " << size << " B, printed bound " << bound_bytes << " B");
+  CHECK(size <= bound_bytes);
+}

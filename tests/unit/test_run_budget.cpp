@@ -235,3 +235,61 @@ TEST_CASE("budget: the printed output bound holds the file at 400 - 4000 and 400
   CHECK(size <= bound);
   CHECK(bound <= 3 * size);
 }
+
+TEST_CASE("budget: the output bound counts the contacts and the coarse-grained fields a run writes", "[budget]") {
+  const fs::path dir = fresh_dir("observer-groups");
+  const std::string base = "chute:\n  angle_deg: 20\n  length_R: 12\nbed:\n  type: smooth\nparticles:\n  count: 30\n"
+                           "effects:\n  normal_damping: true\n  friction: haff_werner\n  gravity: true\n"
+                           "integration:\n  integrator: gear-3/16\n  dt: 5e-5\n  steps: 40000\n";
+  const std::string contacts = "contacts:\n  interval: 20\n";
+  const std::string coarse_grain = "coarse_grain:\n  interval: 20\n  average: 10\n  steady_tolerance: 0.05\n";
+  auto bound_of = [&](const std::string& extra) {
+    return derive_quantities(load_scene_file(write(dir / "scene.yaml", base + extra).string()).scene).output_bytes;
+  };
+  const double plain = bound_of("");
+  const fs::path out = dir / "run.h5";
+  const auto r = chute::testing::shell(kBinary + " run " + write(dir / "run.yaml", base + contacts + coarse_grain).string() +
+                                       " -q -o " + out.string());
+  INFO(r.output);
+  REQUIRE(r.code == 0);
+  // The rows the run wrote: contacts per frame, records and bins of the fields (h5py).
+  const auto rows = chute::testing::shell(std::string(CHUTE_PYTHON) + " -c \"import h5py, sys; f = h5py.File(sys.argv[1]); "
+                                          "print(f['observables/contacts/i'].shape[0], f['observables/contacts/step'].shape[0], "
+                                          "*f['observables/coarse_grain/velocity'].shape[:2])\" " + out.string());
+  INFO(rows.output);
+  REQUIRE(rows.code == 0);
+  double contact_rows = 0, frames = 0, records = 0, bins = 0;
+  REQUIRE(std::sscanf(rows.output.c_str(), "%lf %lf %lf %lf", &contact_rows, &frames, &records, &bins) == 4);
+  REQUIRE(contact_rows > frames);  // the discs touched: the group holds contacts, not only frames
+  REQUIRE(records == 200);
+  // A frame's step, time, count and offset; a contact's three int32 and seven doubles.
+  const double contact_bytes = frames * 4 * 8 + contact_rows * (3 * 4 + 7 * 8);
+  // The window's five cells; 30 doubles per bin over the 16 fields; two int32 flags per bin.
+  const double field_bytes = records * (5 * 8 + bins * (30 * 8 + 2 * 4));
+  INFO("bound " << plain << " B without the groups; contacts " << contact_bytes << " B, fields " << field_bytes << " B");
+  CHECK(bound_of(contacts) >= plain + contact_bytes);
+  CHECK(bound_of(coarse_grain) >= plain + field_bytes);
+  CHECK(bound_of(contacts + coarse_grain) >= plain + contact_bytes + field_bytes);
+}
+
+TEST_CASE("budget: check prints the memory estimate a run is refused by", "[budget]") {
+  const fs::path dir = fresh_dir("memory");
+  const std::string plain = "chute:\n  angle_deg: 20\n  length_R: 400\nbed:\n  type: smooth\nparticles:\n  count: 4000\n"
+                            "integration:\n  integrator: gear-3/16\n  dt: 5e-5\n  steps: 200\n";
+  const std::string observed = plain + "contacts:\n  interval: 20\ncoarse_grain:\n  interval: 20\n";
+  for (const std::string& text : {plain, observed}) {
+    const fs::path scene = write(dir / "scene.yaml", text);
+    const Scene s = load_scene_file(scene.string()).scene;
+    const DerivedQuantities q = derive_quantities(s);
+    const double refused_by = memory_need(s, static_cast<double>(q.flow_discs), static_cast<double>(q.bed_discs)).total();
+    CHECK(q.memory_bytes == refused_by);
+    char expected[64];
+    std::snprintf(expected, sizeof expected, "memory (estimate)          %.3g MB", refused_by / 1e6);
+    CHECK_THAT(chute::testing::shell(kBinary + " check " + scene.string()).output, Contains(expected));
+  }
+  // The contact list counts per disc, the fields' sums per bin.
+  const Scene without = load_scene_file(write(dir / "plain.yaml", plain).string()).scene;
+  const Scene with = load_scene_file(write(dir / "observed.yaml", observed).string()).scene;
+  CHECK(memory_need(with, 4000, 0).per_flow_disc > memory_need(without, 4000, 0).per_flow_disc);
+  CHECK(memory_need(with, 4000, 0).fixed > memory_need(without, 4000, 0).fixed);
+}
