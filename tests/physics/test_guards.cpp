@@ -120,23 +120,23 @@ TEST_CASE("guards: on_trip warn records the warning and runs to the end", "[guar
 TEST_CASE("determinism: the same scene and seed give byte-identical trajectories", "[guards][determinism]") {
   const fs::path dir = fresh_dir("determinism");
   for (const char* integrator : {"gear-3/16", "verlet-exact-damping"}) {
-    std::string dumps[2];
     for (int run = 0; run < 2; ++run) {
       const fs::path out = dir / ("run" + std::to_string(run) + ".h5");
       const auto [code, text] = shell_pair(std::string(CHUTE_BINARY) + " run " + CHUTE_SOURCE_DIR +
                                       "/configs/quick-smooth-20.yaml --set integration.end_time=1 --set seed=7 "
                                       "--set integration.integrator=" + integrator + " -q --overwrite -o " + out.string());
       REQUIRE(code == 0);
-      // h5dump prints doubles with 17 significant digits (round-trip exact) under -m %.17g.
-      std::string dump = shell("h5dump -m %.17g -d /particles/flow/position/value -d /particles/flow/velocity/value "
-                               "-d /particles/flow/angular_velocity/value -d /observables/energy/total/value " +
-                               out.string())
-                             .output;
-      dumps[run] = dump.substr(dump.find('\n'));  // the first line names the file
     }
-    INFO(integrator);
-    CHECK(dumps[0].size() > 10000);
-    CHECK(dumps[0] == dumps[1]);
+    // The same shapes, types and bits (scripts/tools/h5same), of 11 frames of 100 discs.
+    const auto [code, differences] = shell_pair(std::string(CHUTE_PYTHON) + " " + CHUTE_SOURCE_DIR +
+                                                "/scripts/tools/h5same.py " + (dir / "run0.h5").string() + " " +
+                                                (dir / "run1.h5").string() +
+                                                " /particles/flow/position/value /particles/flow/velocity/value "
+                                                "/particles/flow/angular_velocity/value /observables/energy/total/value");
+    INFO(integrator << ": " << differences);
+    CHECK(code == 0);
+    const auto [dims_code, header] = shell_pair("h5dump -H -d /particles/flow/position/value " + (dir / "run0.h5").string());
+    CHECK(header.find("( 11, 100, 2 )") != std::string::npos);
   }
 }
 
