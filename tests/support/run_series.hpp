@@ -4,12 +4,13 @@
 
 #include <catch2/catch.hpp>
 
-#include <cstring>
 #include <filesystem>
 #include <string>
 #include <vector>
 
 #include "io/run_reader.hpp"
+#include "support/child_process.hpp"
+#include "support/shell_support.hpp"
 
 namespace chute::testing {
 
@@ -22,21 +23,20 @@ inline const std::vector<std::string> kPhysicsSeries = {
     "/observables/energy/potential_gravity/value",    "/observables/energy/dissipated_normal/value",
     "/observables/energy/dissipated_tangential/value", "/observables/energy/total/value"};
 
-// Every series of kPhysicsSeries in both files, memcmp of the doubles as stored; the message
-// names the first element that differs.
+// Every series of kPhysicsSeries in both files: the same shapes, types, attributes and bits
+// (scripts/tools/h5same, whose output names the first differences), and none of them empty.
 inline void require_identical_series(const std::filesystem::path& a, const std::filesystem::path& b) {
+  std::string command = std::string(CHUTE_PYTHON) + " " +
+                        quoted(std::filesystem::path(CHUTE_SOURCE_DIR) / "scripts/tools/h5same.py") + " " + quoted(a) +
+                        " " + quoted(b);
   for (const std::string& name : kPhysicsSeries) {
-    const std::vector<double> x = read_dataset_doubles(a.string(), name);
-    const std::vector<double> y = read_dataset_doubles(b.string(), name);
-    INFO(name << ": " << x.size() << " and " << y.size() << " values");
-    REQUIRE(x.size() == y.size());
-    REQUIRE(!x.empty());
-    std::size_t first_difference = x.size();
-    for (std::size_t k = 0; k < x.size() && first_difference == x.size(); ++k)
-      if (std::memcmp(&x[k], &y[k], sizeof(double)) != 0) first_difference = k;
-    INFO("first difference at element " << first_difference);
-    CHECK(first_difference == x.size());
+    INFO(name << " in " << a);
+    REQUIRE(!read_dataset_doubles(a.string(), name).empty());
+    command += " " + name;
   }
+  const ShellResult same = shell(command);
+  INFO(same.output);
+  CHECK(same.code == 0);
 }
 
 }  // namespace chute::testing
