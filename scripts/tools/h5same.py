@@ -111,9 +111,10 @@ def first_unequal(x, y):
 
 def value_text(v):
     """A value for a difference line: a float with its bit pattern, so NaN payloads and -0.0 show."""
-    if isinstance(v, (np.floating, float)) and np.asarray(v).dtype.itemsize in (4, 8):
-        bits = np.asarray(v).view(np.uint32 if np.asarray(v).dtype.itemsize == 4 else np.uint64)
-        return f"{v!r} (0x{int(bits):0{2 * np.asarray(v).dtype.itemsize}x})"
+    value = np.asarray(v)
+    if isinstance(v, (np.floating, float)) and value.dtype.itemsize in (4, 8):
+        bits = value.view(np.uint32 if value.dtype.itemsize == 4 else np.uint64)
+        return f"{v!r} (0x{int(bits):0{2 * value.dtype.itemsize}x})"
     text = repr(v)
     return text if len(text) <= 80 else text[:77] + "..."
 
