@@ -10,9 +10,12 @@ types, shapes, values), and values bit for bit: a NaN equals only a NaN of the s
 first differences, one line each, naming the path and what differs; 2: a usage error or a file
 that cannot be read. h5diff, by contrast, exits 0 for datasets of different shapes.
 
-What legitimately differs between two runs (the wall-clock time a file was created) is left out
-only when named: --exclude leaves out an object and everything below it, --exclude-attr one
-attribute of one object; an exclude that matches nothing in either file is reported on stderr.
+What legitimately differs between two runs is left out only when named: --exclude leaves out an
+object and everything below it, --exclude-attr one attribute of one object; an exclude that
+matches nothing in either file is reported on stderr. Two runs of one scene differ in
+/parameters@created_utc, and with other --threads in /parameters@threads; a resumed run also in
+/parameters/run_status@message and in its /checkpoint slots. A sweep's summary.h5 differs in the
+columns of when and where a task ran (/summary/wall_s, /summary/host, /summary/slurm_job).
 
 Importable: same_files(a, b, paths, excluded_paths, excluded_attributes) returns the list of
 difference lines.
