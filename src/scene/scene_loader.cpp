@@ -636,8 +636,8 @@ constexpr std::array kCadences{
                 &Scene::Output::trajectory_interval},
 };
 constexpr std::string_view kCadenceRule =
-    "converted to steps = every / dt, which must be a whole number (to 1e-9); 0 turns the output off; give at "
-    "most one of the two forms of an output (an override of one replaces the other from the file)";
+    "converted to steps = llround(every / dt), at least 1 (check prints the cadence it gives); 0 turns the output "
+    "off; give at most one of the two forms of an output (an override of one replaces the other from the file)";
 
 constexpr std::string_view kRoughBedRule =
     "with bed.type rough: radius_ratio < 0.8, because the periodic fit of the rough bed needs "
@@ -2198,13 +2198,11 @@ void resolve_output_cadence(Resolution& r) {
       fail(*every, std::string(c.interval) + " is also given (" + interval.location() + "); give one of " +
                        std::string(c.interval) + " (steps) and " + std::string(c.every) + " (s)");
     const double seconds = *(r.*c.seconds);
-    const double ratio = seconds / dt;
-    const double whole = std::round(ratio);
-    if (seconds > 0 && (whole < 1 || !(std::abs(ratio - whole) <= 1e-9 * whole) ||
-                        !(whole < static_cast<double>(std::numeric_limits<long>::max()))))
-      fail(*every, "is " + format_brief(ratio) + " steps of integration.dt = " + format_brief(dt) +
-                       " s; valid: a whole number of steps >= 1 (a multiple of dt), or 0 for none");
-    r.scene.output.*c.steps = static_cast<long>(whole);
+    const double steps = seconds > 0 ? std::max(1.0, std::round(seconds / dt)) : 0.0;
+    if (!(steps < static_cast<double>(std::numeric_limits<long>::max())))
+      fail(*every, "is " + format_brief(seconds / dt) + " steps of integration.dt = " + format_brief(dt) +
+                       " s, more than a run can count; valid: every / dt < 9.2e18");
+    r.scene.output.*c.steps = static_cast<long>(steps);
   }
 }
 
@@ -2282,7 +2280,7 @@ std::string emit_resolved(const Resolution& resolution) {
     for (const CadencePair& c : kCadences)
       if (key.path == c.interval && resolution.*c.seconds)
         out << YAML::Comment("from " + std::string(leaf_of(c.every)) + " = " +
-                             format_exact(*(resolution.*c.seconds)) + " s: steps = every / dt");
+                             format_exact(*(resolution.*c.seconds)) + " s: steps = llround(every / dt), >= 1");
   }
   if (!open_section.empty()) out << YAML::EndMap;
   out << YAML::EndMap;

@@ -81,8 +81,11 @@ TEST_CASE("guards: a disc below the bed's centre line trips the tunnelling guard
 TEST_CASE("guards: the CLI stops with exit 3 and writes the last good state and what tripped", "[guards]") {
   const fs::path dir = fresh_dir("stop");
   const fs::path out = dir / "blown.h5";
+  // Energy samples every 200 steps, so that a guard that names the discs trips before the energy
+  // balance does (sampled every 0.01 s, i.e. 10 steps here, the balance guard stops the run first).
   const auto [code, text] = shell_pair(std::string(CHUTE_BINARY) + " run " + CHUTE_SOURCE_DIR +
-                                  "/configs/quick-smooth-20.yaml --set integration.dt=0.001 -q -o " + out.string());
+                                  "/configs/quick-smooth-20.yaml --set integration.dt=0.001 "
+                                  "--set output.energy_interval=200 -q -o " + out.string());
   INFO(text);
   CHECK(code == 3);
   CHECK(text.find("guard '") != std::string::npos);

@@ -565,16 +565,16 @@ TEST_CASE("an output's cadence in seconds or in steps", "[scene_loader]") {
     const std::string steps = kMinimal + "output:\n  trajectory_interval: 7\n";
     CHECK(load(steps, {"output.trajectory_every=0.5"}).scene.output.trajectory_interval == 500);
   }
-  SECTION("a cadence that is not a whole number of steps, or shorter than one, is refused") {
-    const SceneError e = error_of(every, {"integration.dt=3e-5"});
+  SECTION("a cadence that is not a whole number of steps is the nearest one, and at least one step") {
+    CHECK(load(every, {"integration.dt=3e-5"}).scene.output.energy_interval == 333);
+    CHECK(load(kMinimal + "output:\n  energy_every: 0.0004\n").scene.output.energy_interval == 1);
+    const SceneError e = error_of(every, {"integration.dt=1e-300"});
     CHECK(e.key() == "output.energy_every");
-    CHECK_THAT(e.what(), Contains("is 333.333 steps of integration.dt = 3e-05 s"));
-    CHECK_THAT(e.what(), Contains("valid: a whole number of steps >= 1"));
-    CHECK(error_of(kMinimal + "output:\n  energy_every: 0.0004\n").key() == "output.energy_every");
+    CHECK_THAT(e.what(), Contains("more than a run can count"));
   }
   SECTION("the resolved YAML holds the step interval and the seconds it came from, and loads back") {
     const chute::LoadedScene loaded = load(every);
-    CHECK_THAT(loaded.resolved_yaml, Contains("trajectory_interval: 500  # from trajectory_every = 0.5 s"));
+    CHECK_THAT(loaded.resolved_yaml, Contains("trajectory_interval: 500  # from trajectory_every = 0.5 s: steps = llround(every / dt)"));
     const chute::Scene again = load(loaded.resolved_yaml).scene;
     CHECK(again.output.trajectory_interval == 500);
     CHECK(again.output.energy_interval == 10);
