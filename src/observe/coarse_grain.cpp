@@ -285,7 +285,9 @@ CgFields CoarseGrainer::fields() const {
   const std::vector<double> momentum = mean(sums_.momentum), flux = mean(sums_.momentum_flux);
   const std::vector<double> contacts = mean(sums_.contacts), fabric = mean(sums_.fabric);
   f.velocity.assign(2 * bins, kNaN);
-  f.kinetic_stress.assign(4 * bins, kNaN);
+  // An empty bin has no velocity (NaN) but no kinetic stress either (0), so that the stress is
+  // the kinetic plus the contact part in every bin.
+  f.kinetic_stress.assign(4 * bins, sums_.samples > 0 ? 0.0 : kNaN);
   f.stress.assign(4 * bins, kNaN);
   f.fabric.assign(4 * bins, kNaN);
   for (auto* v : {&f.pressure, &f.shear_stress, &f.friction, &f.temperature, &f.shear_rate, &f.inertial_number,
@@ -294,9 +296,9 @@ CgFields CoarseGrainer::fields() const {
   for (std::size_t k = 0; k < bins; ++k) {
     const double rho = f.mass_density[k];
     if (!(rho > 0)) {
-      // No material: no velocity, no kinetic stress; the contact stress may still pass through
-      // (a branch line crossing an empty bin), so the total is the contact part alone.
-      for (int a = 0; a < 4; ++a) f.stress[4 * k + a] = f.contact_stress[4 * k + a];
+      // No material: the contact stress may still pass through (a branch line crossing an empty
+      // bin), so the total is the contact part alone.
+      for (int a = 0; a < 4; ++a) f.stress[4 * k + a] = f.kinetic_stress[4 * k + a] + f.contact_stress[4 * k + a];
     } else {
       const double u[2] = {momentum[2 * k] / rho, momentum[2 * k + 1] / rho};
       f.velocity[2 * k] = u[0], f.velocity[2 * k + 1] = u[1];

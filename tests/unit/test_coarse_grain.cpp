@@ -208,6 +208,32 @@ TEST_CASE("coarse-grained kinetic stress of a shear flow without contacts is rho
   CHECK(f.shear_rate[mid] == Approx(-rate).epsilon(0.25));
 }
 
+TEST_CASE("an empty bin has no kinetic stress, and the stress is kinetic plus contact in every bin", "[cg]") {
+  // Discs in the lower third of the grid, contacts among them: the upper bins hold no material.
+  std::mt19937 rng(23);
+  const double length = 30 * kR, top = 30 * kR;
+  Discs d = random_discs(200, length, top / 3, rng);
+  std::normal_distribution<double> noise(0, 0.5);
+  for (std::size_t i = 0; i < d.size(); ++i) d.vx[i] = noise(rng), d.vy[i] = noise(rng);
+  const ContactList contacts = random_contacts(d, 400, rng);
+  for (const KernelCase& k : kKernels) {
+    CoarseGrainer cg(grid_for(k, 1.0 * kR, top, length));
+    cg.add(d, contacts, 0, 0.0);
+    const CgFields f = cg.fields();
+    long empty = 0;
+    for (long b = 0; b < cg.grid().bins; ++b) {
+      const auto q = static_cast<std::size_t>(b);
+      for (int a = 0; a < 4; ++a)
+        CHECK(f.stress[4 * q + a] == f.kinetic_stress[4 * q + a] + f.contact_stress[4 * q + a]);
+      if (f.mass_density[q] > 0) continue;
+      ++empty;
+      CHECK(std::isnan(f.velocity[2 * q]));
+      for (int a = 0; a < 4; ++a) CHECK(f.kinetic_stress[4 * q + a] == 0.0);
+    }
+    CHECK(empty > 5);
+  }
+}
+
 TEST_CASE("one contact between two discs in one bin gives the exact two-body stress", "[cg]") {
   const double length = 10 * kR, bin = 6 * kR;
   Discs d = discs_of(2, kR, 1.0);
