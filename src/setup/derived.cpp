@@ -15,6 +15,26 @@
 #include "setup/pile.hpp"
 
 namespace chute {
+namespace {
+// The damping ratio zeta = rate / (2 omega_0) of a contact resting under one disc's weight. Tsuji's
+// damping grows as xi^(1/4) while the Hertz spring's frequency grows as xi^(1/4) too, so its ratio
+// is alpha / (2 sqrt(3/2)) at every overlap (Tsuji, Tanaka & Ishida 1992); a Hertz contact
+// without weight on it (no gravity: zero resting overlap) has no frequency, and any damping
+// overdamps it.
+double resting_damping_ratio(NormalFamily family, double alpha, double rate, double omega0) {
+  if (family == NormalFamily::hertz_tsuji) return alpha / (2 * std::sqrt(1.5));
+  if (omega0 > 0) return rate / (2 * omega0);
+  return rate > 0 ? std::numeric_limits<double>::infinity() : 0.0;
+}
+
+std::string damping_regime(double ratio, const Scene& s) {
+  const bool tsuji = s.contact.normal_law == TsujiHertzNormal::scene_name;
+  const std::string at_every = tsuji ? "; hertz_tsuji: the same at every overlap" : "";
+  if (ratio == 0) return "no normal damping: elastic contacts";
+  return std::string(ratio > 1 ? "contacts are overdamped" : "contacts are underdamped") + at_every;
+}
+
+}  // namespace
 
 double hertz_collision_time(double m_eff, double k_N, double speed) {
   return 3.218 * std::pow(m_eff / k_N, 0.4) * std::pow(speed, -0.2);
@@ -56,11 +76,13 @@ DerivedQuantities derive_quantities(const Scene& s) {
   const double stiffness =
       family == NormalFamily::linear ? s.contact.k_N : 1.5 * s.contact.k_N * std::sqrt(rest_overlap);
   const double omega0 = std::sqrt(stiffness / m_eff);
-  const double rate = family == NormalFamily::hertz_tsuji
-                          ? s.contact.alpha * std::sqrt(s.contact.k_N / m_eff) * std::pow(rest_overlap, 0.25)
-                          : s.contact.gamma_N;
+  const double alpha = s.effects.normal_damping ? s.contact.alpha : 0.0;
+  const double rate = !s.effects.normal_damping           ? 0.0
+                      : family == NormalFamily::hertz_tsuji ? alpha * std::sqrt(s.contact.k_N / m_eff) *
+                                                                  std::pow(rest_overlap, 0.25)
+                                                            : s.contact.gamma_N;
   q.gamma_N_dt = rate * s.integration.dt;
-  q.resting_damping_ratio = omega0 > 0 ? rate / (2 * omega0) : 0;
+  q.resting_damping_ratio = resting_damping_ratio(family, alpha, rate, omega0);
   q.simulated_time = static_cast<double>(s.integration.steps) * s.integration.dt;
   // The estimate a run is refused by (check_discs_fit), so that check prints what decides.
   const double n = static_cast<double>(q.flow_discs);
@@ -172,7 +194,7 @@ std::string format_derived(const DerivedQuantities& q, const Scene& s, double to
       "steps per collision        %.0f at 10 m/s (t_c / dt)\n"
       "restitution error          %.2g%% expected at that resolution (%s; docs/reports/accuracy.md)\n"
       "damping rate x dt          %.4g (gamma_N dt; Tsuji: the rate at rest)\n"
-      "damping ratio at rest      %.3g (contacts are %s)\n"
+      "damping ratio at rest      %.3g (%s)\n"
       "simulated time             %.6g s in %ld steps of %g s\n"
       "memory (estimate)          %.3g MB\n"
       "output size (upper bound)  %.3g MB (%ld trajectory frames, %ld energy samples)\n",
@@ -183,7 +205,7 @@ std::string format_derived(const DerivedQuantities& q, const Scene& s, double to
       q.hertz_time_10, q.hertz_time_10 / s.integration.dt,
       100 * expected_restitution_error(s.integration.integrator, q.hertz_time_10 / s.integration.dt),
       to_string(s.integration.integrator).c_str(), q.gamma_N_dt, q.resting_damping_ratio,
-      q.resting_damping_ratio > 1 ? "overdamped" : "underdamped", q.simulated_time,
+      damping_regime(q.resting_damping_ratio, s).c_str(), q.simulated_time,
       s.integration.steps, s.integration.dt, q.memory_bytes / 1e6, q.output_bytes / 1e6,
       q.trajectory_frames, q.energy_frames);
   std::string out = buf + format_cadence(s);

@@ -7,7 +7,9 @@
 #include <sys/wait.h>
 
 #include <catch2/catch.hpp>
+#include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <set>
@@ -223,6 +225,35 @@ TEST_CASE("cli: check prints the derived quantities: --help works for every subc
   const Result unknown = shell(kBinary + " rnu configs/quick-smooth-20.yaml");
   CHECK(unknown.code == 1);
   CHECK(unknown.output.find("unknown subcommand 'rnu'") != std::string::npos);
+}
+
+// The number after `label` in check's output (-1 when it is not there).
+double number_after(const std::string& text, const std::string& label) {
+  const auto at = text.find(label);
+  return at == std::string::npos ? -1.0 : std::strtod(text.c_str() + at + label.size(), nullptr);
+}
+
+TEST_CASE("cli: check prints the damping ratio at rest - for Tsuji the same at every overlap and none without damping", "[cli]") {
+  const std::string scene = std::string(CHUTE_SOURCE_DIR) + "/configs/two-disc-collision.yaml";
+  // Tsuji's damping and the Hertz spring's frequency both grow as xi^(1/4): zeta = alpha / (2 sqrt(3/2)),
+  // also for these two discs without weight on them.
+  for (const char* restitution : {"0.9", "0.3"}) {
+    const Result tsuji = shell(kBinary + " check " + scene + " --set contact.normal_law=hertz_tsuji --set contact.k_N=100" +
+                               " --set contact.restitution=" + restitution);
+    INFO(tsuji.output);
+    REQUIRE(tsuji.code == 0);
+    const double alpha = number_after(tsuji.output, "alpha = ");
+    REQUIRE(alpha > 0);
+    CHECK(number_after(tsuji.output, "damping ratio at rest      ") == Approx(alpha / (2 * std::sqrt(1.5))).epsilon(2e-3));
+    CHECK(tsuji.output.find("hertz_tsuji: the same at every overlap") != std::string::npos);
+  }
+  const Result elastic = shell(kBinary + " check " + scene + " --set effects.normal_damping=false");
+  INFO(elastic.output);
+  CHECK(elastic.output.find("damping ratio at rest      0 (no normal damping: elastic contacts)") != std::string::npos);
+  CHECK(elastic.output.find("damping rate x dt          0 ") != std::string::npos);
+  // The paper's law under the weight of a disc: 43, overdamped.
+  const Result paper = shell(kBinary + " check " + std::string(CHUTE_SOURCE_DIR) + "/configs/paper-smooth-20.yaml");
+  CHECK(paper.output.find("damping ratio at rest      43 (contacts are overdamped)") != std::string::npos);
 }
 
 TEST_CASE("cli: check on a start file of several sizes prints their range", "[cli]") {
