@@ -9,8 +9,6 @@ import sys
 import time
 import traceback
 
-import h5py
-import numpy as np
 
 REPO = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 sys.path.insert(0, os.path.join(REPO, "scripts", "tools"))
@@ -67,7 +65,7 @@ def check_exit(r, code, what):
 
 def same_summaries(a, b, ignore=()):
     """Two sweep folders' summaries agree in every column but when and where the tasks ran (and
-    `ignore`): the CSV text and the HDF5 datasets bit for bit (floats as their 64-bit patterns)."""
+    `ignore`): the CSV text, and summary.h5 whole (h5same: objects, types, shapes, attributes, bits)."""
     skip = RUN_COLUMNS | set(ignore)
     ra, rb = summary_rows(a), summary_rows(b)
     check(len(ra) == len(rb), f"{len(ra)} rows in {a}, {len(rb)} in {b}")
@@ -76,20 +74,9 @@ def same_summaries(a, b, ignore=()):
         for c in x:
             if c not in skip:
                 check(x[c] == y[c], f"task {x['index']}: column {c} is {x[c]!r} in {a} but {y[c]!r} in {b}")
-    with h5py.File(os.path.join(a, "summary", "summary.h5")) as fa, \
-            h5py.File(os.path.join(b, "summary", "summary.h5")) as fb:
-        check(sorted(fa["summary"]) == sorted(fb["summary"]), "summary.h5: different datasets")
-        for c in fa["summary"]:
-            if c in skip:
-                continue
-            da, db = fa["summary"][c][()], fb["summary"][c][()]
-            check(da.dtype == db.dtype, f"summary.h5 {c}: dtype {da.dtype} vs {db.dtype}")
-            if da.dtype == np.float64:
-                check(np.array_equal(da.view(np.uint64), db.view(np.uint64)), f"summary.h5 {c}: not bitwise equal",
-                      f"{da!r}\n{db!r}")
-            else:
-                check(np.array_equal(da, db), f"summary.h5 {c}: differs", f"{da!r}\n{db!r}")
-            check(fa["summary"][c].attrs["units"] == fb["summary"][c].attrs["units"], f"summary.h5 {c}: units differ")
+    differences = h5same.same_files(os.path.join(a, "summary", "summary.h5"), os.path.join(b, "summary", "summary.h5"),
+                                    ["/"], excluded_paths=[f"/summary/{c}" for c in sorted(skip)])
+    check(not differences, "summary.h5 differs beyond the columns of when and where tasks ran", "\n".join(differences))
 
 
 def same_physics(a, b):
