@@ -65,6 +65,13 @@ add_test(NAME lammps_reads_dump
 set_tests_properties(lammps_reads_dump PROPERTIES LABELS export TIMEOUT 300
                      ENVIRONMENT "CHUTE_BIN=$<TARGET_FILE:chute-sim>")
 
+# render's picture height follows the typical frame, not the taller starting lattice.
+add_test(NAME render_height
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/system/test_render_height.py
+                 ${CMAKE_CURRENT_BINARY_DIR}/render-height)
+set_tests_properties(render_height PROPERTIES LABELS export TIMEOUT 300
+                     ENVIRONMENT "CHUTE_BIN=$<TARGET_FILE:chute-sim>")
+
 # The sweep tool against an attacker and a careless user (label tools): hostile names through
 # xargs and GNU parallel, values holding shell syntax, control characters, damaged files, inputs
 # edited mid-sweep, full disks (a tmpfs the test mounts; skipped without root), bad sweep files, and

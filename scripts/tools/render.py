@@ -67,8 +67,8 @@ def parse_args(argv):
     p.add_argument("--width", type=int, default=1280, help="picture width in pixels (default 1280)")
     p.add_argument("--vmax", type=float, help="top of the speed colour scale in m/s (default: the median over up to "
                    "40 frames spread over the run of each frame's 99th percentile of the speeds)")
-    p.add_argument("--ymax", type=float, help="top of the picture in m (default: the highest disc top in up to 40 of the "
-                   "frames drawn, with a margin)")
+    p.add_argument("--ymax", type=float, help="top of the picture in m (default: the median over up to 40 of the frames drawn "
+                   "of each frame's highest disc top, with a margin; a taller start is cut)")
     p.add_argument("--palette", action="store_true", help="PNG pictures in 256 colours (about a third of the size; "
                    "for a picture to publish, e.g. docs/figures/look-at-a-run.png)")
     p.add_argument("--ffmpeg", default=shutil.which("ffmpeg"), help="the ffmpeg binary (default: ffmpeg on PATH)")
@@ -320,7 +320,11 @@ class Picture:
         self.vmax = args.vmax or (float(np.median(speeds)) if speeds else 1.0) or 1.0
         bed_bottom = float(np.min(run.bed[:, 1] - run.bed_radius)) if len(run.bed_radius) else 0.0
         y0 = min(bed_bottom, 0.0)
-        y1 = args.ymax or max(max(tops) if tops else 1.0, y0 + 1e-9) * 1.04 + 0.02 * L
+        # The picture's top from the typical frame's highest disc top, as the colour scale: the
+        # lattice a run starts from stands higher than the pile it settles into, and would leave the
+        # top of every later frame empty (it is cut instead).
+        top = float(np.median(tops)) if tops else 1.0
+        y1 = args.ymax or max(top, y0 + 1e-9) * 1.04 + 0.02 * L
         self.extent = (y0, y1)
 
         # Pixels: fixed margins, the axes at the chute's aspect ratio (1 m is as long in x as in y),
