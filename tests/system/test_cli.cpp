@@ -7,7 +7,9 @@
 #include <sys/wait.h>
 
 #include <catch2/catch.hpp>
+#include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <set>
@@ -223,6 +225,35 @@ TEST_CASE("cli: check prints the derived quantities: --help works for every subc
   const Result unknown = shell(kBinary + " rnu configs/quick-smooth-20.yaml");
   CHECK(unknown.code == 1);
   CHECK(unknown.output.find("unknown subcommand 'rnu'") != std::string::npos);
+}
+
+// The number after `label` in check's output (-1 when it is not there).
+double number_after(const std::string& text, const std::string& label) {
+  const auto at = text.find(label);
+  return at == std::string::npos ? -1.0 : std::strtod(text.c_str() + at + label.size(), nullptr);
+}
+
+TEST_CASE("cli: check prints the damping ratio at rest - for Tsuji the same at every overlap and none without damping", "[cli]") {
+  const std::string scene = std::string(CHUTE_SOURCE_DIR) + "/configs/two-disc-collision.yaml";
+  // Tsuji's damping and the Hertz spring's frequency both grow as xi^(1/4): zeta = alpha / (2 sqrt(3/2)),
+  // also for these two discs without weight on them.
+  for (const char* restitution : {"0.9", "0.3"}) {
+    const Result tsuji = shell(kBinary + " check " + scene + " --set contact.normal_law=hertz_tsuji --set contact.k_N=100" +
+                               " --set contact.restitution=" + restitution);
+    INFO(tsuji.output);
+    REQUIRE(tsuji.code == 0);
+    const double alpha = number_after(tsuji.output, "alpha = ");
+    REQUIRE(alpha > 0);
+    CHECK(number_after(tsuji.output, "damping ratio at rest      ") == Approx(alpha / (2 * std::sqrt(1.5))).epsilon(2e-3));
+    CHECK(tsuji.output.find("hertz_tsuji: the same at every overlap") != std::string::npos);
+  }
+  const Result elastic = shell(kBinary + " check " + scene + " --set effects.normal_damping=false");
+  INFO(elastic.output);
+  CHECK(elastic.output.find("damping ratio at rest      0 (no normal damping: elastic contacts)") != std::string::npos);
+  CHECK(elastic.output.find("damping rate x dt          0 ") != std::string::npos);
+  // The paper's law under the weight of a disc: 43, overdamped.
+  const Result paper = shell(kBinary + " check " + std::string(CHUTE_SOURCE_DIR) + "/configs/paper-smooth-20.yaml");
+  CHECK(paper.output.find("damping ratio at rest      43 (contacts are overdamped)") != std::string::npos);
 }
 
 TEST_CASE("cli: check on a start file of several sizes prints their range", "[cli]") {
@@ -462,4 +493,49 @@ TEST_CASE("cli: render --png into a folder of an earlier render leaves exactly t
   const std::string manifest = slurp(png / "frames.json");
   CHECK(manifest.find("\"frame\": 2") != std::string::npos);
   CHECK(manifest.find("frame_00002.png") == std::string::npos);
+}
+
+TEST_CASE("cli: the output bound check prints holds the file of a run with every observer on", "[cli]") {
+  const fs::path dir = fresh_dir("bound");
+  // kSmallScene with every group a run can write, each as often as a record can come.
+  const fs::path scene = write(dir / "every-observer.yaml", std::string(kSmallScene) + R"(profiles:
+  interval: 20
+  average: 10
+clusters:
+  interval: 2000
+  min_steps: 100
+regime:
+  detect_kink: true
+  kink_after_time: 0.5
+  steady_tolerance: 0.05
+  steady_window: 0.5
+coarse_grain:
+  interval: 20
+  average: 10
+  steady_tolerance: 0.05
+contacts:
+  interval: 20
+)");
+  const Result check = shell(kBinary + " check " + scene.string());
+  INFO(check.output);
+  REQUIRE(check.code == 0);
+  const std::string label = "output size (upper bound)";
+  const std::size_t at = check.output.find(label);
+  REQUIRE(at != std::string::npos);
+  const std::string rest = check.output.substr(at + label.size());
+  REQUIRE(rest.find(" MB") != std::string::npos);
+  const double bound_bytes = std::stod(rest) * 1e6;
+
+  const fs::path out = dir / "every-observer.h5";
+  const Result run = shell(kBinary + " run " + scene.string() + " -q -o " + out.string());
+  INFO(run.output);
+  REQUIRE(run.code == 0);
+  const Result listing = shell("h5dump -n " + out.string());
+  for (const char* group : {"/particles/flow/position", "/observables/energy", "/observables/profiles",
+                            "/observables/clusters", "/observables/regime", "/observables/coarse_grain/steady",
+                            "/observables/contacts/normal_force"})
+    CHECK(listing.output.find(std::string(" ") + group + "\n") != std::string::npos);
+  const auto size = static_cast<double>(fs::file_size(out));
+  INFO("file " << size << " B, printed bound " << bound_bytes << " B");
+  CHECK(size <= bound_bytes);
 }
