@@ -11,7 +11,9 @@ Each page runs in a fresh directory of its own holding copies of configs/, scrip
 build/chute-sim (a symlink to CHUTE_BIN) and an empty out/, its commands in document order in one bash (so a later
 command reads an earlier one's files and shell variables), with `python3` meaning
 /usr/bin/python3. Nothing is written into the repository. A command fails the test when its exit
-code is not 0, or not the one its trailing marker names. The markers, as the last part of the
+code is not 0, or not the one its trailing marker names, and a page fails when its commands
+write, change or remove anything outside out/ (the copies of configs/, scripts/ and data/ stand for
+the repository). The markers, as the last part of the
 command's trailing comment (after `# ` or after `; ` within it):
 
   exit N          the command is expected to exit with code N, exactly
@@ -220,6 +222,26 @@ def fresh_directory(root, page):
     return work, bin_dir
 
 
+def tree_state(work):
+    """Every path under WORK but out/ with its size and modification time."""
+    state = {}
+    for folder, dirs, files in os.walk(work):
+        rel = os.path.relpath(folder, work)
+        if rel == "out":
+            dirs.clear()
+            continue
+        for name in files + dirs:
+            key = os.path.normpath(os.path.join(rel, name))
+            if key != "out":
+                st = os.lstat(os.path.join(folder, name))
+                state[key] = (st.st_size, st.st_mtime_ns)
+    return state
+
+
+def changed_outside_out(before, after):
+    return sorted(p for p in before.keys() | after.keys() if before.get(p) != after.get(p))
+
+
 def run_page(root, page, commands):
     """Runs a page's commands; returns (failure lines, seconds)."""
     work, bin_dir = fresh_directory(root, page)
@@ -227,6 +249,8 @@ def run_page(root, page, commands):
     script_path = os.path.join(work, ".commands.sh")
     with open(script_path, "w", encoding="utf-8") as f:
         f.write(page_script(commands, status_path))
+    open(status_path, "w").close()
+    before = tree_state(work)
     env = dict(os.environ, PATH=bin_dir + os.pathsep + os.environ["PATH"], CHUTE_BIN=BINARY,
                PYTHONDONTWRITEBYTECODE="1")
     started = time.monotonic()
@@ -237,11 +261,14 @@ def run_page(root, page, commands):
     except subprocess.TimeoutExpired as e:
         streams = (str(e.stdout or ""), f"{e.stderr or ''}\ntimed out after {PAGE_TIMEOUT_S} s")
     seconds = time.monotonic() - started
+    after = tree_state(work)
+    after[".status"] = before[".status"]
     with open(os.path.join(work, ".output.log"), "w", encoding="utf-8") as f:
         f.write("".join(streams))
     with open(status_path, encoding="utf-8") as f:
         codes = dict(tuple(map(int, ln.split())) for ln in f if ln.strip())
-    failures = []
+    failures = [f"{page}: its commands wrote, changed or removed {path}, outside out/"
+                for path in changed_outside_out(before, after)]
     for k, command in enumerate(commands):
         code = codes.get(k)
         printed = [ln for stream in streams for ln in command_output(stream, k)]
