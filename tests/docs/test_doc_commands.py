@@ -2,19 +2,18 @@
 """Every shell command of README.md and docs/guide/*.md runs (ctest doc_commands, label docs).
 
 The fenced blocks of those pages follow one rule: every fence names its language. `sh` and `bash`
-blocks are commands; in a `console` block the lines starting with `$ ` are commands and the rest
+blocks are commands. In a `console` block the lines starting with `$ ` are commands and the rest
 is their output, each line of which the command must print (a line `...` stands for lines left
-out, a line ending in `...` for the rest of its line); `text` blocks are output and never run; `python` and `yaml` blocks are not shell.
-An unnamed fence fails the test.
+out, a line ending in `...` for the rest of its line). `text` blocks are output and never run;
+`python` and `yaml` blocks are not shell. An unnamed fence fails the test.
 
 Each page runs in a fresh directory of its own holding copies of configs/, scripts/ and data/,
-build/chute-sim (a symlink to CHUTE_BIN) and an empty out/, its commands in document order in one bash (so a later
-command reads an earlier one's files and shell variables), with `python3` meaning
-/usr/bin/python3. Nothing is written into the repository. A command fails the test when its exit
-code is not 0, or not the one its trailing marker names, and a page fails when its commands
-write, change or remove anything outside out/ (the copies of configs/, scripts/ and data/ stand for
-the repository). The markers, as the last part of the
-command's trailing comment (after `# ` or after `; ` within it):
+build/chute-sim (a symlink to CHUTE_BIN) and an empty out/, its commands in document order in one
+bash (so a later command reads an earlier one's files and shell variables), with `python3`
+meaning /usr/bin/python3. A command fails the test when its exit code is not 0, or not the one its
+marker names; a page fails when its commands write, change or remove anything outside out/ (the
+copies stand for the repository). A marker is the last part of the command's trailing comment
+(the comment itself, or what follows its last `; `):
 
   exit N          the command is expected to exit with code N, exactly
   quick-in-test   a single `build/chute-sim run ...`; the test appends QUICK_RUN to it
@@ -29,6 +28,7 @@ import glob
 import os
 import re
 import shutil
+import signal
 import subprocess
 import sys
 import time
@@ -42,6 +42,7 @@ RUN_LANGUAGES = {"sh", "bash"}
 KNOWN_LANGUAGES = RUN_LANGUAGES | {"console", "text", "python", "yaml"}
 COPIED_FOLDERS = ("configs", "scripts", "data")
 PAGE_TIMEOUT_S = 400
+HARNESS = ".harness"   # in each page's directory: the script, exit codes and output of its commands
 
 FENCE = re.compile(r"^\s*```(\S*)\s*$")
 HEREDOC = re.compile(r"<<-?\s*['\"]?(\w+)['\"]?")
@@ -216,25 +217,22 @@ def fresh_directory(root, page):
     for folder in COPIED_FOLDERS:
         shutil.copytree(os.path.join(REPO, folder), os.path.join(work, folder),
                         symlinks=True, ignore=shutil.ignore_patterns("__pycache__"))
-    bin_dir = os.path.join(work, ".bin")
+    bin_dir = os.path.join(work, HARNESS, "bin")
     os.makedirs(bin_dir)
     os.symlink("/usr/bin/python3", os.path.join(bin_dir, "python3"))
     return work, bin_dir
 
 
 def tree_state(work):
-    """Every path under WORK but out/ with its size and modification time."""
+    """Every path under WORK but out/ and the harness's own with its size and modification time."""
     state = {}
     for folder, dirs, files in os.walk(work):
-        rel = os.path.relpath(folder, work)
-        if rel == "out":
-            dirs.clear()
-            continue
+        if folder == work:
+            dirs[:] = [d for d in dirs if d not in ("out", HARNESS)]
         for name in files + dirs:
-            key = os.path.normpath(os.path.join(rel, name))
-            if key != "out":
-                st = os.lstat(os.path.join(folder, name))
-                state[key] = (st.st_size, st.st_mtime_ns)
+            path = os.path.join(folder, name)
+            st = os.lstat(path)
+            state[os.path.relpath(path, work)] = (st.st_size, st.st_mtime_ns)
     return state
 
 
@@ -245,25 +243,18 @@ def changed_outside_out(before, after):
 def run_page(root, page, commands):
     """Runs a page's commands; returns (failure lines, seconds)."""
     work, bin_dir = fresh_directory(root, page)
-    status_path = os.path.join(work, ".status")
-    script_path = os.path.join(work, ".commands.sh")
+    status_path = os.path.join(work, HARNESS, "exit-codes")
+    script_path = os.path.join(work, HARNESS, "commands.sh")
     with open(script_path, "w", encoding="utf-8") as f:
         f.write(page_script(commands, status_path))
-    open(status_path, "w").close()
     before = tree_state(work)
     env = dict(os.environ, PATH=bin_dir + os.pathsep + os.environ["PATH"], CHUTE_BIN=BINARY,
                PYTHONDONTWRITEBYTECODE="1")
     started = time.monotonic()
-    try:
-        done = subprocess.run(["bash", script_path], cwd=work, env=env, stdin=subprocess.DEVNULL,
-                              capture_output=True, text=True, timeout=PAGE_TIMEOUT_S)
-        streams = (done.stdout, done.stderr)
-    except subprocess.TimeoutExpired as e:
-        streams = (str(e.stdout or ""), f"{e.stderr or ''}\ntimed out after {PAGE_TIMEOUT_S} s")
+    streams = run_script(script_path, work, env)
     seconds = time.monotonic() - started
     after = tree_state(work)
-    after[".status"] = before[".status"]
-    with open(os.path.join(work, ".output.log"), "w", encoding="utf-8") as f:
+    with open(os.path.join(work, HARNESS, "output.log"), "w", encoding="utf-8") as f:
         f.write("".join(streams))
     with open(status_path, encoding="utf-8") as f:
         codes = dict(tuple(map(int, ln.split())) for ln in f if ln.strip())
@@ -282,6 +273,19 @@ def run_page(root, page, commands):
     return failures, seconds
 
 
+def run_script(script_path, work, env):
+    """(stdout, stderr) of the page's script; on a timeout its whole process group is killed."""
+    shell = subprocess.Popen(["bash", script_path], cwd=work, env=env, stdin=subprocess.DEVNULL,
+                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                             start_new_session=True)
+    try:
+        return shell.communicate(timeout=PAGE_TIMEOUT_S)
+    except subprocess.TimeoutExpired:
+        os.killpg(shell.pid, signal.SIGKILL)
+        out, err = shell.communicate()
+        return out, f"{err}\ntimed out after {PAGE_TIMEOUT_S} s"
+
+
 def command_output(stream, k):
     """The lines command k printed on one stream (between its marker line and the next)."""
     lines, inside = [], False
@@ -294,17 +298,20 @@ def command_output(stream, k):
 
 
 def main():
-    root = os.path.abspath(sys.argv[1]) if len(sys.argv) > 1 else os.path.join(REPO, "build", "doc-commands")
+    if len(sys.argv) < 2:
+        raise SystemExit(__doc__.split("usage: ")[-1])
+    root = os.path.abspath(sys.argv[1])
     os.makedirs(root, exist_ok=True)
-    pages = sys.argv[2:] or (["README.md"] + sorted(os.path.relpath(p, REPO)
-                                                    for p in glob.glob(os.path.join(REPO, "docs/guide/*.md"))))
+    guide = sorted(os.path.relpath(p, REPO) for p in glob.glob(os.path.join(REPO, "docs/guide/*.md")))
+    pages = sys.argv[2:] or ["README.md"] + guide
     problems, runnable = [], {}
     for page in pages:
         commands, errors = page_commands(page)
         problems += errors
         problems += [p for c in commands if c.long_by and (p := long_mark_problem(c))]
         runnable[page] = [c for c in commands if not c.long_by]
-        print(f"{page}: {len(runnable[page])} commands to run, {len(commands) - len(runnable[page])} marked long")
+        long_count = len(commands) - len(runnable[page])
+        print(f"{page}: {len(runnable[page])} commands to run, {long_count} marked long")
     with concurrent.futures.ThreadPoolExecutor(max_workers=2) as pool:
         results = {page: pool.submit(run_page, root, page, cmds) for page, cmds in runnable.items() if cmds}
         for page, future in results.items():
