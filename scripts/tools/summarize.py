@@ -96,13 +96,13 @@ def plot_velocity_vs_angle(points, path, note="", window=0.2):
     fig.tight_layout()
     fig.savefig(path, dpi=100)
     plt.close(fig)
-    print("wrote", path)
 
 
 def plot(rows, path):
     plot_velocity_vs_angle([{"group": f"{r['bed'] or '?'} bed", "angle_deg": r["angle_deg"],
                              "mean_vx": r["mean_vx"], "end_time_s": r["end_time_s"],
                              "ok": r["status"] in ("completed", "steady_state")} for r in rows], path)
+    print("wrote", path)
 
 
 def main(argv):
