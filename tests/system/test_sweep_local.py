@@ -80,6 +80,7 @@ def case_jobs():
     a, b = os.path.join(d, "a"), os.path.join(d, "b")
     r1 = s.sweep("run", f, "--out", a, "--jobs", 1, "--launcher", "xargs")
     check_six(a, r1)
+    s.check(".tmp-" not in r1.stdout, "the gather names the files it wrote, not their temporary names", r1.stdout)
     launcher = "parallel" if subprocess.run(["which", "parallel"], capture_output=True).returncode == 0 else "xargs"
     s.check(launcher == "parallel", "GNU parallel is installed (scripts/install-deps.sh)")
     r2 = s.sweep("run", f, "--out", b, "--jobs", 2, "--launcher", launcher)
