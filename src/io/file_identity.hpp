@@ -45,6 +45,16 @@ inline bool locked_by_another_writer(const std::string& path) {
   return held;
 }
 
+// Why an existing `path` is not replaced without --overwrite: a directory is never replaced at
+// all, so --overwrite is no advice for one.
+inline std::string existing_output_refusal(const std::string& path) {
+  struct stat st{};
+  if (::stat(path.c_str(), &st) == 0 && S_ISDIR(st.st_mode))
+    return "output " + path + " is a directory; give -o a file name (e.g. " +
+           (path.empty() || path.back() == '/' ? path : path + "/") + "run.h5)";
+  return "output file " + path + " exists; pass --overwrite to replace it";
+}
+
 // Copies the file at `from` to a new file `to` (which must not exist), flushed to the disk.
 // Returns "" on success, else the reason (the partial copy is removed).
 inline std::string copy_whole_file(const std::string& from, const std::string& to) {

@@ -11,6 +11,7 @@
 #include <filesystem>
 #include <limits>
 
+#include "io/file_identity.hpp"
 #include "io/h5_toolkit.hpp"
 
 namespace chute {
@@ -297,7 +298,7 @@ class StagedText {
   StagedText(const std::string& output, bool overwrite) : output_(output) {
     std::error_code ec;
     if (std::filesystem::exists(output, ec) && !overwrite)
-      throw UsageError(output + " exists; give --overwrite to replace it");
+      throw UsageError(existing_output_refusal(output));
     staging_ = output + ".part-" + std::to_string(::getpid());
     file_ = std::fopen(staging_.c_str(), "wb");
     if (file_ == nullptr) throw IoError("cannot create " + staging_ + ": " + std::strerror(errno));

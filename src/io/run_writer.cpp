@@ -18,6 +18,7 @@
 #include "io/file_identity.hpp"
 #include "io/h5_toolkit.hpp"
 #include "io/layout.hpp"
+#include "io/xdmf_writer.hpp"
 
 namespace chute {
 using namespace h5;
@@ -57,15 +58,17 @@ class Hdf5RunWriter final : public RunWriter {
     const std::string staging = staging_path(path, "partial");
     Handle fapl = own_plist(ctx_, H5Pcreate(H5P_FILE_ACCESS), "creating the file access property list");
     file_ = Handle(H5Fcreate(staging.c_str(), H5F_ACC_EXCL, H5P_DEFAULT, fapl.get()), H5Fclose);
-    if (!file_.valid()) ctx_.fail("cannot create the output file (as " + staging + " first)");
+    if (!file_.valid()) {
+      remove_staging(staging);  // HDF5 leaves the file it created when it cannot write to it (a full disk)
+      ctx_.fail("cannot create the output file (as " + staging + " first)");
+    }
     try {
       write_header(meta, fixed);
       flush();
       move_into_place(staging, path, overwrite);
     } catch (...) {
       close_all_noexcept();
-      std::error_code ec;
-      std::filesystem::remove(staging, ec);  // a half-written file would only mislead
+      remove_staging(staging);
       throw;
     }
   }
@@ -79,14 +82,13 @@ class Hdf5RunWriter final : public RunWriter {
     if (locked_by_another_writer(path))
       ctx_.fail("another process is writing it (it holds the file's lock); not resumed");
     const std::string staging = staging_path(path, "resume");
-    std::error_code ec;
-    std::filesystem::remove(staging, ec);  // a copy left by a killed resume of this process id
+    remove_staging(staging);  // a copy left by a killed resume of this process id
     if (const std::string why = copy_whole_file(path, staging); !why.empty())
       ctx_.fail("cannot copy it to " + staging + " to resume it safely (" + why +
                 "; a resume needs room for one more copy of the file)");
     file_ = Handle(H5Fopen(staging.c_str(), H5F_ACC_RDWR, H5P_DEFAULT), H5Fclose);
     if (!file_.valid()) {
-      std::filesystem::remove(staging, ec);
+      remove_staging(staging);
       ctx_.fail("cannot open it for writing (after a crash that left HDF5's status flag set, `h5clear -s " + path +
                 "` clears it)");
     }
@@ -117,7 +119,7 @@ class Hdf5RunWriter final : public RunWriter {
       move_into_place(staging, path, true);
     } catch (...) {
       close_all_noexcept();
-      std::filesystem::remove(staging, ec);
+      remove_staging(staging);
       throw;
     }
   }
@@ -425,6 +427,12 @@ class Hdf5RunWriter final : public RunWriter {
     return (p.parent_path() / ("." + p.filename().string() + "." + why + "-" + std::to_string(::getpid()))).string();
   }
 
+  // A file that never became the output would only mislead.
+  static void remove_staging(const std::string& staging) noexcept {
+    std::error_code ec;
+    std::filesystem::remove(staging, ec);
+  }
+
   // Gives the file at `staging` the output's name. Without `overwrite` an existing output stays
   // (link fails on it); with it, one that another process is writing stays too.
   void move_into_place(const std::string& staging, const std::string& path, bool overwrite) {
@@ -439,12 +447,15 @@ class Hdf5RunWriter final : public RunWriter {
         throw IoError("cannot move " + staging + " to " + path + ": " + std::strerror(errno));
     } else {
       if (::link(staging.c_str(), path.c_str()) != 0) {
-        if (errno == EEXIST) throw IoError("output file " + path + " exists; pass --overwrite to replace it");
+        if (errno == EEXIST) throw IoError(existing_output_refusal(path));
         throw IoError("cannot create " + path + ": " + std::strerror(errno));
       }
       ::unlink(staging.c_str());
     }
     identity_ = identity_of(path);
+    // A sidecar left beside the name describes the file just replaced (or removed), not this one:
+    // ParaView would show the old run's frames over this file until the run writes its own.
+    remove_xdmf_sidecar(path);
   }
 
   // The run's file must still be the one at its path: a folder removed or a file replaced
@@ -797,9 +808,7 @@ std::unique_ptr<RunWriter> RunWriter::create(const std::string& path, bool overw
   prepare_hdf5();
   H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
   std::error_code ec;
-  if (!overwrite && std::filesystem::exists(path, ec)) {
-    throw IoError("output file " + path + " exists; pass --overwrite to replace it");
-  }
+  if (!overwrite && std::filesystem::exists(path, ec)) throw IoError(existing_output_refusal(path));
   if (overwrite && locked_by_another_writer(path))
     throw IoError("output file " + path + " is being written by another process (it holds the file's lock); "
                   "not replaced");

@@ -122,12 +122,35 @@ void strip_byte_order_mark(std::string& line) {
   if (line.compare(0, kBom.size(), kBom) == 0) line.erase(0, kBom.size());
 }
 
-// Rows after the header, counted without keeping them, so the table is sized once (and a file
-// too large for memory is refused before it is read).
-std::size_t count_rows(std::istream& in) {
+// No disc's row comes near this (the limit of a scene file too); a longer line is a damaged or
+// foreign file, refused before it takes memory (std::getline would grow the string to the whole
+// line, gigabytes for a file of one long line, and stop reading at the first line it cannot hold).
+constexpr std::size_t kMaxCsvLineBytes = 1024 * 1024;
+
+// Reads line `line_no` of the CSV start file `path` into `line`, without its '\n'; false at the
+// end of the file. A line longer than kMaxCsvLineBytes is a SceneError naming the line.
+bool read_csv_line(std::istream& in, std::string& line, const std::string& path, std::size_t line_no) {
+  line.clear();
+  std::streambuf& buffer = *in.rdbuf();
+  for (int ch = buffer.sbumpc(); ch != std::char_traits<char>::eof(); ch = buffer.sbumpc()) {
+    if (ch == '\n') return true;
+    if (line.size() == kMaxCsvLineBytes)
+      throw SceneError("initial.file", 0,
+                       path + ":" + std::to_string(line_no) + ": the line is longer than " +
+                           std::to_string(kMaxCsvLineBytes / (1024 * 1024)) +
+                           " MiB, which no row of discs needs: not a CSV start file, or a damaged one");
+    line.push_back(static_cast<char>(ch));
+  }
+  in.setstate(std::ios::eofbit);
+  return !line.empty();
+}
+
+// Rows after the header (line 1), counted without keeping them, so the table is sized once (and
+// a file too large for memory is refused before it is read).
+std::size_t count_rows(std::istream& in, const std::string& path) {
   std::size_t rows = 0;
   std::string line;
-  while (std::getline(in, line))
+  for (std::size_t line_no = 2; read_csv_line(in, line, path, line_no); ++line_no)
     if (!is_blank(line)) ++rows;
   return rows;
 }
@@ -329,7 +352,7 @@ DiscTable read_discs_csv(const std::string& path, const Scene& s) {
   std::ifstream in(path);
   if (!in) throw IoError("cannot read initial.file '" + path + "'");
   std::string line;
-  if (!std::getline(in, line)) throw SceneError("initial.file", 0, path + ": empty CSV file");
+  if (!read_csv_line(in, line, path, 1)) throw SceneError("initial.file", 0, path + ": empty CSV file");
   strip_byte_order_mark(line);
   const auto header = split_csv(line);
   std::map<std::string, std::size_t> column;
@@ -345,15 +368,13 @@ DiscTable read_discs_csv(const std::string& path, const Scene& s) {
       throw SceneError("initial.file", 0,
                        path + ": unknown column '" + excerpt(name) + "'; valid: x,y,vx,vy,omega,radius,mass");
   const std::streampos body = in.tellg();
-  const std::size_t rows = count_rows(in);
+  const std::size_t rows = count_rows(in, path);
   check_discs_fit(s, static_cast<double>(rows), "initial.file", path + " (" + std::to_string(rows) + " rows)");
   in.clear();
   in.seekg(body);
   DiscTable t;
   for (auto* v : {&t.x, &t.y, &t.vx, &t.vy, &t.omega, &t.radius, &t.mass}) v->reserve(rows);
-  int line_no = 1;
-  while (std::getline(in, line)) {
-    ++line_no;
+  for (std::size_t line_no = 2; read_csv_line(in, line, path, line_no); ++line_no) {
     if (is_blank(line)) continue;
     const auto cells = split_csv(line);
     const std::string where = path + ":" + std::to_string(line_no);

@@ -10,6 +10,7 @@
 #include <fstream>
 #include <string>
 
+#include "support/child_process.hpp"
 #include "support/shell_support.hpp"
 
 namespace fs = std::filesystem;
@@ -18,6 +19,7 @@ namespace {
 
 using Result = chute::testing::ShellResult;
 using chute::testing::shell;
+using chute::testing::quoted;
 fs::path fresh_dir(const std::string& name) { return chute::testing::fresh_test_dir("cli", name); }
 
 
@@ -265,4 +267,45 @@ TEST_CASE("cli: a guard's advice names only remedies the scene can use", "[cli]"
   CHECK(damped.code == 3);
   CHECK(damped.output.find("effects.clamp_normal_force: true") != std::string::npos);
   CHECK(damped.output.find("gamma_N dt = 1;") != std::string::npos);
+}
+
+TEST_CASE("cli: a CSV start file with an over-long line is refused naming the line - no row is ever dropped", "[cli]") {
+  const fs::path dir = fresh_dir("long-line");
+  const std::string header = "x,y,vx,vy,omega,radius,mass\n";
+  const std::string rows_after = "160,50,0,0,0,10,1\n190,50,0,0,0,10,1\n";
+  const fs::path scene = write(dir / "start.yaml",
+                               "chute:\n  angle_deg: 0\n  length_R: 40\nbed:\n  type: none\ninitial:\n  kind: file\n"
+                               "  file: discs.csv\nintegration:\n  dt: 1e-4\n  steps: 10\n");
+  // A 4 MiB line (line 3): refused at once, without reading it whole.
+  write(dir / "discs.csv", header + "100,50,0,0,0,10,1\n" + std::string(4 << 20, '7') + "\n" + rows_after);
+  const Result refused = shell(kBinary + " check " + quoted(scene));
+  INFO(refused.output);
+  CHECK(refused.code == 2);
+  CHECK(refused.output.find("discs.csv:3: the line is longer than 1 MiB") != std::string::npos);
+  // A row padded to just under the limit is a row like any other: the rows after it are read.
+  write(dir / "discs.csv", header + "100,50,0,0,0,10,1" + std::string(1000 * 1000, ' ') + "\n130,50,0,0,0,10,1\n" + rows_after);
+  const Result read = shell(kBinary + " check " + quoted(scene));
+  INFO(read.output);
+  CHECK(read.code == 0);
+  CHECK(read.output.find("flow discs                 4 ") != std::string::npos);
+}
+
+TEST_CASE("cli: an output that is a directory is named as one - and --overwrite is not offered", "[cli]") {
+  const fs::path dir = fresh_dir("output-dir");
+  const fs::path scene = write(dir / "small.yaml", kSmallScene);
+  fs::create_directories(dir / "out");
+  const fs::path run = dir / "run.h5";
+  REQUIRE(shell(kBinary + " run -q " + quoted(scene) + " -o " + quoted(run)).code == 0);
+  const std::vector<std::pair<std::string, int>> commands = {
+      {kBinary + " run -q " + quoted(scene) + " -o " + quoted(dir / "out"), 4},
+      {kBinary + " cg -q " + quoted(run) + " -o " + quoted(dir / "out"), 4},
+      {kBinary + " export -q " + quoted(run) + " --format extxyz -o " + quoted(dir / "out"), 1}};
+  for (const auto& [command, code] : commands) {
+    const Result r = shell(command);
+    INFO(command << "\n" << r.output);
+    CHECK(r.code == code);
+    CHECK(r.output.find((dir / "out").string() + " is a directory") != std::string::npos);
+    CHECK(r.output.find("--overwrite") == std::string::npos);
+    CHECK(fs::is_empty(dir / "out"));
+  }
 }

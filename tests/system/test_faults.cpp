@@ -509,3 +509,59 @@ TEST_CASE("faults: a damaged trajectory chunk is named by verify - and a resume 
   CHECK(resume.output.find("row 2 of /particles/flow/velocity/value") != std::string::npos);
   CHECK(same_bytes(out, before));
 }
+
+TEST_CASE("faults: an output that cannot be created on a full disk leaves no hidden partial file", "[faults]") {
+  const fs::path dir = fresh_dir("create-full");
+  const SmallDisk disk(dir / "disk", 64);
+  if (!disk.mounted()) {
+    WARN("cannot mount a small tmpfs here (needs root and CAP_SYS_ADMIN): skipping the full-disk creation case");
+    return;
+  }
+  // The disk filled to the last byte, then with 4 and 16 KiB left: the file cannot be created, or
+  // its header cannot be flushed.
+  const fs::path fill = dir / "disk" / "fill";
+  {
+    std::ofstream out(fill, std::ios::binary);
+    const std::string block(1024, 'x');
+    while (out.write(block.data(), static_cast<std::streamsize>(block.size())) && out.flush()) {
+    }
+  }
+  const auto full_size = fs::file_size(fill);
+  for (const std::uintmax_t room : {0, 4 * 1024, 16 * 1024}) {
+    fs::resize_file(fill, full_size - room);
+    const fs::path out = dir / "disk" / "s.h5";
+    const Result r = shell("timeout -s KILL 60 " + kBinary + " run " + kQuickScene + " -q -o " + quoted(out));
+    INFO(room << " bytes left:\n" << r.output);
+    CHECK(r.code == 4);
+    CHECK(r.output.find("No space left on device") != std::string::npos);
+    for (const auto& entry : fs::directory_iterator(dir / "disk")) CHECK(entry.path() == fill);
+    fs::remove(out);
+  }
+}
+
+TEST_CASE("faults: a run --overwrite killed after it took the name leaves no sidecar of the run it replaced",
+          "[faults]") {
+  const fs::path dir = fresh_dir("stale-sidecar");
+  const fs::path out = dir / "run.h5";
+  REQUIRE(shell(kBinary + " run " + kQuickScene + " -q -o " + quoted(out)).code == 0);
+  REQUIRE(fs::exists(dir / "run.xdmf"));
+  REQUIRE(fs::exists(dir / "run.xdmf.hdf5"));
+  struct stat before{};
+  REQUIRE(::stat(out.c_str(), &before) == 0);
+  Child child({"run", kQuickScene, "--set", "integration.end_time=1000", "--overwrite", "-q", "-o", out.string()},
+              dir / "second.log");
+  auto replaced = [&] {
+    struct stat now{};
+    return ::stat(out.c_str(), &now) == 0 && now.st_ino != before.st_ino;
+  };
+  const auto deadline = std::chrono::steady_clock::now() + 10s;
+  while (!replaced() && std::chrono::steady_clock::now() < deadline) std::this_thread::sleep_for(5ms);
+  REQUIRE(replaced());
+  std::this_thread::sleep_for(300ms);
+  child.signal(SIGKILL);
+  const auto status = child.wait_for(5s);
+  REQUIRE(status.has_value());
+  REQUIRE(WIFSIGNALED(*status));
+  CHECK_FALSE(fs::exists(dir / "run.xdmf"));
+  CHECK_FALSE(fs::exists(dir / "run.xdmf.hdf5"));
+}
