@@ -109,6 +109,39 @@ def row_written(ds, k):
         return True
 
 
+def written_rows(ds):
+    """Rows of a dataset that lie in chunks the file holds: a series resized past its data claims rows
+    that read as zeros, 10**9 of them in a file that lies. Row blocks are visited from the first only
+    until every stored chunk is found, never the unwritten rows one by one."""
+    if ds.chunks is None or ds.shape[0] == 0:
+        return ds.shape[0]
+    try:
+        stored = ds.id.get_num_chunks()
+        coords = [0] * ds.ndim
+
+        def count(dim):
+            if dim == ds.ndim:
+                return 1 if ds.id.get_chunk_info_by_coord(tuple(coords)).size > 0 else 0
+            found = 0
+            for o in range(0, ds.shape[dim], ds.chunks[dim]):
+                coords[dim] = o
+                found += count(dim + 1)
+            return found
+
+        found = empty = written = 0
+        for first in range(0, ds.shape[0], ds.chunks[0]):
+            if found >= stored or empty > stored + 1024:
+                break
+            coords[0] = first
+            in_block = count(1)
+            found += in_block
+            empty += in_block == 0
+            written = min(ds.shape[0], first + ds.chunks[0]) if in_block else written
+        return written
+    except (AttributeError, RuntimeError):  # an h5py or HDF5 without chunk queries: trust the extent
+        return ds.shape[0]
+
+
 def complete_rows(rows, datasets, steps):
     while rows > 0 and not all(row_written(d, rows - 1) for d in datasets):
         rows -= 1
@@ -156,7 +189,7 @@ class Run:
             self.length = float(f["parameters"].attrs["chute_length_m"])
             self.angle = float(f["parameters"].attrs.get("angle_deg", float("nan")))
             self.status = f["parameters/run_status"].attrs.get("status", "")
-            rows = min(self.pos.shape[0], self.vel.shape[0], f[STEPS].shape[0], f[TIMES].shape[0])
+            rows = min(written_rows(d) for d in (self.pos, self.vel, f[STEPS], f[TIMES]))
             steps = f[STEPS][:rows]
             rows = complete_rows(rows, [self.pos, self.vel], steps)
             self.steps, self.times = steps[:rows], f[TIMES][:rows]
@@ -172,7 +205,7 @@ class Run:
         if CLUSTER_IDS in f and CLUSTER_STEPS in f:
             ids = f[CLUSTER_IDS]
             if ids.ndim == 2 and ids.shape[1] == n:
-                crows = min(ids.shape[0], f[CLUSTER_STEPS].shape[0])
+                crows = min(written_rows(ids), written_rows(f[CLUSTER_STEPS]))
                 csteps = f[CLUSTER_STEPS][:crows]
                 crows = complete_rows(crows, [ids], csteps)
                 self.cluster_ids, self.cluster_steps = ids, csteps[:crows]

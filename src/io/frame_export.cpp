@@ -76,17 +76,6 @@ bool row_written(const OpenDataset& d, hsize_t k) {
   return written;
 }
 
-std::vector<double> read_rows(const Ctx& c, const OpenDataset& d, const std::string& name, hsize_t rows) {
-  std::vector<double> out(rows);
-  if (rows == 0) return out;
-  Handle fspace = own_space(c, H5Dget_space(d.ds.get()), "getting the dataspace of " + name);
-  const hsize_t start = 0;
-  c.check(H5Sselect_hyperslab(fspace.get(), H5S_SELECT_SET, &start, nullptr, &rows, nullptr), "selecting rows of " + name);
-  Handle mspace = own_space(c, H5Screate_simple(1, &rows, nullptr), "creating a memory dataspace");
-  c.check(H5Dread(d.ds.get(), H5T_NATIVE_DOUBLE, mspace.get(), fspace.get(), H5P_DEFAULT, out.data()), "reading " + name);
-  return out;
-}
-
 // Row k of a (rows, n) dataset.
 template <typename T>
 void read_row(const Ctx& c, const OpenDataset& d, const std::string& name, hsize_t k, hid_t mem_type, std::vector<T>& out) {
@@ -181,19 +170,23 @@ TrajectoryReader::TrajectoryReader(const std::string& path) : impl_(std::make_un
   e.position = m.position.dims[0], e.velocity = m.velocity.dims[0], e.angular_velocity = m.omega.dims[0];
   e.image = m.image.dims[0], e.steps = steps.dims[0], e.times = times.dims[0];
   std::size_t rows = std::min({e.position, e.velocity, e.angular_velocity, e.image, e.steps, e.times});
-  std::vector<double> step_values = read_rows(c, steps, kSteps, rows);
+  rows = std::min<std::size_t>({rows, written_rows(c, m.position, kPosition), written_rows(c, m.velocity, kVelocity),
+                   written_rows(c, m.omega, kOmega), written_rows(c, m.image, kImage), written_rows(c, steps, kSteps),
+                   written_rows(c, times, kTimes)});
+  std::vector<double> step_values = read_first_rows(c, steps, kSteps, rows);
   rows = complete_rows(rows, {&m.position, &m.velocity, &m.omega, &m.image}, step_values);
   info.frames = rows;
   for (double s : step_values) info.steps.push_back(static_cast<long>(s));
-  info.times = read_rows(c, times, kTimes, rows);
+  info.times = read_first_rows(c, times, kTimes, rows);
 
   if (object_exists(c, f, kClusterIds)) {
     info.has_clusters = true;
     m.cluster_ids = need(c, f, kClusterIds, 2, {n});
     OpenDataset cluster_steps = need(c, f, kClusterSteps, 1, {});
     e.cluster_ids = m.cluster_ids.dims[0];
-    std::size_t crows = std::min<std::size_t>(e.cluster_ids, cluster_steps.dims[0]);
-    std::vector<double> cs = read_rows(c, cluster_steps, kClusterSteps, crows);
+    std::size_t crows = std::min<std::size_t>({e.cluster_ids, written_rows(c, m.cluster_ids, kClusterIds),
+                                  written_rows(c, cluster_steps, kClusterSteps)});
+    std::vector<double> cs = read_first_rows(c, cluster_steps, kClusterSteps, crows);
     crows = complete_rows(crows, {&m.cluster_ids}, cs);
     for (double s : cs) info.cluster_steps.push_back(static_cast<long>(s));
   }

@@ -547,6 +547,64 @@ inline std::vector<double> read_vector(const Ctx& c, hid_t file, const std::stri
   return read_all(c, d, name);
 }
 
+// The rows of dataset `d` (rows along its first dimension) that lie in storage HDF5 allocated:
+// what a writer wrote. A chunked series whose extent was set past its data (a kill between the
+// extent and the flush, or a file resized to claim rows it does not hold) reads zeros there
+// without an error, and its extent can claim 10^9 rows; a reader bounds its work by this, not
+// by the extent. The row blocks are visited from the first only until every allocated chunk is
+// found, and no further than a few more blocks than the dataset has chunks, so the unwritten
+// rows are never visited one by one.
+inline hsize_t written_rows(const Ctx& c, const OpenDataset& d, const std::string& name) {
+  if (d.dims.empty()) return 0;
+  const hsize_t extent = d.dims[0];
+  Handle dcpl = own_plist(c, H5Dget_create_plist(d.ds.get()), "getting the creation properties of " + name);
+  if (H5Pget_layout(dcpl.get()) != H5D_CHUNKED || extent == 0) return extent;
+  const int rank = static_cast<int>(d.dims.size());
+  std::vector<hsize_t> chunk(d.dims.size(), 1), offset(d.dims.size(), 0);
+  c.check(H5Pget_chunk(dcpl.get(), rank, chunk.data()), "getting the chunk shape of " + name);
+  Handle space = own_space(c, H5Dget_space(d.ds.get()), "getting the dataspace of " + name);
+  hsize_t allocated = 0;
+  c.check(H5Dget_num_chunks(d.ds.get(), space.get(), &allocated), "counting the written chunks of " + name);
+  // The allocated chunks among those of the row block at offset[0].
+  auto count_block = [&](auto&& self, std::size_t dim) -> hsize_t {
+    if (dim == d.dims.size()) {
+      hsize_t bytes = 0;
+      const bool stored = H5Dget_chunk_storage_size(d.ds.get(), offset.data(), &bytes) >= 0 && bytes > 0;
+      H5Eclear2(H5E_DEFAULT);
+      return stored ? 1 : 0;
+    }
+    hsize_t found = 0;
+    for (hsize_t o = 0; o < d.dims[dim]; o += chunk[dim]) offset[dim] = o, found += self(self, dim + 1);
+    return found;
+  };
+  constexpr hsize_t kHoleAllowance = 1024;  // empty row blocks between written ones (damage)
+  hsize_t found = 0, empty_blocks = 0, written = 0;
+  for (hsize_t first = 0; first < extent && found < allocated && empty_blocks <= allocated + kHoleAllowance;
+       first += chunk[0]) {
+    offset[0] = first;
+    const hsize_t in_block = count_block(count_block, 1);
+    if (in_block == 0) {
+      ++empty_blocks;
+      continue;
+    }
+    found += in_block;
+    written = std::min(extent, first + chunk[0]);
+  }
+  return written;
+}
+
+// The first `rows` rows of a one-dimensional dataset, as doubles.
+inline std::vector<double> read_first_rows(const Ctx& c, const OpenDataset& d, const std::string& name, hsize_t rows) {
+  std::vector<double> out(rows);
+  if (rows == 0) return out;
+  Handle fspace = own_space(c, H5Dget_space(d.ds.get()), "getting the dataspace of " + name);
+  const hsize_t start = 0;
+  c.check(H5Sselect_hyperslab(fspace.get(), H5S_SELECT_SET, &start, nullptr, &rows, nullptr), "selecting rows of " + name);
+  Handle mspace = own_space(c, H5Screate_simple(1, &rows, nullptr), "creating a memory dataspace");
+  c.check(H5Dread(d.ds.get(), H5T_NATIVE_DOUBLE, mspace.get(), fspace.get(), H5P_DEFAULT, out.data()), "reading " + name);
+  return out;
+}
+
 // Called before anything else touches HDF5. HDF5 1.10.8 crashes at process exit (SIGSEGV in
 // H5_term_library -> H5F__close_cb) after an H5Fclose that failed, which is what a full disk or
 // an exceeded file size limit produces: the failed close leaves the file's ID registered with a

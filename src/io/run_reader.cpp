@@ -12,11 +12,12 @@ namespace chute {
 using namespace h5;
 namespace {
 
+// The steps of a series' rows, as far as they were written (rows past them would read zeros).
 std::vector<long> read_steps(const Ctx& c, hid_t file, const std::string& name) {
   OpenDataset d = open_numeric(c, file, name);
   if (d.dims.size() != 1) bad_shape(c, name, d.dims, "(frames,)");
   std::vector<long> out;
-  for (double v : read_all(c, d, name)) out.push_back(static_cast<long>(v));
+  for (double v : read_first_rows(c, d, name, written_rows(c, d, name))) out.push_back(static_cast<long>(v));
   return out;
 }
 
@@ -143,60 +144,71 @@ StoredRun read_stored_run(const std::string& path) {
 
 namespace {
 
-// The damaged rows among the first `rows` of dataset `name` (all of them when rows is npos),
-// read a chunk's rows at a time.
-DamagedRows damaged_rows_of(const Ctx& c, hid_t file, const std::string& name, std::size_t rows) {
-  DamagedRows out{name, {}};
-  Handle ds = own_dataset(c, H5Dopen2(file, name.c_str(), H5P_DEFAULT), "opening dataset " + name);
-  Handle space = own_space(c, H5Dget_space(ds.get()), "getting the dataspace of " + name);
-  const int rank = H5Sget_simple_extent_ndims(space.get());
-  c.check(rank, "getting the rank of " + name);
-  std::vector<hsize_t> dims(static_cast<std::size_t>(rank)), chunk(static_cast<std::size_t>(rank), 0);
-  if (rank > 0) c.check(H5Sget_simple_extent_dims(space.get(), dims.data(), nullptr), "getting the shape of " + name);
-  const hsize_t extent = rank > 0 ? dims[0] : 0;
-  const hsize_t wanted = rows == static_cast<std::size_t>(-1) ? extent : rows;
-  for (hsize_t k = extent; k < wanted; ++k) out.rows.push_back(k);  // never written
-  Handle dcpl = own_plist(c, H5Dget_create_plist(ds.get()), "getting the creation properties of " + name);
-  if (rank == 0 || H5Pget_layout(dcpl.get()) != H5D_CHUNKED) return out;
-  c.check(H5Pget_chunk(dcpl.get(), rank, chunk.data()), "getting the chunk shape of " + name);
-  hsize_t per_row = 1;
-  for (int d = 1; d < rank; ++d) per_row *= dims[static_cast<std::size_t>(d)];
-  std::vector<double> block;
-  for (hsize_t first = 0; first < std::min(wanted, extent); first += chunk[0]) {
-    const hsize_t count = std::min<hsize_t>(chunk[0], std::min(wanted, extent) - first);
-    bool damaged = false;
-    // Every chunk of the block written? (An unwritten chunk reads as zeros without an error.)
-    std::vector<hsize_t> offset(static_cast<std::size_t>(rank), 0);
-    offset[0] = first;
-    auto check_chunks = [&](auto&& self, int d) -> void {
-      if (damaged) return;
-      if (d == rank) {
-        hsize_t bytes = 0;
-        if (H5Dget_chunk_storage_size(ds.get(), offset.data(), &bytes) < 0 || bytes == 0) damaged = true;
-        return;
-      }
-      for (hsize_t o = 0; o < dims[static_cast<std::size_t>(d)]; o += chunk[static_cast<std::size_t>(d)]) {
-        offset[static_cast<std::size_t>(d)] = o;
-        self(self, d + 1);
-      }
-    };
-    if (per_row > 0) check_chunks(check_chunks, 1);
-    if (!damaged && per_row > 0) {
-      block.resize(count * per_row);
-      std::vector<hsize_t> start(static_cast<std::size_t>(rank), 0), extent_block = dims;
-      start[0] = first, extent_block[0] = count;
-      Handle file_space = own_space(c, H5Dget_space(ds.get()), "getting the dataspace of " + name);
-      const hsize_t values = count * per_row;
-      Handle memory = own_space(c, H5Screate_simple(1, &values, nullptr), "creating a memory dataspace");
-      damaged = H5Sselect_hyperslab(file_space.get(), H5S_SELECT_SET, start.data(), nullptr, extent_block.data(),
-                                    nullptr) < 0 ||
-                H5Dread(ds.get(), H5T_NATIVE_DOUBLE, memory.get(), file_space.get(), H5P_DEFAULT, block.data()) < 0;
-      H5Eclear2(H5E_DEFAULT);
+// Whether rows [first, first + count) of chunked dataset `d` read back: each chunk they lie in
+// was written (an unwritten chunk reads as zeros without an error) and passes its checksum.
+bool rows_read_back(const OpenDataset& d, hsize_t first, hsize_t count, const std::vector<hsize_t>& chunk,
+                    std::vector<double>& block) {
+  const std::size_t rank = d.dims.size();
+  std::vector<hsize_t> offset(rank, 0);
+  offset[0] = first;
+  bool stored = true;
+  auto check_chunks = [&](auto&& self, std::size_t dim) -> void {
+    if (!stored) return;
+    if (dim == rank) {
+      hsize_t bytes = 0;
+      stored = H5Dget_chunk_storage_size(d.ds.get(), offset.data(), &bytes) >= 0 && bytes > 0;
+      return;
     }
-    if (damaged)
-      for (hsize_t k = first; k < first + count; ++k) out.rows.push_back(k);
+    for (hsize_t o = 0; o < d.dims[dim]; o += chunk[dim]) {
+      offset[dim] = o;
+      self(self, dim + 1);
+    }
+  };
+  check_chunks(check_chunks, 1);
+  if (!stored) {
+    H5Eclear2(H5E_DEFAULT);
+    return false;
   }
-  std::sort(out.rows.begin(), out.rows.end());
+  hsize_t values = count;
+  for (std::size_t k = 1; k < rank; ++k) values *= d.dims[k];
+  block.resize(values);
+  std::vector<hsize_t> start(rank, 0), extent_block = d.dims;
+  start[0] = first, extent_block[0] = count;
+  const hid_t file_space = H5Dget_space(d.ds.get());
+  const hid_t memory = H5Screate_simple(1, &values, nullptr);
+  const bool read = file_space >= 0 && memory >= 0 &&
+                    H5Sselect_hyperslab(file_space, H5S_SELECT_SET, start.data(), nullptr, extent_block.data(),
+                                        nullptr) >= 0 &&
+                    H5Dread(d.ds.get(), H5T_NATIVE_DOUBLE, memory, file_space, H5P_DEFAULT, block.data()) >= 0;
+  if (memory >= 0) H5Sclose(memory);
+  if (file_space >= 0) H5Sclose(file_space);
+  H5Eclear2(H5E_DEFAULT);
+  return read;
+}
+
+// The damaged rows among the first `rows` of dataset `name` (all of them when rows is npos),
+// read a chunk's rows at a time; rows past its written chunks are damaged without being read.
+DamagedRows damaged_rows_of(const Ctx& c, hid_t file, const std::string& name, std::size_t rows) {
+  const OpenDataset d = open_numeric(c, file, name);
+  const hsize_t extent = d.dims.empty() ? 0 : d.dims[0];
+  const hsize_t wanted = rows == static_cast<std::size_t>(-1) ? extent : rows;
+  const hsize_t written = written_rows(c, d, name);
+  DamagedRows out{name, {}, extent, written};
+  const hsize_t readable = std::min(wanted, written);
+  Handle dcpl = own_plist(c, H5Dget_create_plist(d.ds.get()), "getting the creation properties of " + name);
+  if (!d.dims.empty() && H5Pget_layout(dcpl.get()) == H5D_CHUNKED) {
+    const int rank = static_cast<int>(d.dims.size());
+    std::vector<hsize_t> chunk(d.dims.size(), 0);
+    c.check(H5Pget_chunk(dcpl.get(), rank, chunk.data()), "getting the chunk shape of " + name);
+    hsize_t per_row = 1;
+    for (std::size_t k = 1; k < d.dims.size(); ++k) per_row *= d.dims[k];
+    std::vector<double> block;
+    for (hsize_t first = 0; first < readable && per_row > 0; first += chunk[0]) {
+      const hsize_t count = std::min<hsize_t>(chunk[0], readable - first);
+      if (!rows_read_back(d, first, count, chunk, block)) out.add(first, first + count);
+    }
+  }
+  out.add(readable, wanted);  // never written
   return out;
 }
 
@@ -222,12 +234,12 @@ std::vector<DamagedRows> damaged_rows(const std::string& path,
   for (const auto& [name, rows] : series_rows) {
     if (rows == 0) continue;
     if (!object_exists(c, file.get(), name)) {
-      out.push_back({name, {}});
-      for (std::size_t k = 0; k < rows; ++k) out.back().rows.push_back(k);
+      out.push_back({name, {}, 0, 0});
+      out.back().add(0, rows);
       continue;
     }
     DamagedRows d = damaged_rows_of(c, file.get(), name, rows);
-    if (!d.rows.empty()) out.push_back(std::move(d));
+    if (!d.empty()) out.push_back(std::move(d));
   }
   return out;
 }
@@ -243,28 +255,35 @@ FileCheck check_every_series(const std::string& path) {
   FileCheck check;
   for (const std::string& name : names) {
     DamagedRows d = damaged_rows_of(c, file.get(), name, static_cast<std::size_t>(-1));
-    OpenDataset o = open_numeric(c, file.get(), name);
     ++check.datasets;
-    check.rows += o.dims.empty() ? 0 : o.dims[0];
-    if (!d.rows.empty()) check.damaged.push_back(std::move(d));
+    check.rows += std::min(d.written, d.claimed);
+    if (!d.empty()) check.damaged.push_back(std::move(d));
   }
   return check;
+}
+
+void DamagedRows::add(std::size_t first, std::size_t end) {
+  if (first >= end) return;
+  if (!ranges.empty() && ranges.back().last + 1 == first) ranges.back().last = end - 1;
+  else ranges.push_back({first, end - 1});
 }
 
 std::string describe_damage(const std::vector<DamagedRows>& damage) {
   std::string out;
   for (const DamagedRows& d : damage) {
-    std::string ranges;
-    for (std::size_t k = 0; k < d.rows.size();) {
-      std::size_t last = k;
-      while (last + 1 < d.rows.size() && d.rows[last + 1] == d.rows[last] + 1) ++last;
-      if (!ranges.empty()) ranges += ", ";
-      ranges += std::to_string(d.rows[k]);
-      if (last > k) ranges.append("-").append(std::to_string(d.rows[last]));
-      k = last + 1;
+    std::string list;
+    std::size_t count = 0;
+    for (const DamagedRows::Range& r : d.ranges) {
+      if (!list.empty()) list += ", ";
+      list += std::to_string(r.first);
+      if (r.last > r.first) list.append("-").append(std::to_string(r.last));
+      count += r.last - r.first + 1;
     }
     if (!out.empty()) out += "; ";
-    out.append(d.rows.size() == 1 ? "row " : "rows ").append(ranges).append(" of ").append(d.dataset);
+    out.append(count == 1 ? "row " : "rows ").append(list).append(" of ").append(d.dataset);
+    if (d.written < d.claimed)
+      out += " (it claims " + std::to_string(d.claimed) + " rows, its written chunks hold " +
+             std::to_string(d.written) + ")";
   }
   return out;
 }

@@ -26,8 +26,14 @@ CheckpointRecord read_checkpoint(const std::string& path, const CheckpointRecord
 // Rows of a time series that cannot be read back as written: a chunk that fails its checksum
 // (HDF5's Fletcher32), that cannot be read, or that was never written (a failed flush).
 struct DamagedRows {
+  struct Range {
+    std::size_t first, last;  // inclusive
+  };
   std::string dataset;
-  std::vector<std::size_t> rows;  // increasing
+  std::vector<Range> ranges;  // increasing, apart
+  std::size_t claimed = 0, written = 0;  // the dataset's extent and the rows in its written chunks
+  bool empty() const { return ranges.empty(); }
+  void add(std::size_t first, std::size_t end);  // rows [first, end)
 };
 // The damaged rows among the first `rows` of each named time series (rows past a series' end
 // count as damaged too).
@@ -35,7 +41,7 @@ std::vector<DamagedRows> damaged_rows(const std::string& path,
                                       const std::vector<std::pair<std::string, std::size_t>>& series_rows);
 // Every chunked dataset of the file, all its rows.
 struct FileCheck {
-  std::size_t datasets = 0, rows = 0;  // checked
+  std::size_t datasets = 0, rows = 0;  // checked (rows: those in written chunks)
   std::vector<DamagedRows> damaged;
 };
 FileCheck check_every_series(const std::string& path);

@@ -510,6 +510,90 @@ TEST_CASE("faults: a damaged trajectory chunk is named by verify - and a resume 
   CHECK(same_bytes(out, before));
 }
 
+namespace {
+
+// A finished run of the quick scene (51 frames, 501 energy rows) whose every time series, with
+// the status's last step, claims 10^9 rows: h5py resizes the datasets without writing a row.
+fs::path run_claiming_unwritten_rows(const fs::path& dir) {
+  const fs::path out = dir / "lies.h5";
+  REQUIRE(shell(kBinary + " run " + kQuickScene + " -q -o " + quoted(out)).code == 0);
+  const Result resized = shell(std::string(CHUTE_PYTHON) + " -c \"import h5py\nwith h5py.File('" + out.string() +
+                               "', 'r+') as f:\n    f.visititems(lambda n, o: o.resize(10**9, axis=0) if isinstance(o, "
+                               "h5py.Dataset) and o.maxshape and o.maxshape[0] is None else None)\n    "
+                               "f['parameters/run_status'].attrs['last_step'] = 10**9 * 2000\n\"");
+  INFO(resized.output);
+  REQUIRE(resized.code == 0);
+  REQUIRE(dims_of(out, "/particles/flow/position/value") == std::vector<long>{1000000000, kQuickDiscs, 2});
+  return out;
+}
+
+// Runs `command`, which must end well within `limit` (a hang guard, not a performance bound).
+Result ends_in_time(const std::string& command, std::chrono::seconds limit = 20s) {
+  const auto start = std::chrono::steady_clock::now();
+  const Result r = shell("timeout -s KILL 120 " + command);
+  const auto took = std::chrono::steady_clock::now() - start;
+  INFO(command << "\n" << r.output);
+  CHECK(r.signal == 0);
+  CHECK(took < limit);
+  return r;
+}
+
+// How often `needle` occurs in the file at `path`.
+long occurrences(const fs::path& path, const std::string& needle) {
+  const std::string text = slurp(path);
+  long count = 0;
+  for (std::size_t at = text.find(needle); at != std::string::npos; at = text.find(needle, at + needle.size())) ++count;
+  return count;
+}
+
+}  // namespace
+
+TEST_CASE("faults: a file whose series claim 10^9 unwritten rows - every command is bounded by what is written",
+          "[faults]") {
+  if (!have_h5py()) {
+    WARN("h5py missing for " CHUTE_PYTHON ": skipping the resized-series case");
+    return;
+  }
+  const fs::path dir = fresh_dir("claimed-rows");
+  const fs::path lies = run_claiming_unwritten_rows(dir);
+  constexpr long kWrittenFrames = 51;
+  SECTION("verify names the unwritten rows with the rows claimed and written") {
+    const Result r = ends_in_time(kBinary + " verify " + quoted(lies));
+    CHECK(r.code == 4);
+    CHECK(r.output.find("rows 51-999999999 of /particles/flow/position/value (it claims 1000000000 rows, its written "
+                        "chunks hold 51)") != std::string::npos);
+  }
+  SECTION("the text exports hold the written frames only") {
+    const Result xyz = ends_in_time(kBinary + " export " + quoted(lies) + " --format extxyz -o " + quoted(dir / "t.extxyz"));
+    CHECK(xyz.code == 0);
+    CHECK(occurrences(dir / "t.extxyz", "Lattice=") == kWrittenFrames);
+    CHECK(occurrences(dir / "t.extxyz", " step=100000\n") == 1);  // the last written frame, never a zero row after it
+    const Result dump = ends_in_time(kBinary + " export " + quoted(lies) + " --format lammps-dump -o " + quoted(dir / "t.dump"));
+    CHECK(dump.code == 0);
+    CHECK(occurrences(dir / "t.dump", "ITEM: TIMESTEP\n") == kWrittenFrames);
+  }
+  SECTION("the XDMF sidecar and cg describe the written frames only") {
+    const Result xdmf = ends_in_time(kBinary + " export " + quoted(lies) + " --xdmf");
+    CHECK(xdmf.code == 0);
+    CHECK(xdmf.output.find(": 51 frames of 100 flowing") != std::string::npos);
+    CHECK(occurrences(dir / "lies.xdmf", "<Information Name=\"step\"") == kWrittenFrames);
+    const Result cg = ends_in_time(kBinary + " cg " + quoted(lies) + " -o " + quoted(dir / "fields.h5"));
+    CHECK(cg.code == 0);
+    CHECK(cg.output.find("from 51 frames") != std::string::npos);
+  }
+  SECTION("render draws the written frames only") {
+    const Result r = ends_in_time(std::string(CHUTE_SOURCE_DIR) + "/scripts/tools/render " + quoted(lies) + " --png " +
+                                  quoted(dir / "png") + " --width 240 --every 50");
+    CHECK(r.code == 0);
+    CHECK(r.output.find("wrote 2 frames") != std::string::npos);  // frames 0 and 50 of 51
+  }
+  SECTION("a resume says at once that the run completed") {
+    const Result r = ends_in_time(kBinary + " run -q --resume " + quoted(lies));
+    CHECK(r.code == 1);
+    CHECK(r.output.find("already completed") != std::string::npos);
+  }
+}
+
 TEST_CASE("faults: an output that cannot be created on a full disk leaves no hidden partial file", "[faults]") {
   const fs::path dir = fresh_dir("create-full");
   const SmallDisk disk(dir / "disk", 64);
