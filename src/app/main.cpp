@@ -125,13 +125,16 @@ int verify_command(const std::string& path) {
   if (run.checkpoints.empty()) std::printf("checkpoints: none intact\n");
   for (const chute::CheckpointRecord& c : run.checkpoints)
     std::printf("checkpoint: slot %d at step %ld, checksum holds\n", c.slot, c.step);
-  std::printf("time series: %zu datasets, %zu rows read back\n", check.datasets, check.rows);
-  if (check.damaged.empty()) {
-    std::printf("no damage found\n");
-    return chute::kExitOk;
+  bool foreign = false;
+  for (const chute::SlotTrouble& t : run.slot_troubles) {
+    std::printf("%s\n", t.why.c_str());
+    foreign = foreign || t.foreign;
   }
-  std::printf("damaged: %s\n", chute::describe_damage(check.damaged).c_str());
-  return chute::kExitIoFailure;
+  std::printf("time series: %zu datasets, %zu rows read back\n", check.datasets, check.rows);
+  if (!check.damaged.empty()) std::printf("damaged: %s\n", chute::describe_damage(check.damaged).c_str());
+  if (foreign || !check.damaged.empty()) return chute::kExitIoFailure;
+  std::printf("no damage found\n");
+  return chute::kExitOk;
 }
 
 // `export`: the run's trajectory for viewers, read one frame at a time. --xdmf writes the XDMF

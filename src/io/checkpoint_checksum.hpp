@@ -41,8 +41,8 @@ inline void add_values(Checksum& sum, const NamedArray& a) {
   }
 }
 
-// A checkpoint's checksum in three parts, in this order: the step, each array (name, values),
-// the scalars and warnings. A reader can then add the arrays one at a time as it reads them.
+// A checkpoint's checksum in four parts, in this order: the step, each array (name, values),
+// the scalars and warnings (and scene), the id of the run that wrote it. A reader can then add the arrays one at a time as it reads them.
 inline void add_step(Checksum& sum, long step) {
   const std::int64_t value = step;
   sum.add(&value, sizeof value);
@@ -64,13 +64,18 @@ inline void add_scalars_and_warnings(Checksum& sum, const CheckpointRecord& r) {
   for (const std::string& w : r.warnings) sum.add(w);
   if (!r.scene_resolved_yaml.empty()) sum.add(r.scene_resolved_yaml);
 }
+// The run the slot belongs to (none in files written before runs had an id).
+inline void add_run_id(Checksum& sum, const std::string& run_id) {
+  if (!run_id.empty()) sum.add(run_id);
+}
 
-inline std::int64_t checksum_of(const CheckpointRecord& r) {
+inline std::int64_t checksum_of(const CheckpointRecord& r, const std::string& run_id) {
   Checksum sum;
   add_step(sum, r.step);
   for (const NamedArray& a : r.arrays) add_array(sum, a);
   add_contact_history(sum, r);
   add_scalars_and_warnings(sum, r);
+  add_run_id(sum, run_id);
   return sum.value();
 }
 

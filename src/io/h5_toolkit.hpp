@@ -253,6 +253,19 @@ inline std::string read_attr_string(const Ctx& c, hid_t loc, const std::string& 
   return out;
 }
 
+// A string attribute, or "" when the object has none (a file written before it was kept).
+inline std::string read_attr_string_if_any(const Ctx& c, hid_t loc, const std::string& name) {
+  const htri_t has = H5Aexists(loc, name.c_str());
+  c.check(has, "checking for attribute " + name);
+  return has > 0 ? read_attr_string(c, loc, name) : std::string();
+}
+
+// The id of the run that created the file (/parameters@run_id; "" in files older than it).
+inline std::string stored_run_id(const Ctx& c, hid_t file) {
+  Handle p = own_group(c, H5Gopen2(file, "/parameters", H5P_DEFAULT), "opening /parameters");
+  return read_attr_string_if_any(c, p.get(), "run_id");
+}
+
 inline std::vector<std::string> read_attr_strings(const Ctx& c, hid_t loc, const std::string& name) {
   Handle attr = own_attr(c, H5Aopen(loc, name.c_str(), H5P_DEFAULT), "opening attribute " + name);
   Handle space = own_space(c, H5Aget_space(attr.get()), "getting the dataspace of attribute " + name);

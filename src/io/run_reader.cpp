@@ -21,10 +21,6 @@ std::vector<long> read_steps(const Ctx& c, hid_t file, const std::string& name) 
   return out;
 }
 
-// One checkpoint slot, or nullopt when it is missing, unfinished or fails its checksum. The
-// arrays are read one at a time into their own vectors, and kept only when `keep_arrays`: a
-// slot at 10^6 Gear discs holds 190 MB, which a resume needs once, not twice (both slots) nor
-// with a staging copy.
 // A slot's group when the writer finished its attributes (the last thing it writes), else nullopt.
 std::optional<Handle> open_finished_slot(const Ctx& c, hid_t file, int slot) {
   const std::string name = "/checkpoint/slot" + std::to_string(slot);
@@ -44,21 +40,30 @@ long slot_step(const Ctx& c, hid_t file, int slot) {
   return g ? static_cast<long>(read_attr_int64(c, g->get(), "step")) : -1;
 }
 
-std::optional<CheckpointRecord> read_checkpoint_slot(const Ctx& c, hid_t file, int slot, bool keep_arrays) {
+// A finished slot read back: its record when its checksum holds and the file's run wrote it,
+// else why not (nothing for a slot that is missing or unfinished). The arrays are read one at a
+// time into their own vectors, and kept only when `keep_arrays`: a slot at 10^6 Gear discs holds
+// 190 MB, which a resume needs once, not twice (both slots) nor with a staging copy.
+struct SlotReading {
+  std::optional<CheckpointRecord> record;
+  std::optional<SlotTrouble> trouble;
+};
+
+SlotReading read_checkpoint_slot(const Ctx& c, hid_t file, int slot, bool keep_arrays, const std::string& run_id) {
   const std::string name = "/checkpoint/slot" + std::to_string(slot);
   const std::optional<Handle> finished = open_finished_slot(c, file, slot);
-  if (!finished) return std::nullopt;
+  if (!finished) return {};
   const Handle& g = *finished;
   CheckpointRecord r;
   r.slot = slot;
   r.step = read_attr_int64(c, g.get(), "step");
-  if (r.step < 0) return std::nullopt;
+  const std::string slot_named = "checkpoint slot " + std::to_string(slot);
+  if (r.step < 0) return {std::nullopt, SlotTrouble{slot, false, slot_named + " was being rewritten when the run stopped"}};
   const std::vector<std::string> names = read_attr_strings(c, g.get(), "array_names");
   const std::vector<std::string> scalar_names = read_attr_strings(c, g.get(), "scalar_names");
   r.warnings = read_attr_strings(c, g.get(), "warnings");
-  const htri_t has_scene = H5Aexists(g.get(), "scene_resolved_yaml");
-  c.check(has_scene, "checking for attribute scene_resolved_yaml");
-  if (has_scene > 0) r.scene_resolved_yaml = read_attr_string(c, g.get(), "scene_resolved_yaml");
+  r.scene_resolved_yaml = read_attr_string_if_any(c, g.get(), "scene_resolved_yaml");
+  r.run_id = read_attr_string_if_any(c, g.get(), "run_id");
   OpenDataset arrays = open_numeric(c, file, name + "/arrays");
   if (arrays.dims.size() != 2 || arrays.dims[0] != names.size()) bad_shape(c, name + "/arrays", arrays.dims, "(arrays, N)");
   const std::vector<double> scalars = read_vector(c, file, name + "/scalars", scalar_names.size());
@@ -89,8 +94,16 @@ std::optional<CheckpointRecord> read_checkpoint_slot(const Ctx& c, hid_t file, i
     add_contact_history(sum, r);
   }
   add_scalars_and_warnings(sum, r);
-  if (read_attr_int64(c, g.get(), "checksum") != sum.value()) return std::nullopt;
-  return r;
+  add_run_id(sum, r.run_id);
+  const std::string at_step = slot_named + " (step " + std::to_string(r.step) + ")";
+  if (read_attr_int64(c, g.get(), "checksum") != sum.value())
+    return {std::nullopt, SlotTrouble{slot, false, at_step + " fails its checksum"}};
+  if (r.run_id != run_id)
+    return {std::nullopt,
+            SlotTrouble{slot, true,
+                        at_step + " was written by another run (its run id " + (r.run_id.empty() ? "none" : r.run_id) +
+                            ", this file's " + (run_id.empty() ? "none" : run_id) + "): copied from another file"}};
+  return {std::move(r), std::nullopt};
 }
 
 }  // namespace
@@ -131,12 +144,15 @@ StoredRun read_stored_run(const std::string& path) {
   // continues from it: it is read once); the other is only checked.
   std::array<int, 2> slots = {0, 1};
   if (slot_step(c, f, 1) > slot_step(c, f, 0)) slots = {1, 0};
+  run.run_id = stored_run_id(c, f);
   bool kept = false;
-  for (int slot : slots)
-    if (auto r = read_checkpoint_slot(c, f, slot, !kept)) {
-      kept = true;
-      run.checkpoints.push_back(std::move(*r));
-    }
+  for (int slot : slots) {
+    SlotReading reading = read_checkpoint_slot(c, f, slot, !kept, run.run_id);
+    if (reading.trouble) run.slot_troubles.push_back(std::move(*reading.trouble));
+    if (!reading.record) continue;
+    kept = true;
+    run.checkpoints.push_back(std::move(*reading.record));
+  }
   std::sort(run.checkpoints.begin(), run.checkpoints.end(),
             [](const CheckpointRecord& a, const CheckpointRecord& b) { return a.step > b.step; });
   return run;
@@ -291,7 +307,8 @@ std::string describe_damage(const std::vector<DamagedRows>& damage) {
 CheckpointRecord read_checkpoint(const std::string& path, const CheckpointRecord& header) {
   const Ctx c(path);
   Handle file = open_for_reading(c, path);
-  std::optional<CheckpointRecord> r = read_checkpoint_slot(c, file.get(), header.slot, true);
+  std::optional<CheckpointRecord> r =
+      read_checkpoint_slot(c, file.get(), header.slot, true, stored_run_id(c, file.get())).record;
   if (!r || r->step != header.step)
     c.fail("checkpoint slot " + std::to_string(header.slot) + " (step " + std::to_string(header.step) +
            ") changed while it was being read");

@@ -8,6 +8,13 @@
 
 namespace chute {
 
+// A finished checkpoint slot that is not among a file's checkpoints, and why.
+struct SlotTrouble {
+  int slot = -1;
+  bool foreign = false;  // sound, but written by another run (its run id is not the file's)
+  std::string why;       // "checkpoint slot 1 (step 3000) fails its checksum"
+};
+
 // What `run --resume` needs from a run's file. Throws IoError when it cannot be read.
 struct StoredRun {
   std::string status, message;  // /parameters/run_status, as stored
@@ -16,8 +23,11 @@ struct StoredRun {
   double chute_length = 0;
   std::vector<double> flow_radius, flow_mass, flow_inertia, bed_x, bed_y, bed_radius;
   std::vector<long> energy_steps, frame_steps;  // as stored (may run past the checkpoints)
-  // Slots whose checksum holds, newest first; only the newest holds its arrays.
+  std::string run_id;  // /parameters@run_id ("" in files older than it)
+  // Slots whose checksum holds and that this run wrote, newest first; only the newest holds its
+  // arrays. The other finished slots are in slot_troubles.
   std::vector<CheckpointRecord> checkpoints;
+  std::vector<SlotTrouble> slot_troubles;
 };
 StoredRun read_stored_run(const std::string& path);
 // A checkpoint of read_stored_run's without its arrays, read again with them (checksum checked).

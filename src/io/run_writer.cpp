@@ -8,6 +8,7 @@
 #include <cstring>
 #include <filesystem>
 #include <optional>
+#include <random>
 #include <stdexcept>
 #include <tuple>
 #include <type_traits>
@@ -35,6 +36,14 @@ void write_box(const Ctx& c, hid_t particles_group, double length) {
   attr_string(c, ds.get(), "unit", "m");
   attr_string(c, ds.get(), "note",
               "x edge: the periodic chute length L; y is unbounded (boundary none) and its edge is unused");
+}
+
+// 128 random bits in hex: what tells this run's file, and its checkpoints, from any other's.
+std::string fresh_run_id() {
+  std::random_device source;
+  char text[33];
+  std::snprintf(text, sizeof text, "%08x%08x%08x%08x", source(), source(), source(), source());
+  return text;
 }
 
 // ----- the writer -------------------------------------------------------------------------------
@@ -113,6 +122,7 @@ class Hdf5RunWriter final : public RunWriter {
       energy_step_.truncate(ctx_, energy_rows);
       energy_time_.truncate(ctx_, energy_rows);
       for (auto& series : energy_value_) series.truncate(ctx_, energy_rows);
+      run_id_ = stored_run_id(ctx_, f);
       run_status_ = own_group(ctx_, H5Gopen2(f, "/parameters/run_status", H5P_DEFAULT), "opening /parameters/run_status");
       attr_string(ctx_, run_status_.get(), "status", std::string(name_of(RunStatus::running)));
       flush();
@@ -341,11 +351,16 @@ class Hdf5RunWriter final : public RunWriter {
       c.check(has_scene, "checking for attribute scene_resolved_yaml of " + slot_name);
       if (has_scene == 0) attr_string(c, slot.get(), "scene_resolved_yaml", r.scene_resolved_yaml);
     }
+    if (!run_id_.empty()) {
+      const htri_t has_id = H5Aexists(slot.get(), "run_id");
+      c.check(has_id, "checking for attribute run_id of " + slot_name);
+      if (has_id == 0) attr_string(c, slot.get(), "run_id", run_id_);
+    }
     if (r.warnings != written_warnings_[next_slot_]) {  // rarely changes: no heap churn per flush
       replace_attr_strings(c, slot.get(), "warnings", r.warnings);
       written_warnings_[next_slot_] = r.warnings;
     }
-    attr_int64(c, slot.get(), "checksum", checksum_of(r));
+    attr_int64(c, slot.get(), "checksum", checksum_of(r, run_id_));
     // Everything up to this checkpoint reaches the disk before the slot says which step it
     // holds: a flush that fails (a full disk) leaves the slot invalid, never a slot that
     // counts rows the disk does not have.
@@ -758,6 +773,7 @@ class Hdf5RunWriter final : public RunWriter {
       attr_string(c, p.get(), "scene_path", meta.scene_path);
       attr_string(c, p.get(), "height_origin", meta.height_origin);
       attr_string(c, p.get(), "created_utc", meta.created_utc.empty() ? utc_now() : meta.created_utc);
+      attr_string(c, p.get(), "run_id", run_id_);
       attr_double(c, p.get(), "dt_s", meta.dt);
       attr_double(c, p.get(), "chute_length_m", meta.chute_length);
       attr_double(c, p.get(), "angle_deg", meta.angle_deg);
@@ -773,6 +789,7 @@ class Hdf5RunWriter final : public RunWriter {
   }
 
   Ctx ctx_;
+  std::string run_id_ = fresh_run_id();  // a resumed file keeps its own (stored_run_id)
   FileIdentity identity_;  // of the output once it has its name
   std::uint64_t size_limit_ = file_size_limit();  // bytes; 0: none
   std::array<bool, 2> slot_written_ = {false, false};  // by this writer: later writes are in place

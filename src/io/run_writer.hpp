@@ -74,6 +74,11 @@ struct CheckpointRecord {
   // The resolved scene the state belongs to: a resume refuses a file whose stored scene was
   // changed since (empty in files written before it was kept).
   std::string scene_resolved_yaml;
+  // The run that wrote the slot as the slot records it (/parameters@run_id of its file, drawn
+  // when the file was created; empty in files written before runs had an id). The writer
+  // records its own file's; under the checksum, so a slot copied from another run's file is
+  // told from this run's.
+  std::string run_id;
   // The tangential springs of a law with history, (i, partner, stretch) triples of any count
   // (run/engine.hpp); a dataset of its own in the slot, absent for laws without history.
   bool has_contact_history = false;

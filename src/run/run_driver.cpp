@@ -400,6 +400,16 @@ RunSummary resume_run(const std::string& path, const RunOptions& options) {
                      stored.message);
   const std::string no_checkpoint = path + ": no complete checkpoint to resume from (the run stopped before its "
                                            "first flush, or the file predates checkpoints); run the scene again";
+  for (const SlotTrouble& t : stored.slot_troubles)
+    if (t.foreign)
+      throw IoError(path + ": " + t.why + "; a resume would continue another run's state in this file, so it is "
+                    "refused: run the scene again");
+  if (stored.checkpoints.empty() && !stored.slot_troubles.empty()) {
+    std::string troubles;
+    for (const SlotTrouble& t : stored.slot_troubles) troubles += (troubles.empty() ? "" : "; ") + t.why;
+    throw IoError(path + ": no sound checkpoint to resume from: " + troubles +
+                  "; `chute-sim verify " + path + "` checks the rest of the file; run the scene again");
+  }
   if (stored.checkpoints.empty()) throw UsageError(no_checkpoint);
   // The scene a checkpoint's state belongs to must be the one the file now stores: an edit of
   // the stored scene would resume with other physics than the state was made with.

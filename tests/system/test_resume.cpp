@@ -18,6 +18,7 @@
 #include "io/run_reader.hpp"
 #include "io/run_writer.hpp"
 #include "scene/scene_loader.hpp"
+#include "support/child_process.hpp"
 #include "support/shell_support.hpp"
 
 using namespace chute;
@@ -216,4 +217,66 @@ TEST_CASE("resume: after SIGKILL at a random moment the resumed run ends on the 
   const std::size_t frame = 100 * 2;  // the last frame: 100 discs, x and y
   CHECK(std::memcmp(a.data() + a.size() - frame, b.data() + b.size() - frame, frame * sizeof(double)) == 0);
   require_identical_series(full, killed);
+}
+
+namespace {
+
+bool same_bytes(const fs::path& a, const fs::path& b) {
+  return chute::testing::slurp(a) == chute::testing::slurp(b);
+}
+
+// The output of `run --resume` on `file`, which must refuse it (exit 4) and leave it byte for byte.
+std::string refused_resume(const fs::path& file) {
+  const fs::path before = file.string() + ".before";
+  fs::copy_file(file, before);
+  const auto r = shell(std::string(CHUTE_BINARY) + " run -q --resume " + file.string());
+  INFO(r.output);
+  CHECK(r.code == 4);
+  CHECK(same_bytes(file, before));
+  return r.output;
+}
+
+// True, with a warning naming the case, when /usr/bin/python3 has no h5py to alter a file with.
+bool without_h5py(const std::string& what) {
+  if (shell(std::string(CHUTE_PYTHON) + " -c 'import h5py'").code == 0) return false;
+  WARN("h5py missing: " << what << " not run");
+  return true;
+}
+
+}  // namespace
+
+TEST_CASE("resume: when both checkpoint slots fail their checksum the refusal names both", "[resume]") {
+  if (without_h5py("both-slots-damaged case")) return;
+  const FullAndStopped f = full_and_stopped("both-damaged", "verlet-exact-damping", 2e-3);
+  alter_with_h5py(f.cut, "[f['checkpoint/slot%d/arrays' % k].__setitem__((0, 0), f['checkpoint/slot%d/arrays' % k][0, 0] "
+                         "+ 1e-9) for k in (0, 1)]");
+  const std::string refusal = refused_resume(f.cut);
+  INFO(refusal);
+  for (const CheckpointRecord& c : f.stored.checkpoints)
+    CHECK(refusal.find("checkpoint slot " + std::to_string(c.slot) + " (step " + std::to_string(c.step) +
+                       ") fails its checksum") != std::string::npos);
+  CHECK(refusal.find("first flush") == std::string::npos);
+}
+
+TEST_CASE("resume: checkpoints and scene copied from another run's file are refused - naming the slot", "[resume]") {
+  if (without_h5py("transplanted-checkpoint case")) return;
+  // Run B is run A's scene at another angle, stopped at the same step: its slots and its scene
+  // put into A's file agree with each other and with the rows A holds, so only the run they
+  // belong to tells them apart.
+  const FullAndStopped a = full_and_stopped("transplant", "verlet-exact-damping", 2e-3);
+  std::string other_yaml = scene_yaml("verlet-exact-damping", 2e-3, 1000);
+  other_yaml.replace(other_yaml.find("angle_deg: 20"), 13, "angle_deg: 25");
+  const fs::path b = a.cut.parent_path() / "other.h5";
+  REQUIRE(run_to(load_scene_text(other_yaml, "resume-test"), b, 730).status == chute::RunStatus::interrupted);
+  alter_with_h5py(a.cut, "g = h5py.File('" + b.string() + "', 'r'); del f['checkpoint']; g.copy('checkpoint', f); "
+                         "del f['parameters/scene_resolved_yaml']; g.copy('parameters/scene_resolved_yaml', "
+                         "f['parameters']); f.close()");
+  const std::string refusal = refused_resume(a.cut);
+  INFO(refusal);
+  CHECK(refusal.find("was written by another run") != std::string::npos);
+  CHECK(refusal.find("checkpoint slot ") != std::string::npos);
+  const auto verify = shell(std::string(CHUTE_BINARY) + " verify " + a.cut.string());
+  INFO(verify.output);
+  CHECK(verify.code == 4);
+  CHECK(verify.output.find("was written by another run") != std::string::npos);
 }
