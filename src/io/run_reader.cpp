@@ -260,6 +260,20 @@ std::vector<DamagedRows> damaged_rows(const std::string& path,
   return out;
 }
 
+std::vector<SeriesExtent> series_longer_than(const std::string& path,
+                                             const std::vector<std::pair<std::string, std::size_t>>& series_rows) {
+  const Ctx c(path);
+  Handle file = open_for_reading(c, path);
+  std::vector<SeriesExtent> out;
+  for (const auto& [name, rows] : series_rows) {
+    if (!object_exists(c, file.get(), name)) continue;
+    const OpenDataset d = open_numeric(c, file.get(), name);
+    const std::size_t claimed = d.dims.empty() ? 0 : d.dims[0];
+    if (claimed > rows) out.push_back({name, claimed, written_rows(c, d, name), rows});
+  }
+  return out;
+}
+
 FileCheck check_every_series(const std::string& path) {
   const Ctx c(path);
   Handle file = open_for_reading(c, path);

@@ -49,6 +49,14 @@ struct DamagedRows {
 // count as damaged too).
 std::vector<DamagedRows> damaged_rows(const std::string& path,
                                       const std::vector<std::pair<std::string, std::size_t>>& series_rows);
+// A time series' extent against the rows in its written chunks.
+struct SeriesExtent {
+  std::string dataset;
+  std::size_t claimed = 0, written = 0, limit = 0;
+};
+// The named series whose extent is past the given rows, their limit (missing ones are left out).
+std::vector<SeriesExtent> series_longer_than(const std::string& path,
+                                             const std::vector<std::pair<std::string, std::size_t>>& series_rows);
 // Every chunked dataset of the file, all its rows.
 struct FileCheck {
   std::size_t datasets = 0, rows = 0;  // checked (rows: those in written chunks)

@@ -280,11 +280,14 @@ std::vector<std::pair<std::string, std::size_t>> series_up_to(long energy_rows, 
   return series;
 }
 
+// Rows of a series sampled every `interval` steps from step 0 in a run of `steps` steps.
+long rows_written_by(long steps, long interval) { return interval > 0 ? steps / interval + 1 : 0; }
+
 // Rows of a series sampled every `interval` steps from step 0 that a checkpoint at `step`
 // needs, or -1 when the file does not hold them all (a kill between the rows and the flush).
 long rows_needed(const std::vector<long>& steps, long interval, long step) {
-  if (interval <= 0) return 0;
-  const long rows = step / interval + 1;
+  const long rows = rows_written_by(step, interval);
+  if (rows == 0) return 0;
   if (static_cast<long>(steps.size()) < rows || steps[static_cast<std::size_t>(rows - 1)] != (rows - 1) * interval)
     return -1;
   return rows;
@@ -433,6 +436,18 @@ RunSummary resume_run(const std::string& path, const RunOptions& options) {
       chute.bed.radius != stored.bed_radius)
     throw IoError(path + ": the bed rebuilt from the stored scene differs from the file's (written by another "
                          "version of chute-sim?); the run cannot continue bit for bit");
+  // No series can hold more rows than the scene writes. One that claims more was resized after
+  // the run: truncating its unwritten rows to the checkpoint's would take HDF5 minutes (it
+  // visits every chunk position it removes), and the file is not the run's as it wrote it.
+  const std::vector<SeriesExtent> overlong =
+      series_longer_than(path, series_up_to(rows_written_by(s.integration.steps, s.output.energy_interval),
+                                            rows_written_by(s.integration.steps, s.output.trajectory_interval)));
+  if (!overlong.empty()) {
+    const SeriesExtent& e = overlong.front();
+    throw IoError(path + ": " + e.dataset + " claims " + std::to_string(e.claimed) + " rows (its written chunks hold " +
+                  std::to_string(e.written) + "), more than the " + std::to_string(e.limit) +
+                  " its scene writes: the file was altered after the run, so it is not resumed; run the scene again");
+  }
   // The newest checkpoint whose rows the file holds, each read back: a chunk that fails its
   // checksum or never reached the disk (a flush that failed) rules out every checkpoint that
   // needs it, so a resume never builds on rows that are not there.

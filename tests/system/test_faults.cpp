@@ -512,18 +512,23 @@ TEST_CASE("faults: a damaged trajectory chunk is named by verify - and a resume 
 
 namespace {
 
-// A finished run of the quick scene (51 frames, 501 energy rows) whose every time series, with
-// the status's last step, claims 10^9 rows: h5py resizes the datasets without writing a row.
-fs::path run_claiming_unwritten_rows(const fs::path& dir) {
-  const fs::path out = dir / "lies.h5";
-  REQUIRE(shell(kBinary + " run " + kQuickScene + " -q -o " + quoted(out)).code == 0);
-  const Result resized = shell(std::string(CHUTE_PYTHON) + " -c \"import h5py\nwith h5py.File('" + out.string() +
+// Makes every time series of `file`, with the status's last step, claim 10^9 rows: h5py resizes
+// the datasets without writing a row.
+void claim_unwritten_rows(const fs::path& file) {
+  const Result resized = shell(std::string(CHUTE_PYTHON) + " -c \"import h5py\nwith h5py.File('" + file.string() +
                                "', 'r+') as f:\n    f.visititems(lambda n, o: o.resize(10**9, axis=0) if isinstance(o, "
                                "h5py.Dataset) and o.maxshape and o.maxshape[0] is None else None)\n    "
                                "f['parameters/run_status'].attrs['last_step'] = 10**9 * 2000\n\"");
   INFO(resized.output);
   REQUIRE(resized.code == 0);
-  REQUIRE(dims_of(out, "/particles/flow/position/value") == std::vector<long>{1000000000, kQuickDiscs, 2});
+  REQUIRE(dims_of(file, "/particles/flow/position/value") == std::vector<long>{1000000000, kQuickDiscs, 2});
+}
+
+// A finished run of the quick scene (51 frames, 501 energy rows) claiming 10^9 rows.
+fs::path run_claiming_unwritten_rows(const fs::path& dir) {
+  const fs::path out = dir / "lies.h5";
+  REQUIRE(shell(kBinary + " run " + kQuickScene + " -q -o " + quoted(out)).code == 0);
+  claim_unwritten_rows(out);
   return out;
 }
 
@@ -591,6 +596,17 @@ TEST_CASE("faults: a file whose series claim 10^9 unwritten rows - every command
     const Result r = ends_in_time(kBinary + " run -q --resume " + quoted(lies));
     CHECK(r.code == 1);
     CHECK(r.output.find("already completed") != std::string::npos);
+  }
+  SECTION("an interrupted run claiming them is not resumed and stays as it is") {
+    const fs::path stopped = interrupted_run(dir, "stopped");
+    claim_unwritten_rows(stopped);
+    const fs::path before = dir / "stopped-before.h5";
+    fs::copy_file(stopped, before);
+    const Result r = ends_in_time(kBinary + " run -q --resume " + quoted(stopped));
+    CHECK(r.code == 4);
+    CHECK(r.output.find("claims 1000000000 rows (its written chunks hold ") != std::string::npos);
+    CHECK(r.output.find("its scene writes: the file was altered after the run") != std::string::npos);
+    CHECK(same_bytes(stopped, before));
   }
 }
 
