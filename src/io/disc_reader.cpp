@@ -1,5 +1,8 @@
 #include "io/disc_reader.hpp"
 
+#include <algorithm>
+#include <optional>
+
 #include "core/format.hpp"
 #include "core/machine.hpp"
 #include "io/h5_toolkit.hpp"
@@ -17,6 +20,9 @@ void check_rows_fit(const Ctx& c, hsize_t n) {
            " GB to start a run from; this machine has " + brief(physical_memory_bytes() / 1e9) + " GB");
 }
 
+// The start is the last frame that every per-disc series of the run wrote: rows past a series'
+// written chunks (a flush that never reached the disk, a file resized after the run) read as
+// zeros.
 DiscTable read_chute_output(const Ctx& c, hid_t file) {
   DiscTable t;
   const std::string pos_name = "/particles/flow/position/value";
@@ -28,30 +34,37 @@ DiscTable read_chute_output(const Ctx& c, hid_t file) {
   const hsize_t n = pos.dims[1];
   check_rows_fit(c, n);
   const std::string ns = std::to_string(n);
-  read_pair_columns(c, pos, pos_name, pos.dims[0] - 1, t.x, t.y);
+  hsize_t frames = written_rows(c, pos, pos_name);
 
   const std::string vel_name = "/particles/flow/velocity/value";
+  std::optional<OpenDataset> vel;
   if (object_exists(c, file, vel_name)) {
-    OpenDataset vel = open_numeric(c, file, vel_name);
-    if (vel.dims.size() != 3 || vel.dims[0] == 0 || vel.dims[1] != n || vel.dims[2] != 2) {
-      bad_shape(c, vel_name, vel.dims, "(frames >= 1, " + ns + ", 2)");
+    vel = open_numeric(c, file, vel_name);
+    if (vel->dims.size() != 3 || vel->dims[0] == 0 || vel->dims[1] != n || vel->dims[2] != 2) {
+      bad_shape(c, vel_name, vel->dims, "(frames >= 1, " + ns + ", 2)");
     }
-    read_pair_columns(c, vel, vel_name, vel.dims[0] - 1, t.vx, t.vy);
+    frames = std::min(frames, written_rows(c, *vel, vel_name));
+  }
+  const std::string om_name = "/particles/flow/angular_velocity/value";
+  std::optional<OpenDataset> om;
+  if (object_exists(c, file, om_name)) {
+    om = open_numeric(c, file, om_name);
+    if (om->dims.size() != 2 || om->dims[0] == 0 || om->dims[1] != n) {
+      bad_shape(c, om_name, om->dims, "(frames >= 1, " + ns + ")");
+    }
+    frames = std::min(frames, written_rows(c, *om, om_name));
+  }
+  if (frames == 0) c.fail(pos_name + " has no written frame (shape " + shape_string(pos.dims) + ", no chunk on disk)");
+  const hsize_t last = frames - 1;
+  read_pair_columns(c, pos, pos_name, last, t.x, t.y);
+  if (vel) {
+    read_pair_columns(c, *vel, vel_name, last, t.vx, t.vy);
   } else {
     t.vx.assign(n, 0.0);
     t.vy.assign(n, 0.0);
   }
-
-  const std::string om_name = "/particles/flow/angular_velocity/value";
-  if (object_exists(c, file, om_name)) {
-    OpenDataset om = open_numeric(c, file, om_name);
-    if (om.dims.size() != 2 || om.dims[0] == 0 || om.dims[1] != n) {
-      bad_shape(c, om_name, om.dims, "(frames >= 1, " + ns + ")");
-    }
-    t.omega = read_last_frame(c, om, om_name);
-  } else {
-    t.omega.assign(n, 0.0);
-  }
+  if (om) t.omega = read_frame(c, *om, om_name, last);
+  else t.omega.assign(n, 0.0);
   t.radius = read_vector(c, file, "/particles/flow/radius", n);
   t.mass = read_vector(c, file, "/particles/flow/mass", n);
   return t;

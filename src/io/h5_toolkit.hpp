@@ -506,10 +506,10 @@ inline std::vector<double> read_all(const Ctx& c, const OpenDataset& d, const st
   return out;
 }
 
-// Reads the last frame (index dims[0]-1) of a (frames, ...) dataset as doubles.
-inline std::vector<double> read_last_frame(const Ctx& c, const OpenDataset& d, const std::string& name) {
+// Reads frame `frame` of a (frames, ...) dataset as doubles.
+inline std::vector<double> read_frame(const Ctx& c, const OpenDataset& d, const std::string& name, hsize_t frame) {
   std::vector<hsize_t> start(d.dims.size(), 0);
-  start[0] = d.dims[0] - 1;
+  start[0] = frame;
   std::vector<hsize_t> count = d.dims;
   count[0] = 1;
   hsize_t total = 1;
@@ -518,10 +518,10 @@ inline std::vector<double> read_last_frame(const Ctx& c, const OpenDataset& d, c
   if (total == 0) return out;
   Handle fspace = own_space(c, H5Dget_space(d.ds.get()), "getting the dataspace of " + name);
   c.check(H5Sselect_hyperslab(fspace.get(), H5S_SELECT_SET, start.data(), nullptr, count.data(), nullptr),
-          "selecting the last frame of " + name);
+          "selecting frame " + std::to_string(frame) + " of " + name);
   Handle mspace = own_space(c, H5Screate_simple(1, &total, nullptr), "creating a memory dataspace");
   c.check(H5Dread(d.ds.get(), H5T_NATIVE_DOUBLE, mspace.get(), fspace.get(), H5P_DEFAULT, out.data()),
-          "reading the last frame of " + name);
+          "reading frame " + std::to_string(frame) + " of " + name);
   return out;
 }
 

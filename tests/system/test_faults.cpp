@@ -597,6 +597,21 @@ TEST_CASE("faults: a file whose series claim 10^9 unwritten rows - every command
     CHECK(r.code == 1);
     CHECK(r.output.find("already completed") != std::string::npos);
   }
+  SECTION("a run started from such a file starts from its last written frame") {
+    const fs::path sound = dir / "sound.h5", resized = dir / "resized.h5";
+    REQUIRE(shell(kBinary + " run " + kQuickScene + " -q -o " + quoted(sound)).code == 0);
+    fs::copy_file(sound, resized);
+    claim_unwritten_rows(resized);
+    auto next_of = [](const fs::path& start) { return fs::path(start.string() + ".next.h5"); };
+    for (const fs::path& start : {sound, resized}) {
+      const Result r = ends_in_time(kBinary + " run " + kQuickScene + " --set initial.kind=file --set initial.file=" +
+                                    quoted(start) + " --set integration.end_time=0.001 -q -o " + quoted(next_of(start)));
+      CHECK(r.code == 0);
+    }
+    CHECK(shell("h5diff " + quoted(next_of(sound)) + " " + quoted(next_of(resized)) +
+                " /particles/flow/position/value /particles/flow/position/value")
+              .code == 0);
+  }
   SECTION("an interrupted run claiming them is not resumed and stays as it is") {
     const fs::path stopped = interrupted_run(dir, "stopped");
     claim_unwritten_rows(stopped);
