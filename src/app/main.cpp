@@ -128,7 +128,7 @@ int verify_command(const std::string& path) {
   bool foreign = false;
   for (const chute::SlotTrouble& t : run.slot_troubles) {
     std::printf("%s\n", t.why.c_str());
-    foreign = foreign || t.foreign;
+    foreign = foreign || t.kind == chute::SlotTrouble::Kind::foreign;
   }
   std::printf("time series: %zu datasets, %zu rows read back\n", check.datasets, check.rows);
   if (!check.damaged.empty()) std::printf("damaged: %s\n", chute::describe_damage(check.damaged).c_str());

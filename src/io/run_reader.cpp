@@ -58,7 +58,7 @@ SlotReading read_checkpoint_slot(const Ctx& c, hid_t file, int slot, bool keep_a
   r.slot = slot;
   r.step = read_attr_int64(c, g.get(), "step");
   const std::string slot_named = "checkpoint slot " + std::to_string(slot);
-  if (r.step < 0) return {std::nullopt, SlotTrouble{slot, false, slot_named + " was being rewritten when the run stopped"}};
+  if (r.step < 0) return {std::nullopt, SlotTrouble{slot, SlotTrouble::Kind::rewriting, slot_named + " was being rewritten when the run stopped"}};
   const std::vector<std::string> names = read_attr_strings(c, g.get(), "array_names");
   const std::vector<std::string> scalar_names = read_attr_strings(c, g.get(), "scalar_names");
   r.warnings = read_attr_strings(c, g.get(), "warnings");
@@ -97,10 +97,10 @@ SlotReading read_checkpoint_slot(const Ctx& c, hid_t file, int slot, bool keep_a
   add_run_id(sum, r.run_id);
   const std::string at_step = slot_named + " (step " + std::to_string(r.step) + ")";
   if (read_attr_int64(c, g.get(), "checksum") != sum.value())
-    return {std::nullopt, SlotTrouble{slot, false, at_step + " fails its checksum"}};
+    return {std::nullopt, SlotTrouble{slot, SlotTrouble::Kind::damaged, at_step + " fails its checksum"}};
   if (r.run_id != run_id)
     return {std::nullopt,
-            SlotTrouble{slot, true,
+            SlotTrouble{slot, SlotTrouble::Kind::foreign,
                         at_step + " was written by another run (its run id " + (r.run_id.empty() ? "none" : r.run_id) +
                             ", this file's " + (run_id.empty() ? "none" : run_id) + "): copied from another file"}};
   return {std::move(r), std::nullopt};

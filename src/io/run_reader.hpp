@@ -10,8 +10,13 @@ namespace chute {
 
 // A finished checkpoint slot that is not among a file's checkpoints, and why.
 struct SlotTrouble {
+  enum class Kind {
+    rewriting,  // its step reads -1: the run stopped while it rewrote the slot
+    damaged,    // its checksum fails
+    foreign,    // sound, but written by another run (its run id is not the file's)
+  };
   int slot = -1;
-  bool foreign = false;  // sound, but written by another run (its run id is not the file's)
+  Kind kind = Kind::damaged;
   std::string why;       // "checkpoint slot 1 (step 3000) fails its checksum"
 };
 

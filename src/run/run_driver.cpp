@@ -404,10 +404,14 @@ RunSummary resume_run(const std::string& path, const RunOptions& options) {
   const std::string no_checkpoint = path + ": no complete checkpoint to resume from (the run stopped before its "
                                            "first flush, or the file predates checkpoints); run the scene again";
   for (const SlotTrouble& t : stored.slot_troubles)
-    if (t.foreign)
+    if (t.kind == SlotTrouble::Kind::foreign)
       throw IoError(path + ": " + t.why + "; a resume would continue another run's state in this file, so it is "
                     "refused: run the scene again");
-  if (stored.checkpoints.empty() && !stored.slot_troubles.empty()) {
+  // A slot stopped while being rewritten is the first flush that did not finish; a checksum that
+  // fails is damage, named with the other slot's state.
+  const bool damaged = std::any_of(stored.slot_troubles.begin(), stored.slot_troubles.end(),
+                                   [](const SlotTrouble& t) { return t.kind == SlotTrouble::Kind::damaged; });
+  if (stored.checkpoints.empty() && damaged) {
     std::string troubles;
     for (const SlotTrouble& t : stored.slot_troubles) troubles += (troubles.empty() ? "" : "; ") + t.why;
     throw IoError(path + ": no sound checkpoint to resume from: " + troubles +
