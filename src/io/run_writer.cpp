@@ -8,6 +8,7 @@
 #include <cstring>
 #include <filesystem>
 #include <optional>
+#include <random>
 #include <stdexcept>
 #include <tuple>
 #include <type_traits>
@@ -18,6 +19,7 @@
 #include "io/file_identity.hpp"
 #include "io/h5_toolkit.hpp"
 #include "io/layout.hpp"
+#include "io/xdmf_writer.hpp"
 
 namespace chute {
 using namespace h5;
@@ -34,6 +36,14 @@ void write_box(const Ctx& c, hid_t particles_group, double length) {
   attr_string(c, ds.get(), "unit", "m");
   attr_string(c, ds.get(), "note",
               "x edge: the periodic chute length L; y is unbounded (boundary none) and its edge is unused");
+}
+
+// 128 random bits in hex: what tells this run's file, and its checkpoints, from any other's.
+std::string fresh_run_id() {
+  std::random_device source;
+  char text[33];
+  std::snprintf(text, sizeof text, "%08x%08x%08x%08x", source(), source(), source(), source());
+  return text;
 }
 
 // ----- the writer -------------------------------------------------------------------------------
@@ -57,15 +67,17 @@ class Hdf5RunWriter final : public RunWriter {
     const std::string staging = staging_path(path, "partial");
     Handle fapl = own_plist(ctx_, H5Pcreate(H5P_FILE_ACCESS), "creating the file access property list");
     file_ = Handle(H5Fcreate(staging.c_str(), H5F_ACC_EXCL, H5P_DEFAULT, fapl.get()), H5Fclose);
-    if (!file_.valid()) ctx_.fail("cannot create the output file (as " + staging + " first)");
+    if (!file_.valid()) {
+      remove_staging(staging);  // HDF5 leaves the file it created when it cannot write to it (a full disk)
+      ctx_.fail("cannot create the output file (as " + staging + " first)");
+    }
     try {
       write_header(meta, fixed);
       flush();
       move_into_place(staging, path, overwrite);
     } catch (...) {
       close_all_noexcept();
-      std::error_code ec;
-      std::filesystem::remove(staging, ec);  // a half-written file would only mislead
+      remove_staging(staging);
       throw;
     }
   }
@@ -79,14 +91,13 @@ class Hdf5RunWriter final : public RunWriter {
     if (locked_by_another_writer(path))
       ctx_.fail("another process is writing it (it holds the file's lock); not resumed");
     const std::string staging = staging_path(path, "resume");
-    std::error_code ec;
-    std::filesystem::remove(staging, ec);  // a copy left by a killed resume of this process id
+    remove_staging(staging);  // a copy left by a killed resume of this process id
     if (const std::string why = copy_whole_file(path, staging); !why.empty())
       ctx_.fail("cannot copy it to " + staging + " to resume it safely (" + why +
                 "; a resume needs room for one more copy of the file)");
     file_ = Handle(H5Fopen(staging.c_str(), H5F_ACC_RDWR, H5P_DEFAULT), H5Fclose);
     if (!file_.valid()) {
-      std::filesystem::remove(staging, ec);
+      remove_staging(staging);
       ctx_.fail("cannot open it for writing (after a crash that left HDF5's status flag set, `h5clear -s " + path +
                 "` clears it)");
     }
@@ -111,13 +122,14 @@ class Hdf5RunWriter final : public RunWriter {
       energy_step_.truncate(ctx_, energy_rows);
       energy_time_.truncate(ctx_, energy_rows);
       for (auto& series : energy_value_) series.truncate(ctx_, energy_rows);
+      run_id_ = stored_run_id(ctx_, f);
       run_status_ = own_group(ctx_, H5Gopen2(f, "/parameters/run_status", H5P_DEFAULT), "opening /parameters/run_status");
       attr_string(ctx_, run_status_.get(), "status", std::string(name_of(RunStatus::running)));
       flush();
       move_into_place(staging, path, true);
     } catch (...) {
       close_all_noexcept();
-      std::filesystem::remove(staging, ec);
+      remove_staging(staging);
       throw;
     }
   }
@@ -339,11 +351,16 @@ class Hdf5RunWriter final : public RunWriter {
       c.check(has_scene, "checking for attribute scene_resolved_yaml of " + slot_name);
       if (has_scene == 0) attr_string(c, slot.get(), "scene_resolved_yaml", r.scene_resolved_yaml);
     }
+    if (!run_id_.empty()) {
+      const htri_t has_id = H5Aexists(slot.get(), "run_id");
+      c.check(has_id, "checking for attribute run_id of " + slot_name);
+      if (has_id == 0) attr_string(c, slot.get(), "run_id", run_id_);
+    }
     if (r.warnings != written_warnings_[next_slot_]) {  // rarely changes: no heap churn per flush
       replace_attr_strings(c, slot.get(), "warnings", r.warnings);
       written_warnings_[next_slot_] = r.warnings;
     }
-    attr_int64(c, slot.get(), "checksum", checksum_of(r));
+    attr_int64(c, slot.get(), "checksum", checksum_of(r, run_id_));
     // Everything up to this checkpoint reaches the disk before the slot says which step it
     // holds: a flush that fails (a full disk) leaves the slot invalid, never a slot that
     // counts rows the disk does not have.
@@ -425,6 +442,12 @@ class Hdf5RunWriter final : public RunWriter {
     return (p.parent_path() / ("." + p.filename().string() + "." + why + "-" + std::to_string(::getpid()))).string();
   }
 
+  // A file that never became the output would only mislead.
+  static void remove_staging(const std::string& staging) noexcept {
+    std::error_code ec;
+    std::filesystem::remove(staging, ec);
+  }
+
   // Gives the file at `staging` the output's name. Without `overwrite` an existing output stays
   // (link fails on it); with it, one that another process is writing stays too.
   void move_into_place(const std::string& staging, const std::string& path, bool overwrite) {
@@ -437,12 +460,15 @@ class Hdf5RunWriter final : public RunWriter {
         throw IoError("cannot move " + staging + " to " + path + ": " + std::strerror(errno));
     } else {
       if (::link(staging.c_str(), path.c_str()) != 0) {
-        if (errno == EEXIST) throw IoError("output file " + path + " exists; pass --overwrite to replace it");
+        if (errno == EEXIST) throw IoError(existing_output_refusal(path));
         throw IoError("cannot create " + path + ": " + std::strerror(errno));
       }
       ::unlink(staging.c_str());
     }
     identity_ = identity_of(path);
+    // A sidecar left beside the name describes the file just replaced (or removed), not this one:
+    // ParaView would show the old run's frames over this file until the run writes its own.
+    remove_xdmf_sidecar(path);
   }
 
   // The run's file must still be the one at its path: a folder removed or a file replaced
@@ -745,6 +771,7 @@ class Hdf5RunWriter final : public RunWriter {
       attr_string(c, p.get(), "scene_path", meta.scene_path);
       attr_string(c, p.get(), "height_origin", meta.height_origin);
       attr_string(c, p.get(), "created_utc", meta.created_utc.empty() ? utc_now() : meta.created_utc);
+      attr_string(c, p.get(), "run_id", run_id_);
       attr_double(c, p.get(), "dt_s", meta.dt);
       attr_double(c, p.get(), "chute_length_m", meta.chute_length);
       attr_double(c, p.get(), "angle_deg", meta.angle_deg);
@@ -760,6 +787,7 @@ class Hdf5RunWriter final : public RunWriter {
   }
 
   Ctx ctx_;
+  std::string run_id_ = fresh_run_id();  // a resumed file keeps its own (stored_run_id)
   FileIdentity identity_;  // of the output once it has its name
   std::uint64_t size_limit_ = file_size_limit();  // bytes; 0: none
   std::array<bool, 2> slot_written_ = {false, false};  // by this writer: later writes are in place
@@ -795,9 +823,7 @@ std::unique_ptr<RunWriter> RunWriter::create(const std::string& path, bool overw
   prepare_hdf5();
   H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
   std::error_code ec;
-  if (!overwrite && std::filesystem::exists(path, ec)) {
-    throw IoError("output file " + path + " exists; pass --overwrite to replace it");
-  }
+  if (!overwrite && std::filesystem::exists(path, ec)) throw IoError(existing_output_refusal(path));
   if (overwrite && locked_by_another_writer(path))
     throw IoError("output file " + path + " is being written by another process (it holds the file's lock); "
                   "not replaced");

@@ -573,3 +573,174 @@ TEST_CASE("faults: a damaged trajectory chunk is named by verify - and a resume 
   CHECK(resume.output.find("row 2 of /particles/flow/velocity/value") != std::string::npos);
   CHECK(same_bytes(out, before));
 }
+
+namespace {
+
+// Makes every time series of `file`, with the status's last step, claim 10^9 rows: h5py resizes
+// the datasets without writing a row.
+void claim_unwritten_rows(const fs::path& file) {
+  const Result resized = shell(std::string(CHUTE_PYTHON) + " -c \"import h5py\nwith h5py.File('" + file.string() +
+                               "', 'r+') as f:\n    f.visititems(lambda n, o: o.resize(10**9, axis=0) if isinstance(o, "
+                               "h5py.Dataset) and o.maxshape and o.maxshape[0] is None else None)\n    "
+                               "f['parameters/run_status'].attrs['last_step'] = 10**9 * 2000\n\"");
+  INFO(resized.output);
+  REQUIRE(resized.code == 0);
+  REQUIRE(dims_of(file, "/particles/flow/position/value") == std::vector<long>{1000000000, kQuickDiscs, 2});
+}
+
+// A finished run of the quick scene (51 frames, 501 energy rows) claiming 10^9 rows.
+fs::path run_claiming_unwritten_rows(const fs::path& dir) {
+  const fs::path out = dir / "lies.h5";
+  REQUIRE(shell(kBinary + " run " + kQuickScene + " -q -o " + quoted(out)).code == 0);
+  claim_unwritten_rows(out);
+  return out;
+}
+
+// Runs `command`, which must end well within `limit` (a hang guard, not a performance bound).
+Result ends_in_time(const std::string& command, std::chrono::seconds limit = 20s) {
+  const auto start = std::chrono::steady_clock::now();
+  const Result r = shell("timeout -s KILL 120 " + command);
+  const auto took = std::chrono::steady_clock::now() - start;
+  INFO(command << "\n" << r.output);
+  CHECK(r.signal == 0);
+  CHECK(took < limit);
+  return r;
+}
+
+// How often `needle` occurs in the file at `path`.
+long occurrences(const fs::path& path, const std::string& needle) {
+  const std::string text = slurp(path);
+  long count = 0;
+  for (std::size_t at = text.find(needle); at != std::string::npos; at = text.find(needle, at + needle.size())) ++count;
+  return count;
+}
+
+}  // namespace
+
+TEST_CASE("faults: a file whose series claim 10^9 unwritten rows - every command is bounded by what is written",
+          "[faults]") {
+  if (!have_h5py()) {
+    WARN("h5py missing for " CHUTE_PYTHON ": skipping the resized-series case");
+    return;
+  }
+  const fs::path dir = fresh_dir("claimed-rows");
+  const fs::path lies = run_claiming_unwritten_rows(dir);
+  constexpr long kWrittenFrames = 51;
+  SECTION("verify names the unwritten rows with the rows claimed and written") {
+    const Result r = ends_in_time(kBinary + " verify " + quoted(lies));
+    CHECK(r.code == 4);
+    CHECK(r.output.find("rows 51-999999999 of /particles/flow/position/value (it claims 1000000000 rows, its written "
+                        "chunks hold 51)") != std::string::npos);
+  }
+  SECTION("the text exports hold the written frames only") {
+    const Result xyz = ends_in_time(kBinary + " export " + quoted(lies) + " --format extxyz -o " + quoted(dir / "t.extxyz"));
+    CHECK(xyz.code == 0);
+    CHECK(occurrences(dir / "t.extxyz", "Lattice=") == kWrittenFrames);
+    CHECK(occurrences(dir / "t.extxyz", " step=100000\n") == 1);  // the last written frame, never a zero row after it
+    const Result dump = ends_in_time(kBinary + " export " + quoted(lies) + " --format lammps-dump -o " + quoted(dir / "t.dump"));
+    CHECK(dump.code == 0);
+    CHECK(occurrences(dir / "t.dump", "ITEM: TIMESTEP\n") == kWrittenFrames);
+  }
+  SECTION("the XDMF sidecar and cg describe the written frames only") {
+    const Result xdmf = ends_in_time(kBinary + " export " + quoted(lies) + " --xdmf");
+    CHECK(xdmf.code == 0);
+    CHECK(xdmf.output.find(": 51 frames of 100 flowing") != std::string::npos);
+    CHECK(occurrences(dir / "lies.xdmf", "<Information Name=\"step\"") == kWrittenFrames);
+    const Result cg = ends_in_time(kBinary + " cg " + quoted(lies) + " -o " + quoted(dir / "fields.h5"));
+    CHECK(cg.code == 0);
+    CHECK(cg.output.find("from 51 frames") != std::string::npos);
+  }
+  SECTION("render draws the written frames only") {
+    const Result r = ends_in_time(std::string(CHUTE_SOURCE_DIR) + "/scripts/tools/render " + quoted(lies) + " --png " +
+                                  quoted(dir / "png") + " --width 240 --every 50");
+    CHECK(r.code == 0);
+    CHECK(r.output.find("wrote 2 frames") != std::string::npos);  // frames 0 and 50 of 51
+  }
+  SECTION("a resume says at once that the run completed") {
+    const Result r = ends_in_time(kBinary + " run -q --resume " + quoted(lies));
+    CHECK(r.code == 1);
+    CHECK(r.output.find("already completed") != std::string::npos);
+  }
+  SECTION("a run started from such a file starts from its last written frame") {
+    const fs::path sound = dir / "sound.h5", resized = dir / "resized.h5";
+    REQUIRE(shell(kBinary + " run " + kQuickScene + " -q -o " + quoted(sound)).code == 0);
+    fs::copy_file(sound, resized);
+    claim_unwritten_rows(resized);
+    auto next_of = [](const fs::path& start) { return fs::path(start.string() + ".next.h5"); };
+    for (const fs::path& start : {sound, resized}) {
+      const Result r = ends_in_time(kBinary + " run " + kQuickScene + " --set initial.kind=file --set initial.file=" +
+                                    quoted(start) + " --set integration.end_time=0.001 -q -o " + quoted(next_of(start)));
+      CHECK(r.code == 0);
+    }
+    CHECK(shell("h5diff " + quoted(next_of(sound)) + " " + quoted(next_of(resized)) +
+                " /particles/flow/position/value /particles/flow/position/value")
+              .code == 0);
+  }
+  SECTION("an interrupted run claiming them is not resumed and stays as it is") {
+    const fs::path stopped = interrupted_run(dir, "stopped");
+    claim_unwritten_rows(stopped);
+    const fs::path before = dir / "stopped-before.h5";
+    fs::copy_file(stopped, before);
+    const Result r = ends_in_time(kBinary + " run -q --resume " + quoted(stopped));
+    CHECK(r.code == 4);
+    CHECK(r.output.find("claims 1000000000 rows (its written chunks hold ") != std::string::npos);
+    CHECK(r.output.find("its scene writes: the file was altered after the run") != std::string::npos);
+    CHECK(same_bytes(stopped, before));
+  }
+}
+
+TEST_CASE("faults: an output that cannot be created on a full disk leaves no hidden partial file", "[faults]") {
+  const fs::path dir = fresh_dir("create-full");
+  const SmallDisk disk(dir / "disk", 64);
+  if (!disk.mounted()) {
+    WARN("cannot mount a small tmpfs here (needs root and CAP_SYS_ADMIN): skipping the full-disk creation case");
+    return;
+  }
+  // The disk filled to the last byte, then with 4 and 16 KiB left: the file cannot be created, or
+  // its header cannot be flushed.
+  const fs::path fill = dir / "disk" / "fill";
+  {
+    std::ofstream out(fill, std::ios::binary);
+    const std::string block(1024, 'x');
+    while (out.write(block.data(), static_cast<std::streamsize>(block.size())) && out.flush()) {
+    }
+  }
+  const auto full_size = fs::file_size(fill);
+  for (const std::uintmax_t room : {0, 4 * 1024, 16 * 1024}) {
+    fs::resize_file(fill, full_size - room);
+    const fs::path out = dir / "disk" / "s.h5";
+    const Result r = shell("timeout -s KILL 60 " + kBinary + " run " + kQuickScene + " -q -o " + quoted(out));
+    INFO(room << " bytes left:\n" << r.output);
+    CHECK(r.code == 4);
+    CHECK(r.output.find("No space left on device") != std::string::npos);
+    for (const auto& entry : fs::directory_iterator(dir / "disk")) CHECK(entry.path() == fill);
+    fs::remove(out);
+  }
+}
+
+TEST_CASE("faults: a run --overwrite killed after it took the name leaves no sidecar of the run it replaced",
+          "[faults]") {
+  const fs::path dir = fresh_dir("stale-sidecar");
+  const fs::path out = dir / "run.h5";
+  REQUIRE(shell(kBinary + " run " + kQuickScene + " -q -o " + quoted(out)).code == 0);
+  REQUIRE(fs::exists(dir / "run.xdmf"));
+  REQUIRE(fs::exists(dir / "run.xdmf.hdf5"));
+  struct stat before{};
+  REQUIRE(::stat(out.c_str(), &before) == 0);
+  Child child({"run", kQuickScene, "--set", "integration.end_time=1000", "--overwrite", "-q", "-o", out.string()},
+              dir / "second.log");
+  auto replaced = [&] {
+    struct stat now{};
+    return ::stat(out.c_str(), &now) == 0 && now.st_ino != before.st_ino;
+  };
+  const auto deadline = std::chrono::steady_clock::now() + 10s;
+  while (!replaced() && std::chrono::steady_clock::now() < deadline) std::this_thread::sleep_for(5ms);
+  REQUIRE(replaced());
+  std::this_thread::sleep_for(300ms);
+  child.signal(SIGKILL);
+  const auto status = child.wait_for(5s);
+  REQUIRE(status.has_value());
+  REQUIRE(WIFSIGNALED(*status));
+  CHECK_FALSE(fs::exists(dir / "run.xdmf"));
+  CHECK_FALSE(fs::exists(dir / "run.xdmf.hdf5"));
+}
