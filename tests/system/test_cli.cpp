@@ -570,7 +570,7 @@ TEST_CASE("cli: an output that is a directory is named as one - and --overwrite 
   const std::vector<std::pair<std::string, int>> commands = {
       {kBinary + " run -q " + quoted(scene) + " -o " + quoted(dir / "out"), 4},
       {kBinary + " cg -q " + quoted(run) + " -o " + quoted(dir / "out"), 4},
-      {kBinary + " export -q " + quoted(run) + " --format extxyz -o " + quoted(dir / "out"), 1}};
+      {kBinary + " export -q " + quoted(run) + " --format extxyz -o " + quoted(dir / "out"), 4}};
   for (const auto& [command, code] : commands) {
     const Result r = shell(command);
     INFO(command << "\n" << r.output);
