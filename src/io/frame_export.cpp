@@ -319,6 +319,17 @@ class StagedText {
   bool done_ = false;
 };
 
+// The mass of a flow disc of each radius in `radii`: a flow disc's mass per area (a disc's mass
+// grows as r^2, docs/guide/scenes.md) times the area; 1 kg where there is no flow disc to scale.
+std::vector<double> mass_for_radius(const std::vector<double>& mass, const std::vector<double>& radius,
+                                    const std::vector<double>& radii) {
+  std::vector<double> out(radii.size(), 1.0);
+  const double per_area = mass.empty() ? 0.0 : mass[0] / (radius[0] * radius[0]);
+  if (per_area > 0)
+    for (std::size_t i = 0; i < radii.size(); ++i) out[i] = per_area * radii[i] * radii[i];
+  return out;
+}
+
 }  // namespace
 
 TextExportSummary export_text(const std::string& path, const TextExportOptions& options) {
@@ -334,6 +345,8 @@ TextExportSummary export_text(const std::string& path, const TextExportOptions& 
   const std::vector<double>& bx = reader.bed_x();
   const std::vector<double>& by = reader.bed_y();
   const std::vector<double>& br = reader.bed_radius();
+  const std::vector<double>& mass = reader.mass();
+  const std::vector<double> bed_mass = mass_for_radius(mass, radius, br);
 
   // The cell's y extent: from the lowest bed disc bottom to the highest disc top of any frame.
   double y_min = options.y_min, height = options.height;
@@ -357,7 +370,7 @@ TextExportSummary export_text(const std::string& path, const TextExportOptions& 
   const bool xyz = options.format == TextFormat::extxyz;
   const std::string cell_header =
       xyz ? "Lattice=\"" + formatted(length) + " 0 0 0 " + formatted(height) + " 0 0 0 1\" Origin=\"0 " + formatted(y_min) +
-                " -0.5\" Properties=id:I:1:type:I:1:pos:R:3:velo:R:3:radius:R:1:omega:R:3 pbc=\"T F F\""
+                " -0.5\" Properties=id:I:1:type:I:1:pos:R:3:velo:R:3:radius:R:1:omega:R:3:masses:R:1:momenta:R:3 pbc=\"T F F\""
           : "ITEM: BOX BOUNDS pp ff pp\n0 " + formatted(length) + "\n" + formatted(y_min) + " " + formatted(y_min + height) +
                 "\n-0.5 0.5\nITEM: ATOMS id type x y z vx vy vz radius omegaz\n";
   for (std::size_t k = 0; k < info.frames; ++k) {
@@ -378,7 +391,10 @@ TextExportSummary export_text(const std::string& path, const TextExportOptions& 
       line.num(first_id + static_cast<long>(i)).num(1L).num(frame.x[i]).num(frame.y[i]).num(0.0);
       line.num(frame.vx[i]).num(frame.vy[i]).num(0.0).num(radius[i]);
       if (xyz) line.num(0.0).num(0.0);
-      line.num(frame.omega[i]).end();
+      line.num(frame.omega[i]);
+      // ASE's names: its get_velocities() is momenta / masses (velo is OVITO's, kept exact).
+      if (xyz) line.num(mass[i]).num(mass[i] * frame.vx[i]).num(mass[i] * frame.vy[i]).num(0.0);
+      line.end();
       if (line.text().size() > kTextBlock) {  // a frame of 10^6 discs is 150 MB of text: written as it comes
         out.write(line.text());
         line.text().clear();
@@ -388,7 +404,11 @@ TextExportSummary export_text(const std::string& path, const TextExportOptions& 
       line.num(first_id + static_cast<long>(n + i)).num(2L).num(bx[i]).num(by[i]).num(0.0);
       line.num(0.0).num(0.0).num(0.0).num(br[i]);
       if (xyz) line.num(0.0).num(0.0);
-      line.num(0.0).end();
+      line.num(0.0);
+      // A fixed bed disc never moves: momenta 0, and the mass a flow disc of its size has (a
+      // positive one, so that momenta / masses is 0).
+      if (xyz) line.num(bed_mass[i]).num(0.0).num(0.0).num(0.0);
+      line.end();
     }
     out.write(line.text());
     if (options.progress) options.progress(k + 1, info.frames);

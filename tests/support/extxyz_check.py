@@ -6,7 +6,8 @@ with the run's file read by h5py.
     extxyz_check.py lammps-dump RUN.lammpstrj RUN.h5
 
 Checks the frame count (the file's complete frames), every frame's positions (x, y exactly, z = 0) and, for the extended XYZ,
-velocities, radii, angular velocities, ids and types, the cell (L along x, the height along y from
+velocities (OVITO's velo exactly, and ASE's get_velocities() from momenta and masses), masses,
+radii, angular velocities, ids and types, the cell (L along x, the height along y from
 the lowest bed disc bottom to the highest disc top of any frame, 1 along z), periodicity along x
 only, and each frame's time and step. Exit 0 and one summary line when all match, 1 otherwise.
 """
@@ -32,6 +33,7 @@ def main(fmt, text_path, run_path):
     om = f["particles/flow/angular_velocity/value"]
     frames, n = complete_frames(f), pos.shape[1]
     rad = f["particles/flow/radius"][()]
+    mass = f["particles/flow/mass"][()]
     bed, brad = f["particles/bed/position"][()], f["particles/bed/radius"][()]
     nbed = len(brad)
     length = float(f["parameters"].attrs["chute_length_m"])
@@ -56,6 +58,16 @@ def main(fmt, text_path, run_path):
             v = atoms.arrays["velo"]
             expect(np.array_equal(v[:n, :2], vel[k]) and np.all(v[:, 2] == 0) and np.all(v[n:] == 0),
                    "frame %d: velocities differ" % k)
+            # ASE's own names: get_velocities() is momenta / masses, the file's velocities to the
+            # rounding of one product and one quotient, two units in the last place (exact for 1 kg).
+            masses = atoms.get_masses()
+            expect(np.array_equal(masses[:n], mass) and np.all(masses[n:] > 0), "frame %d: masses differ" % k)
+            got = atoms.get_velocities()
+            expect(np.allclose(got[:n, :2], vel[k], rtol=4.5e-16, atol=0) and np.all(got[:, 2] == 0)
+                   and np.all(got[n:] == 0), "frame %d: ASE's get_velocities() differ (largest by %g m/s)"
+                   % (k, np.max(np.abs(got[:n, :2] - vel[k]))))
+            if np.all(mass == 1.0):
+                expect(np.array_equal(got[:n, :2], vel[k]), "frame %d: get_velocities() not exact for 1 kg discs" % k)
             expect(np.array_equal(atoms.arrays["radius"], np.concatenate([rad, brad])), "frame %d: radii differ" % k)
             w = atoms.arrays["omega"]
             expect(np.array_equal(w[:n, 2], om[k]) and np.all(w[:, :2] == 0), "frame %d: angular velocities differ" % k)
@@ -80,7 +92,7 @@ def main(fmt, text_path, run_path):
         return 1
     print("extxyz_check: ASE read %d frames of %d + %d particles from %s (%s); positions%s and the cell %g x %g x 1 "
           "(periodic along x) equal the HDF5 file" % (len(images), n, nbed, text_path, fmt,
-                                                       ", velocities, radii, angular velocities, ids, times" if fmt == "extxyz" else "",
+                                                       ", velocities (velo and ASE's get_velocities), masses, radii, angular velocities, ids, times" if fmt == "extxyz" else "",
                                                        length, hi - lo))
     return 0
 
