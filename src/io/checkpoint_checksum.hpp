@@ -42,7 +42,8 @@ inline void add_values(Checksum& sum, const NamedArray& a) {
 }
 
 // A checkpoint's checksum in four parts, in this order: the step, each array (name, values),
-// the scalars and warnings (and scene), the id of the run that wrote it. A reader can then add the arrays one at a time as it reads them.
+// the scalars and warnings (and scene), the id of the run that wrote it. A reader can then add
+// the arrays one at a time as it reads them.
 inline void add_step(Checksum& sum, long step) {
   const std::int64_t value = step;
   sum.add(&value, sizeof value);
