@@ -26,7 +26,7 @@ fi
 # ParaView (its Xdmf3 reader opens RUN.xdmf; about 440 MB) only on request: the slow label's check
 # of the sidecar (tests/system/test_export.cpp) skips without it.
 if [ "${1:-}" = "--paraview" ]; then
-  packages+=(paraview python3-paraview)
+  packages+=(paraview python3-paraview xvfb xauth libgl1-mesa-dri)   # xvfb and Mesa: scripts/tools/paraview-snapshot
 fi
 missing=()
 for p in "${packages[@]}"; do

@@ -65,6 +65,14 @@ add_test(NAME lammps_reads_dump
 set_tests_properties(lammps_reads_dump PROPERTIES LABELS export TIMEOUT 300
                      ENVIRONMENT "CHUTE_BIN=$<TARGET_FILE:chute-sim>")
 
+# scripts/tools/paraview-snapshot without a display (ParaView under Xvfb): label slow, since ParaView
+# comes only with `bash scripts/test.sh --slow` (install-deps.sh --paraview).
+add_test(NAME paraview_snapshot
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/system/test_paraview_snapshot.py
+                 ${CMAKE_CURRENT_BINARY_DIR}/paraview-snapshot)
+set_tests_properties(paraview_snapshot PROPERTIES LABELS slow TIMEOUT 600
+                     ENVIRONMENT "CHUTE_BIN=$<TARGET_FILE:chute-sim>")
+
 # render's picture height follows the typical frame, not the taller starting lattice.
 add_test(NAME render_height
          COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/system/test_render_height.py
