@@ -11,6 +11,7 @@
 
 #include "run/engine.hpp"
 #include "support/kinds_printing.hpp"
+#include "support/run_series.hpp"
 #include "support/shell_support.hpp"
 #include "support/test_support.hpp"
 
@@ -131,14 +132,13 @@ TEST_CASE("determinism: the same scene and seed give byte-identical trajectories
       REQUIRE(code == 0);
     }
     // The same shapes, types and bits (scripts/tools/h5same), of 11 frames of 100 discs.
-    const auto [code, differences] = shell_pair(std::string(CHUTE_PYTHON) + " " + CHUTE_SOURCE_DIR +
-                                                "/scripts/tools/h5same.py " + (dir / "run0.h5").string() + " " +
-                                                (dir / "run1.h5").string() +
-                                                " /particles/flow/position/value /particles/flow/velocity/value "
-                                                "/particles/flow/angular_velocity/value /observables/energy/total/value");
-    INFO(integrator << ": " << differences);
-    CHECK(code == 0);
-    const auto [dims_code, header] = shell_pair("h5dump -H -d /particles/flow/position/value " + (dir / "run0.h5").string());
+    const auto same = chute::testing::h5same(dir / "run0.h5", dir / "run1.h5",
+                                             {"/particles/flow/position/value", "/particles/flow/velocity/value",
+                                              "/particles/flow/angular_velocity/value", "/observables/energy/total/value"});
+    INFO(integrator << ": " << same.output);
+    CHECK(same.code == 0);
+    const auto [dims_code, header] =
+        shell_pair("h5dump -H -d /particles/flow/position/value " + chute::testing::quoted(dir / "run0.h5"));
     CHECK(header.find("( 11, 100, 2 )") != std::string::npos);
   }
 }

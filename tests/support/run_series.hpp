@@ -23,18 +23,25 @@ inline const std::vector<std::string> kPhysicsSeries = {
     "/observables/energy/potential_gravity/value",    "/observables/energy/dissipated_normal/value",
     "/observables/energy/dissipated_tangential/value", "/observables/energy/total/value"};
 
-// Every series of kPhysicsSeries in both files: the same shapes, types, attributes and bits
-// (scripts/tools/h5same, whose output names the first differences), and none of them empty.
-inline void require_identical_series(const std::filesystem::path& a, const std::filesystem::path& b) {
+// scripts/tools/h5same on `paths` of two files (the whole files when none): exit 0 when they are
+// the same objects, shapes, types, attributes and bits; its output names the first differences.
+inline ShellResult h5same(const std::filesystem::path& a, const std::filesystem::path& b,
+                          const std::vector<std::string>& paths = {}) {
   std::string command = std::string(CHUTE_PYTHON) + " " +
                         quoted(std::filesystem::path(CHUTE_SOURCE_DIR) / "scripts/tools/h5same.py") + " " + quoted(a) +
                         " " + quoted(b);
+  for (const std::string& path : paths) command += " " + quoted(std::filesystem::path(path));
+  return shell(command);
+}
+
+// Every series of kPhysicsSeries in both files: the same shapes, types, attributes and bits
+// (h5same), and none of them empty.
+inline void require_identical_series(const std::filesystem::path& a, const std::filesystem::path& b) {
   for (const std::string& name : kPhysicsSeries) {
     INFO(name << " in " << a);
     REQUIRE(!read_dataset_doubles(a.string(), name).empty());
-    command += " " + name;
   }
-  const ShellResult same = shell(command);
+  const ShellResult same = h5same(a, b, kPhysicsSeries);
   INFO(same.output);
   CHECK(same.code == 0);
 }

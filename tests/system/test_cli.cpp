@@ -234,11 +234,11 @@ double number_after(const std::string& text, const std::string& label) {
 }
 
 TEST_CASE("cli: check prints the damping ratio at rest - for Tsuji the same at every overlap and none without damping", "[cli]") {
-  const std::string scene = std::string(CHUTE_SOURCE_DIR) + "/configs/two-disc-collision.yaml";
+  const fs::path scene = fs::path(CHUTE_SOURCE_DIR) / "configs/two-disc-collision.yaml";
   // Tsuji's damping and the Hertz spring's frequency both grow as xi^(1/4): zeta = alpha / (2 sqrt(3/2)),
   // also for these two discs without weight on them.
   for (const char* restitution : {"0.9", "0.3"}) {
-    const Result tsuji = shell(kBinary + " check " + scene + " --set contact.normal_law=hertz_tsuji --set contact.k_N=100" +
+    const Result tsuji = shell(kBinary + " check " + quoted(scene) + " --set contact.normal_law=hertz_tsuji --set contact.k_N=100" +
                                " --set contact.restitution=" + restitution);
     INFO(tsuji.output);
     REQUIRE(tsuji.code == 0);
@@ -247,12 +247,12 @@ TEST_CASE("cli: check prints the damping ratio at rest - for Tsuji the same at e
     CHECK(number_after(tsuji.output, "damping ratio at rest      ") == Approx(alpha / (2 * std::sqrt(1.5))).epsilon(2e-3));
     CHECK(tsuji.output.find("hertz_tsuji: the same at every overlap") != std::string::npos);
   }
-  const Result elastic = shell(kBinary + " check " + scene + " --set effects.normal_damping=false");
+  const Result elastic = shell(kBinary + " check " + quoted(scene) + " --set effects.normal_damping=false");
   INFO(elastic.output);
   CHECK(elastic.output.find("damping ratio at rest      0 (no normal damping: elastic contacts)") != std::string::npos);
   CHECK(elastic.output.find("damping rate x dt          0 ") != std::string::npos);
   // The paper's law under the weight of a disc: 43, overdamped.
-  const Result paper = shell(kBinary + " check " + std::string(CHUTE_SOURCE_DIR) + "/configs/paper-smooth-20.yaml");
+  const Result paper = shell(kBinary + " check " + quoted(fs::path(CHUTE_SOURCE_DIR) / "configs/paper-smooth-20.yaml"));
   CHECK(paper.output.find("damping ratio at rest      43 (contacts are overdamped)") != std::string::npos);
 }
 
@@ -516,7 +516,7 @@ coarse_grain:
 contacts:
   interval: 20
 )");
-  const Result check = shell(kBinary + " check " + scene.string());
+  const Result check = shell(kBinary + " check " + quoted(scene));
   INFO(check.output);
   REQUIRE(check.code == 0);
   const std::string label = "output size (upper bound)";
@@ -527,10 +527,10 @@ contacts:
   const double bound_bytes = std::stod(rest) * 1e6;
 
   const fs::path out = dir / "every-observer.h5";
-  const Result run = shell(kBinary + " run " + scene.string() + " -q -o " + out.string());
+  const Result run = shell(kBinary + " run " + quoted(scene) + " -q -o " + quoted(out));
   INFO(run.output);
   REQUIRE(run.code == 0);
-  const Result listing = shell("h5dump -n " + out.string());
+  const Result listing = shell("h5dump -n " + quoted(out));
   for (const char* group : {"/particles/flow/position", "/observables/energy", "/observables/profiles",
                             "/observables/clusters", "/observables/regime", "/observables/coarse_grain/steady",
                             "/observables/contacts/normal_force"})

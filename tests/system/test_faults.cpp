@@ -27,6 +27,7 @@
 #include <vector>
 
 #include "support/child_process.hpp"
+#include "support/run_series.hpp"
 #include "support/shell_support.hpp"
 
 namespace fs = std::filesystem;
@@ -129,8 +130,7 @@ void check_stopped_by_full_disk(const Result& r, const fs::path& out) {
 // The particle and energy groups of two runs are the same objects, shapes and bits
 // (scripts/tools/h5same; its output names the first differences).
 void check_same_physics(const fs::path& a, const fs::path& b) {
-  const Result same = shell(std::string(CHUTE_PYTHON) + " " + quoted(fs::path(CHUTE_SOURCE_DIR) / "scripts/tools/h5same.py") +
-                            " " + quoted(a) + " " + quoted(b) + " /particles /observables/energy");
+  const auto same = chute::testing::h5same(a, b, {"/particles", "/observables/energy"});
   INFO(same.output);
   CHECK(same.code == 0);
 }
@@ -579,10 +579,10 @@ namespace {
 // Makes every time series of `file`, with the status's last step, claim 10^9 rows: h5py resizes
 // the datasets without writing a row.
 void claim_unwritten_rows(const fs::path& file) {
-  const Result resized = shell(std::string(CHUTE_PYTHON) + " -c \"import h5py\nwith h5py.File('" + file.string() +
-                               "', 'r+') as f:\n    f.visititems(lambda n, o: o.resize(10**9, axis=0) if isinstance(o, "
+  const Result resized = shell(std::string(CHUTE_PYTHON) + " -c \"import h5py, sys\nwith h5py.File(sys.argv[1], 'r+') as f:"
+                               "\n    f.visititems(lambda n, o: o.resize(10**9, axis=0) if isinstance(o, "
                                "h5py.Dataset) and o.maxshape and o.maxshape[0] is None else None)\n    "
-                               "f['parameters/run_status'].attrs['last_step'] = 10**9 * 2000\n\"");
+                               "f['parameters/run_status'].attrs['last_step'] = 10**9 * 2000\n\" " + quoted(file));
   INFO(resized.output);
   REQUIRE(resized.code == 0);
   REQUIRE(dims_of(file, "/particles/flow/position/value") == std::vector<long>{1000000000, kQuickDiscs, 2});
@@ -672,9 +672,7 @@ TEST_CASE("faults: a file whose series claim 10^9 unwritten rows - every command
                                     quoted(start) + " --set integration.end_time=0.001 -q -o " + quoted(next_of(start)));
       CHECK(r.code == 0);
     }
-    CHECK(shell("h5diff " + quoted(next_of(sound)) + " " + quoted(next_of(resized)) +
-                " /particles/flow/position/value /particles/flow/position/value")
-              .code == 0);
+    CHECK(chute::testing::h5same(next_of(sound), next_of(resized), {"/particles/flow/position/value"}).code == 0);
   }
   SECTION("an interrupted run claiming them is not resumed and stays as it is") {
     const fs::path stopped = interrupted_run(dir, "stopped");

@@ -27,6 +27,7 @@ namespace fs = std::filesystem;
 
 namespace {
 
+using chute::testing::quoted;
 using chute::testing::shell;
 fs::path fresh_dir(const std::string& name) { return chute::testing::fresh_test_dir("resume", name); }
 
@@ -229,7 +230,7 @@ bool same_bytes(const fs::path& a, const fs::path& b) {
 std::string refused_resume(const fs::path& file) {
   const fs::path before = file.string() + ".before";
   fs::copy_file(file, before);
-  const auto r = shell(std::string(CHUTE_BINARY) + " run -q --resume " + file.string());
+  const auto r = shell(std::string(CHUTE_BINARY) + " run -q --resume " + quoted(file));
   INFO(r.output);
   CHECK(r.code == 4);
   CHECK(same_bytes(file, before));
@@ -275,7 +276,7 @@ TEST_CASE("resume: checkpoints and scene copied from another run's file are refu
   INFO(refusal);
   CHECK(refusal.find("was written by another run") != std::string::npos);
   CHECK(refusal.find("checkpoint slot ") != std::string::npos);
-  const auto verify = shell(std::string(CHUTE_BINARY) + " verify " + a.cut.string());
+  const auto verify = shell(std::string(CHUTE_BINARY) + " verify " + quoted(a.cut));
   INFO(verify.output);
   CHECK(verify.code == 4);
   CHECK(verify.output.find("was written by another run") != std::string::npos);
