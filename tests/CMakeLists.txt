@@ -46,62 +46,43 @@ add_test(NAME rheology_analysis COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_
 # and the balance of configs/sweeps/paper-readings.yaml's fractional design.
 add_test(NAME readings_analysis COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/unit/test_readings_analysis.py)
 
+# A Python test that drives the built binary (CHUTE_BIN): SCRIPT WORKDIR [ARGS...], with its labels
+# and time-out.
+function(chute_python_test name script workdir labels timeout)
+  add_test(NAME ${name} COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/${script}
+                                ${CMAKE_CURRENT_BINARY_DIR}/${workdir} ${ARGN})
+  set_tests_properties(${name} PROPERTIES LABELS "${labels}" TIMEOUT ${timeout}
+                       ENVIRONMENT "CHUTE_BIN=$<TARGET_FILE:chute-sim>")
+endfunction()
+
 # Sweeps (scripts/sweep) end to end with the real chute-sim: the local runner (1 and 2 jobs give
 # the same summary, a SIGKILLed task resumed by the next run, bad sweep files refused before any
 # run), and `sweep submit` on a real single-node Slurm the test starts and stops (label slurm;
 # installs slurm-wlm and munge when missing).
 foreach(case jobs sigkill bad_files)
-  add_test(NAME sweep_local_${case}
-           COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/system/test_sweep_local.py
-                   ${CMAKE_CURRENT_BINARY_DIR}/sweep-local ${case})
-  set_tests_properties(sweep_local_${case} PROPERTIES LABELS sweep TIMEOUT 300
-                       ENVIRONMENT "CHUTE_BIN=$<TARGET_FILE:chute-sim>")
+  chute_python_test(sweep_local_${case} system/test_sweep_local.py sweep-local sweep 300 ${case})
 endforeach()
 # LAMMPS itself (Debian's lmp) reads the lammps-dump export: read_dump of every frame and rerun of
 # the whole file give the run's atoms, box, positions and velocities bit for bit.
-add_test(NAME lammps_reads_dump
-         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/system/test_lammps_dump.py
-                 ${CMAKE_CURRENT_BINARY_DIR}/lammps-dump)
-set_tests_properties(lammps_reads_dump PROPERTIES LABELS export TIMEOUT 300
-                     ENVIRONMENT "CHUTE_BIN=$<TARGET_FILE:chute-sim>")
+chute_python_test(lammps_reads_dump system/test_lammps_dump.py lammps-dump export 300)
 
 # scripts/tools/paraview-snapshot without a display (ParaView under Xvfb): label slow, since ParaView
 # comes only with `bash scripts/test.sh --slow` (install-deps.sh --paraview).
-add_test(NAME paraview_snapshot
-         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/system/test_paraview_snapshot.py
-                 ${CMAKE_CURRENT_BINARY_DIR}/paraview-snapshot)
-set_tests_properties(paraview_snapshot PROPERTIES LABELS slow TIMEOUT 600
-                     ENVIRONMENT "CHUTE_BIN=$<TARGET_FILE:chute-sim>")
+chute_python_test(paraview_snapshot system/test_paraview_snapshot.py paraview-snapshot slow 600)
 
 # render's picture height follows the typical frame, not the taller starting lattice.
-add_test(NAME render_height
-         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/system/test_render_height.py
-                 ${CMAKE_CURRENT_BINARY_DIR}/render-height)
-set_tests_properties(render_height PROPERTIES LABELS export TIMEOUT 300
-                     ENVIRONMENT "CHUTE_BIN=$<TARGET_FILE:chute-sim>")
+chute_python_test(render_height system/test_render_height.py render-height export 300)
 
 # Every shell command of README.md and docs/guide/*.md runs as the page shows it, in a fresh
 # folder per page; a page's markers say which commands are expected to fail, are shortened, or are
 # run by a named script instead (tests/docs/test_doc_commands.py).
-add_test(NAME doc_commands
-         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/docs/test_doc_commands.py
-                 ${CMAKE_CURRENT_BINARY_DIR}/doc-commands)
-set_tests_properties(doc_commands PROPERTIES LABELS docs TIMEOUT 600
-                     ENVIRONMENT "CHUTE_BIN=$<TARGET_FILE:chute-sim>")
+chute_python_test(doc_commands docs/test_doc_commands.py doc-commands docs 600)
 
 # The sweep tool against an attacker and a careless user (label tools): hostile names through
 # xargs and GNU parallel, values holding shell syntax, control characters, damaged files, inputs
 # edited mid-sweep, full disks (a tmpfs the test mounts; skipped without root), bad sweep files, and
 # the binary's subcommands and scripts/tools/render on files with hostile names.
 foreach(case hostile_names hostile_values control_chars damaged changed_inputs full_disk hostile_files bad_inputs)
-  add_test(NAME sweep_tools_${case}
-           COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/system/test_sweep_tools.py
-                   ${CMAKE_CURRENT_BINARY_DIR}/sweep-tools ${case})
-  set_tests_properties(sweep_tools_${case} PROPERTIES LABELS "tools;sweep" TIMEOUT 300
-                       ENVIRONMENT "CHUTE_BIN=$<TARGET_FILE:chute-sim>")
+  chute_python_test(sweep_tools_${case} system/test_sweep_tools.py sweep-tools "tools;sweep" 300 ${case})
 endforeach()
-add_test(NAME sweep_slurm
-         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/system/test_sweep_slurm.py
-                 ${CMAKE_CURRENT_BINARY_DIR}/sweep-slurm)
-set_tests_properties(sweep_slurm PROPERTIES LABELS "slurm;tools" TIMEOUT 600
-                     ENVIRONMENT "CHUTE_BIN=$<TARGET_FILE:chute-sim>")
+chute_python_test(sweep_slurm system/test_sweep_slurm.py sweep-slurm "slurm;tools" 600)
