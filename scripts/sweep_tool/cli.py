@@ -134,8 +134,7 @@ def _dispatch(a):
         code, _ = gather_mod.gather(sweep, tasks, keys)
         return code
     if a.command == "submit":
-        runners.check_submittable(spec.load(a.file, a.out))   # before the task list is written
-        sweep, tasks, _, _ = prepare.prepare(a.file, a.out, CORES)
+        sweep, tasks, _, _ = prepare.prepare(a.file, a.out, CORES, check_sweep=runners.check_submittable)
         options = dict(sweep.slurm)
         for k in ("time", "mem", "max_parallel", "partition"):
             v = getattr(a, k)

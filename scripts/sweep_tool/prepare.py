@@ -214,13 +214,13 @@ def _stored_digests(sweep):
         return None
 
 
-def changed_inputs(sweep, tasks):
-    """None when every file the tasks' scenes are made from holds what it held when the task
-    list was written (OUT/inputs.json), else a message naming the first file that changed."""
+def changed_inputs(sweep, digests):
+    """None when every file of `digests` (input_digests of some tasks) holds what it held when the
+    task list was written (OUT/inputs.json), else a message naming the first file that changed."""
     stored = _stored_digests(sweep)
     if stored is None:
         return None
-    for path, digest in input_digests(tasks).items():
+    for path, digest in digests.items():
         old = stored.get(path)
         if old is not None and old != digest:
             return (f"{path} changed since the sweep's task list was written (sha256 {old[:12]}... then, "
@@ -230,15 +230,15 @@ def changed_inputs(sweep, tasks):
     return None
 
 
-def refuse_changed_sweep(sweep, tasks, diff):
+def refuse_changed_sweep(sweep, diff, digests):
     """For a folder whose tasks have started: raises SweepStateError when the sweep file gives
-    another task list (`diff`) or a file the scenes are made from changed."""
+    another task list (`diff`) or a file the scenes are made from changed (`digests`)."""
     if diff is not None:
         raise SweepStateError(
             f"the sweep file {sweep.path} no longer gives the task list of {sweep.output}, whose tasks have "
             f"started: {diff}\nA task keeps its index and name only while the sweep file is unchanged; "
             f"use a new output folder (output: in the sweep file, or --out) for the changed sweep")
-    changed = changed_inputs(sweep, tasks)
+    changed = changed_inputs(sweep, digests)
     if changed:
         raise SweepStateError(
             f"a scene of the sweep {sweep.path} is no longer what its started tasks ran with: {changed}\n"
@@ -246,15 +246,12 @@ def refuse_changed_sweep(sweep, tasks, diff):
             f"(output: in the sweep file, or --out) for the changed inputs")
 
 
-def write_task_list(sweep, tasks):
-    """Writes OUT/tasks.tsv (and OUT/sweep.yaml, the sweep file as expanded), or confirms the one
-    there. Refuses a folder whose task list differs once any task has started."""
+def write_task_list(sweep, tasks, diff, digests):
+    """Writes OUT/tasks.tsv (and OUT/sweep.yaml, the sweep file as expanded) when `diff` (from
+    compare_task_list) says it differs, and OUT/inputs.json from `digests`; a folder whose tasks
+    have started has been checked against both by refuse_changed_sweep."""
     os.makedirs(sweep.output, exist_ok=True)
-    diff = compare_task_list(sweep, tasks)
-    if diff != "missing" and started(sweep):
-        refuse_changed_sweep(sweep, tasks, diff)
-    _atomic_write(os.path.join(sweep.output, INPUTS),
-                  json.dumps({"files": input_digests(tasks)}, indent=1, sort_keys=True) + "\n")
+    _atomic_write(os.path.join(sweep.output, INPUTS), json.dumps({"files": digests}, indent=1, sort_keys=True) + "\n")
     if diff is None:
         _atomic_write(os.path.join(sweep.output, "sweep.yaml"), sweep.text)
         return False
@@ -266,20 +263,24 @@ def write_task_list(sweep, tasks):
     return True
 
 
-def prepare(path, output, jobs, quiet=False):
+def prepare(path, output, jobs, quiet=False, check_sweep=None):
     """Load, validate and expand a sweep file; check every task's scene; write the task list.
+    `check_sweep(sweep)`, when given, may refuse the loaded sweep before anything is written.
     Returns (sweep, tasks, binary, units of the scene keys)."""
     binary = chute_binary()
     require_binary(binary)
     keys = scene_keys(binary)
     sweep = spec.load(path, output, keys)
+    if check_sweep is not None:
+        check_sweep(sweep)
     check_folders(sweep)
     tasks = spec.expand(sweep)
     diff = compare_task_list(sweep, tasks)
+    digests = input_digests(tasks)
     if diff != "missing" and started(sweep):
-        refuse_changed_sweep(sweep, tasks, diff)
+        refuse_changed_sweep(sweep, diff, digests)
     checked = check_tasks(sweep, tasks, binary, jobs)
-    wrote = write_task_list(sweep, tasks)
+    wrote = write_task_list(sweep, tasks, diff, digests)
     if not quiet:
         what = f"checked {checked} scenes with chute-sim check" if checked else "scenes checked before"
         print(f"sweep: {len(tasks)} tasks ({sweep.combine} of {', '.join(a.key for a in sweep.axes)}); {what}; "

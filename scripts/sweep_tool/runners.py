@@ -187,7 +187,6 @@ def submit(sweep, tasks, options, rerun_failed=False, dry_run=False):
         if not dry_run and shutil.which(tool) is None:
             raise prepare.SweepStateError(f"{tool} not found: `sweep submit` needs the Slurm client commands "
                                           f"(Debian: slurm-client); `sweep run` runs the sweep on this machine")
-    check_submittable(sweep)
     todo, done, kept = pending(sweep, tasks, rerun_failed)
     slurm_dir = os.path.join(sweep.output, "slurm")
     os.makedirs(os.path.join(slurm_dir, "logs"), exist_ok=True)

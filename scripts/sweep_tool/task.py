@@ -195,7 +195,7 @@ def run_task(sweep, task, binary, rerun_failed=False, quiet=False):
         finding = verify_finding(p["h5"], binary) if status == DAMAGED else "it cannot be read as HDF5"
         return refuse(sweep, task, status, f"its run file {p['h5']} is {status} ({finding}); kept as it is: "
                                            f"move it aside to run the task anew")
-    changed = prepare.changed_inputs(sweep, [task])
+    changed = prepare.changed_inputs(sweep, prepare.input_digests([task]))
     if changed:
         return refuse(sweep, task, status, f"not run: {changed}; restore it, or use a new output folder for the "
                                            f"changed inputs")
