@@ -11,8 +11,9 @@ a picture that failed.
 import argparse
 import os
 import sys
+import types
 
-EXIT_OK, EXIT_USAGE, EXIT_IO = 0, 1, 4
+from render import EXIT_IO, EXIT_OK, EXIT_USAGE, Failure, refuse_unsafe_output, written_in_place
 
 
 class Parser(argparse.ArgumentParser):
@@ -38,26 +39,16 @@ def parse(argv):
     return a
 
 
-def refuse_unsafe_output(output, source):
-    """The output may replace only a regular file that is not the sidecar it reads."""
-    if not os.path.lexists(output):
-        return None
-    if os.path.exists(source) and os.path.exists(output) and os.path.samefile(output, source):
-        return "%s is the sidecar it reads, %s; it is left as it is: choose another -o" % (output, source)
-    if not os.path.isfile(output):
-        return "%s exists and is not a regular file; it is left as it is: choose another -o" % output
-    return None
-
-
 def main(argv):
     a = parse(argv)
     if not os.path.isfile(a.xdmf):
         sys.stderr.write("paraview-snapshot: %s: no such file (chute-sim run writes RUN.xdmf beside RUN.h5)\n" % a.xdmf)
         return EXIT_IO
-    problem = refuse_unsafe_output(a.output, a.xdmf)
-    if problem:
-        sys.stderr.write("paraview-snapshot: %s\n" % problem)
-        return EXIT_IO
+    try:
+        refuse_unsafe_output(a.output, types.SimpleNamespace(path=a.xdmf, stat=os.stat(a.xdmf)), "-o")
+    except Failure as failure:
+        sys.stderr.write("paraview-snapshot: %s\n" % failure)
+        return failure.code
     from paraview.simple import (ColorBy, GetActiveViewOrCreate, ResetCamera, SaveScreenshot, Show,
                                  Xdmf3ReaderS)
     run = Xdmf3ReaderS(FileName=[os.path.abspath(a.xdmf)])
@@ -78,18 +69,17 @@ def main(argv):
     discs.SetScalarBarVisibility(view, True)
     view.InteractionMode = "2D"
     ResetCamera(view)
-    folder = os.path.dirname(os.path.abspath(a.output))
-    tmp = os.path.join(folder, ".%s.tmp-%d.png" % (os.path.splitext(os.path.basename(a.output))[0], os.getpid()))
-    try:
-        SaveScreenshot(tmp, view, ImageResolution=[a.width, a.height])
-        if not os.path.isfile(tmp) or os.path.getsize(tmp) == 0:
+
+    def save(temporary):
+        SaveScreenshot(temporary, view, ImageResolution=[a.width, a.height])
+        if not os.path.isfile(temporary) or os.path.getsize(temporary) == 0:
             raise OSError("ParaView wrote no picture")
-        os.replace(tmp, a.output)
-    except OSError as e:
-        if os.path.exists(tmp):
-            os.remove(tmp)
-        sys.stderr.write("paraview-snapshot: writing %s failed: %s; nothing of it is left\n" % (a.output, e))
-        return EXIT_IO
+
+    try:
+        written_in_place(a.output, save)
+    except Failure as failure:
+        sys.stderr.write("paraview-snapshot: %s\n" % failure)
+        return failure.code
     print("wrote %s: t = %g s (%d x %d px, coloured by %s)" % (a.output, time, a.width, a.height, a.color))
     return EXIT_OK
 

@@ -276,10 +276,11 @@ def write_failed(path, error):
 
 
 def written_in_place(path, write):
-    """Calls write(temporary) for a temporary name beside `path`, then renames it to `path`; the
-    temporary is removed on any failure."""
+    """Calls write(temporary) for a temporary name beside `path` (with its extension, by which
+    writers choose the format), then renames it to `path`; the temporary is removed on any failure."""
     folder, name = os.path.split(path)
-    temporary = os.path.join(folder, ".%s.part-%d" % (name, os.getpid()))
+    stem, extension = os.path.splitext(name)
+    temporary = os.path.join(folder, ".%s.part-%d%s" % (stem, os.getpid(), extension))
     try:
         write(temporary)
         os.replace(temporary, path)
